@@ -1,40 +1,157 @@
-"""Atomic file writes: write to a temporary file in the target folder, then rename."""
+"""Atomic file writes: the one helper every writer of the package uses.
+
+A file is written to a temporary name in its own directory, ``.NAME.<pid>.<token>.tmp``,
+flushed and ``fsync``-ed, moved onto ``NAME`` with :func:`os.replace` (atomic on POSIX),
+and the directory is ``fsync``-ed. A reader therefore never sees a half-written file, and a
+write that fails (a full disk, an exception in the writer, Ctrl-C) leaves the previous file,
+if any, intact.
+
+Mode
+    The temporary file is created with ``os.open(..., 0o666)``, so the kernel applies the
+    process's umask itself (``umask 022`` gives ``0644``, ``077`` gives ``0600``), as
+    ``open(path, "w")`` would. The umask is never read or changed (``os.umask`` is
+    process-global and not thread-safe), and ``tempfile.mkstemp``'s fixed ``0600`` is not
+    used.
+
+Stale temporaries
+    A run killed between creating and renaming its temporary file leaves it behind. The
+    process id in the name tells whose it is: before each write, temporaries of the same
+    target whose process no longer exists are removed (:func:`remove_stale_temporaries`).
+    A temporary of a live process (another run writing the same file right now, or this
+    process's other threads) is never touched.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import os
-import tempfile
+import re
+import secrets
 from collections.abc import Callable
 from pathlib import Path
-from typing import IO, Any
 
-__all__ = ["atomic_write", "atomic_write_text"]
+__all__ = [
+    "atomic_write",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "remove_stale_temporaries",
+    "temporary_name",
+]
+
+#: ``.NAME.<pid>.<token>.tmp``: what :func:`temporary_name` creates and nothing else.
+_TEMP_RE = re.compile(r"^\.(?P<name>.+)\.(?P<pid>[0-9]+)\.[0-9a-f]{12}\.tmp$")
 
 
-def atomic_write(path: str | os.PathLike[str], writer: Callable[[IO[Any]], object], *,
-                 binary: bool = False) -> Path:
-    """Call ``writer(fh)`` on a temporary file and move it onto ``path`` atomically.
+def temporary_name(target: Path) -> Path:
+    """A fresh temporary path beside ``target``: ``.NAME.<pid>.<12 hex digits>.tmp``."""
+    return target.with_name(f".{target.name}.{os.getpid()}.{secrets.token_hex(6)}.tmp")
 
-    A reader never sees a half-written file, and an interrupted write leaves the previous
-    file (if any) intact.
+
+def _process_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by someone else
+        return True
+    except OSError:  # e.g. pid out of range: no such process
+        return False
+    return True
+
+
+def remove_stale_temporaries(directory: str | os.PathLike[str], *,
+                             name: str | None = None) -> list[Path]:
+    """Remove temporaries in ``directory`` left by processes that no longer run.
+
+    Parameters
+    ----------
+    directory : path-like
+    name : str, optional
+        Only temporaries of this target file name (default: of every target).
+
+    Returns
+    -------
+    list of Path
+        The files removed. Only names of the form ``.NAME.<pid>.<token>.tmp`` whose
+        ``<pid>`` is not a live process are candidates; anything else is left alone.
+    """
+    d = Path(directory)
+    removed: list[Path] = []
+    try:
+        entries = list(d.iterdir())
+    except OSError:
+        return removed
+    for entry in entries:
+        match = _TEMP_RE.match(entry.name)
+        if match is None or (name is not None and match.group("name") != name):
+            continue
+        if _process_alive(int(match.group("pid"))):
+            continue
+        with contextlib.suppress(FileNotFoundError):
+            entry.unlink()
+            removed.append(entry)
+    return removed
+
+
+def _fsync_dir(directory: Path) -> None:
+    with contextlib.suppress(OSError):  # not every file system supports it
+        fd = os.open(directory, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def atomic_write(path: str | os.PathLike[str], writer: Callable[[Path], object]) -> Path:
+    """Write ``path`` atomically: ``writer(tmp)`` fills a temporary file that replaces it.
+
+    Parameters
+    ----------
+    path : path-like
+        The target; its directory is created if missing.
+    writer : callable
+        Called with the temporary path (the file exists, empty, with the umask's mode);
+        it may open it by name (``np.savez``, ``pyarrow.parquet.write_table``, ...).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OSError
+        From the writer or the file system; the previous ``path`` is then unchanged and the
+        temporary file removed.
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    remove_stale_temporaries(target.parent, name=target.name)
+    tmp = temporary_name(target)
+    os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
     try:
-        fh: IO[Any] = (os.fdopen(fd, "wb") if binary
-                       else os.fdopen(fd, "w", encoding="utf-8", newline=""))
-        with fh:
-            writer(fh)
-            fh.flush()
+        writer(tmp)
+        with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+    _fsync_dir(target.parent)
     return target
 
 
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically."""
+    return atomic_write(path, lambda tmp: tmp.write_bytes(data))
+
+
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
-    """Write ``text`` to ``path`` atomically (UTF-8)."""
-    return atomic_write(path, lambda fh: fh.write(text))
+    """Write ``text`` to ``path`` atomically (UTF-8, newlines as given)."""
+    def write(tmp: Path) -> None:
+        with open(tmp, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+
+    return atomic_write(path, write)

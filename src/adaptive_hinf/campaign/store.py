@@ -21,9 +21,7 @@ that :func:`clean_temporaries` removes, and resuming recomputes exactly the miss
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -31,6 +29,9 @@ from typing import Any
 
 import numpy as np
 
+from .._atomic import atomic_write as atomic_write
+from .._atomic import atomic_write_text as atomic_write_text
+from .._atomic import remove_stale_temporaries
 from .._exceptions import ParameterError
 
 __all__ = [
@@ -48,51 +49,18 @@ __all__ = [
 _METRICS_RE = re.compile(r"^metrics-(\d{6})\.parquet$")
 
 
-def _fsync_dir(directory: Path) -> None:
-    with contextlib.suppress(OSError):  # not every file system supports it
-        fd = os.open(directory, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-
-
-def atomic_write(path: Path, writer: Callable[[Path], None]) -> None:
-    """Write ``path`` atomically: ``writer(tmp)`` fills a temporary file that replaces it."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        writer(tmp)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    _fsync_dir(path.parent)
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Atomically write a text file (UTF-8)."""
-    def write(tmp: Path) -> None:
-        tmp.write_text(text, encoding="utf-8")
-
-    atomic_write(path, write)
-
-
 def read_json(path: Path) -> Any:
     """Read a JSON file."""
     return json.loads(path.read_text(encoding="utf-8"))
 
 
 def clean_temporaries(directory: Path) -> int:
-    """Remove temporary files left by an interrupted write; returns how many."""
-    count = 0
-    if directory.is_dir():
-        for tmp in directory.glob(".*.tmp"):
-            tmp.unlink(missing_ok=True)
-            count += 1
-    return count
+    """Remove temporary files left by interrupted writes of dead processes; returns how many.
+
+    Only :mod:`adaptive_hinf._atomic`'s own ``.NAME.<pid>.<token>.tmp`` files whose process
+    no longer runs are removed, never a live run's.
+    """
+    return len(remove_stale_temporaries(directory))
 
 
 def chunk_paths(out_dir: Path, chunk: int) -> tuple[Path, Path]:

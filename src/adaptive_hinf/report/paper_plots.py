@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,10 +26,10 @@ def save_figure(fig: Figure, stem: Path, formats: tuple[str, ...] = ("png", "svg
     out = []
     for fmt in formats:
         path = stem.with_suffix(f".{fmt}")
-        def write(fh: IO[Any], f: str = fmt) -> None:
-            fig.savefig(fh, format=f, dpi=130)  # layout already tight (tight_layout)
+        def write(tmp: Path, f: str = fmt) -> None:
+            fig.savefig(tmp, format=f, dpi=130)  # layout already tight (tight_layout)
 
-        atomic_write(path, write, binary=True)
+        atomic_write(path, write)
         out.append(path)
     return out
 

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .._atomic import atomic_write, atomic_write_text
+from .._atomic import atomic_write_text
 from ..synthesis import NominalDesign, VariableGainDesign
 
 __all__ = ["design_to_json", "write_reproduction"]
@@ -78,13 +78,9 @@ def _nominal_json(d: NominalDesign) -> dict[str, Any]:
 def _write_csv(path: Path, header: list[str], columns: list[np.ndarray]) -> None:
     data = np.column_stack(columns)
 
-    def writer(fh: Any) -> None:
-        buf = io.StringIO()
-        np.savetxt(buf, data, delimiter=",", header=",".join(header), comments="",
-                   fmt="%.10g")
-        fh.write(buf.getvalue())
-
-    atomic_write(path, writer)
+    buf = io.StringIO()
+    np.savetxt(buf, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
+    atomic_write_text(path, buf.getvalue())
 
 
 def _timeseries(rep: Any, out: Path) -> list[Path]:
