@@ -35,6 +35,7 @@ from .simulation import paper_scenario as paper_scenario
 from .simulation import simulate as simulate
 from .synthesis import DampingCone as DampingCone
 from .synthesis import DecayRate as DecayRate
+from .synthesis import DeploymentOptions as DeploymentOptions
 from .synthesis import DesignStatus as DesignStatus
 from .synthesis import Disk as Disk
 from .synthesis import NominalDesign as NominalDesign
@@ -45,8 +46,10 @@ from .synthesis import certify_nominal as certify_nominal
 from .synthesis import certify_variable_gains as certify_variable_gains
 from .synthesis import evaluate_variable_gains as evaluate_variable_gains
 from .synthesis import hinf_norm as hinf_norm
+from .synthesis import load_design as load_design
 from .synthesis import nominal_hinf_lmi as nominal_hinf_lmi
 from .synthesis import nominal_hinf_riccati as nominal_hinf_riccati
+from .synthesis import save_design as save_design
 from .synthesis import variable_gain_synthesis as variable_gain_synthesis
 
 __version__ = "0.1.0"
@@ -59,6 +62,7 @@ __all__ = [
     "DampingCone",
     "DasguptaHuangIdentifier",
     "DecayRate",
+    "DeploymentOptions",
     "DesignStatus",
     "DimensionError",
     "Disk",
@@ -91,9 +95,11 @@ __all__ = [
     "certify_variable_gains",
     "evaluate_variable_gains",
     "hinf_norm",
+    "load_design",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "paper_scenario",
+    "save_design",
     "simulate",
     "variable_gain_synthesis",
 ]

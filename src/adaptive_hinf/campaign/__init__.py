@@ -18,9 +18,7 @@ from .controllers import ControllerSpec as ControllerSpec
 from .controllers import build_law as build_law
 from .controllers import certify_controller as certify_controller
 from .design import CampaignDesign as CampaignDesign
-from .design import load_design_json as load_design_json
 from .design import paper_campaign_design as paper_campaign_design
-from .design import save_design_json as save_design_json
 from .families import FamilyMixture as FamilyMixture
 from .families import SignalContext as SignalContext
 from .families import draw_run_signals as draw_run_signals
@@ -76,7 +74,6 @@ __all__ = [
     "compute_chunk",
     "draw_run_signals",
     "load_campaign",
-    "load_design_json",
     "load_results",
     "open_executor",
     "paper_campaign_design",
@@ -86,7 +83,6 @@ __all__ = [
     "run_generators",
     "run_scenario",
     "run_worst_cases",
-    "save_design_json",
     "simulate_batch",
     "worst_case_search",
 ]

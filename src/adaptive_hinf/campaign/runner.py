@@ -27,9 +27,10 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from .._exceptions import ParameterError
+from ..synthesis import load_design, save_design
 from .chunk import compute_chunk
 from .controllers import ControllerCertificate, certify_controller
-from .design import CampaignDesign, load_design_json, paper_campaign_design, save_design_json
+from .design import CampaignDesign, paper_campaign_design
 from .progress import CampaignProgress, NullProgress
 from .spec import CampaignSpec
 from .store import (
@@ -208,7 +209,7 @@ def _build_design(spec: CampaignSpec) -> CampaignDesign:
     d = spec.design
     if d.source == "file":
         assert d.path is not None
-        return load_design_json(d.path)
+        return CampaignDesign.from_design(load_design(d.path))
     return paper_campaign_design(k0=d.k0, gains=d.gains, suboptimality=d.suboptimality)
 
 
@@ -251,8 +252,9 @@ def prepare_output(spec: CampaignSpec, out_dir: str | Path
     design_path = out / "design.json"
     if not design_path.is_file():
         design = _build_design(spec)
-        atomic_write(design_path, lambda tmp: save_design_json(design, tmp))
-    design = load_design_json(design_path)  # the round trip is exact; always fly the file
+        save_design(design, design_path)
+    # the round trip is exact; always fly the file
+    design = CampaignDesign.from_design(load_design(design_path))
     cert_path = out / "certificates.json"
     if cert_path.is_file():
         certs = {k: ControllerCertificate(**v) for k, v in read_json(cert_path).items()}

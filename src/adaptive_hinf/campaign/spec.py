@@ -328,14 +328,14 @@ def parse_campaign(data: dict[str, Any], *, source: str = "<campaign>",
     ParameterError
         Naming the offending key.
     """
-    from .design import load_design_json
+    from ..synthesis import load_design
 
     top = TableReader(data, "", source)
     base = Path(base_dir)
     design = _read_design(top, base)
     if design.source == "file":
         assert design.path is not None
-        system = load_design_json(design.path).system
+        system = load_design(design.path).aug.plant
     else:
         from ..plants import paper_yaw_system
 

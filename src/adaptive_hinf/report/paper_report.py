@@ -8,7 +8,6 @@ written.
 from __future__ import annotations
 
 import io
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -16,9 +15,9 @@ from typing import Any
 import numpy as np
 
 from .._atomic import atomic_write_text
-from ..synthesis import NominalDesign, VariableGainDesign
+from ..synthesis import NominalDesign, VariableGainDesign, save_design
 
-__all__ = ["design_to_json", "write_reproduction"]
+__all__ = ["design_summary", "write_reproduction"]
 
 
 def _f(x: float, digits: int = 6) -> str:
@@ -31,48 +30,40 @@ def _vec(a: np.ndarray, digits: int = 4) -> str:
     return "[" + "  ".join(f"{v:.{digits}g}" for v in np.ravel(a)) + "]"
 
 
-def design_to_json(design: VariableGainDesign) -> dict[str, Any]:
-    """The fields of a variable-gain design, as plain JSON-serialisable lists."""
-    aug, w = design.aug, design.weights
-    plant = aug.plant
+def design_summary(design: VariableGainDesign) -> dict[str, Any]:
+    """A variable-gain design's status, gains, γ and certificate, for people (``notes``).
+
+    Not a design file: :func:`~adaptive_hinf.save_design` writes those.
+    """
     cert = design.certificate
     return {
         "status": design.status.value,
         "message": design.message,
-        "K0": design.K0.tolist(),
-        "K": design.K.tolist(),
-        "gamma": design.gamma,
-        "gamma_solver": design.gamma_solver,
-        "P": design.P.tolist(),
-        "X": design.X.tolist(),
-        "Sigma": design.ellipsoid.sigma.tolist(),
-        "Bw": aug.Bw0.tolist(),
-        "Gamma": w.Gamma.tolist(),
-        "C": w.C.tolist(),
-        "D": w.D.tolist(),
-        "plant": {
-            "A0": plant.A0.tolist(), "A": plant.A.tolist(), "B0": plant.B0.tolist(),
-            "B": plant.B.tolist(), "Bw0": plant.Bw0.tolist(), "Bw": plant.Bw.tolist(),
-            "C1": plant.C1.tolist(),
-        },
+        "K0": design.K0.tolist() if design.success else None,
+        "K": design.K.tolist() if design.success else None,
+        "gamma": design.gamma if np.isfinite(design.gamma) else None,
         "n_lmis": design.n_lmis,
         "n_pairs_total": design.n_pairs_total,
         "certificate": None if cert is None else {
             "passed": cert.passed,
-            "gamma_certified": cert.gamma_certified,
+            "gamma_certified": float(cert.gamma_certified),
             "worst_lmi_eig": float(np.max(cert.lmi_max_eig)),
             "max_frozen_hinf": float(np.max(cert.frozen_hinf)),
             "max_frozen_real_pole": float(np.max(cert.frozen_max_real_pole)),
-            "x_min_eig": cert.x_min_eig,
-            "x_condition": cert.x_condition,
-            "nominal_hinf": cert.nominal.hinf_norm,
+            "x_min_eig": float(cert.x_min_eig),
+            "x_condition": float(cert.x_condition),
+            "nominal_hinf": float(cert.nominal.hinf_norm),
         },
     }
 
 
 def _nominal_json(d: NominalDesign) -> dict[str, Any]:
-    return {"status": d.status.value, "method": d.method, "K": d.K.tolist(),
-            "gamma": d.gamma, "gamma_min": d.gamma_min, "message": d.message}
+    def finite(x: float) -> float | None:
+        return float(x) if np.isfinite(x) else None
+
+    return {"status": d.status.value, "method": d.method,
+            "K": d.K.tolist() if d.success else None, "gamma": finite(d.gamma),
+            "gamma_min": finite(d.gamma_min), "message": d.message}
 
 
 def _write_csv(path: Path, header: list[str], columns: list[np.ndarray]) -> None:
@@ -279,19 +270,23 @@ def _metrics_table(L: list[str], runs: list[Any], pub: VariableGainDesign,
 def write_reproduction(rep: Any, out_dir: str | Path, *, plots: bool = True) -> dict[str, Any]:
     """Write every output of the reproduction into ``out_dir``.
 
-    Returns a dict with the paths written (``design``, ``report``, ``csv``, ``figures``).
+    Returns a dict with the paths written (``design``, ``report``, ``csv``, ``figures``);
+    ``design`` is ``None`` when our design failed (no gains to save).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    design = design_to_json(rep.ours)
-    design["reading"] = {"Bw": "yaw-acceleration disturbance [0; 1], certain",
-                         "Gamma": "0", "C": "diag(4,1,1)", "D": "[0;0;1]"}
-    design["published"] = design_to_json(rep.published)
-    design["step2_on_published_K0"] = design_to_json(rep.ours_on_published_k0)
-    design["step1"] = {"lmi_min": _nominal_json(rep.step1_min),
+    notes = {"reading": {"Bw": "yaw-acceleration disturbance [0; 1], certain",
+                         "Gamma": "0", "C": "diag(4,1,1)", "D": "[0;0;1]"},
+             "certificate": design_summary(rep.ours)["certificate"],
+             "published": design_summary(rep.published),
+             "step2_on_published_K0": design_summary(rep.ours_on_published_k0),
+             "step1": {"lmi_min": _nominal_json(rep.step1_min),
                        "riccati": _nominal_json(rep.step1_riccati),
-                       "lmi_suboptimal": _nominal_json(rep.step1)}
-    design_path = atomic_write_text(out / "design.json", json.dumps(design, indent=2) + "\n")
+                       "lmi_suboptimal": _nominal_json(rep.step1)}}
+    # design.json holds our design (the one `campaign` and `identify` read); a design that
+    # failed has no gains to save, and the report says why.
+    design_path = (save_design(rep.ours, out / "design.json", source="reproduce", notes=notes)
+                   if rep.ours.success else None)
     csvs = _timeseries(rep, out)
     figures: dict[str, list[Path]] | None = None
     plot_error = None

@@ -6,6 +6,9 @@ from .certificate import certify_nominal as certify_nominal
 from .certificate import certify_variable_gains as certify_variable_gains
 from .certificate import corner_pairs as corner_pairs
 from .certificate import relevant_coordinates as relevant_coordinates
+from .design_file import DeploymentOptions as DeploymentOptions
+from .design_file import load_design as load_design
+from .design_file import save_design as save_design
 from .fast_variable_gain import FastVariableGainOptions as FastVariableGainOptions
 from .fast_variable_gain import VariableGainProblem as VariableGainProblem
 from .fast_variable_gain import fast_variable_gain_synthesis as fast_variable_gain_synthesis
@@ -30,6 +33,7 @@ from .variable_gain import variable_gain_synthesis as variable_gain_synthesis
 __all__ = [
     "DampingCone",
     "DecayRate",
+    "DeploymentOptions",
     "DesignStatus",
     "Disk",
     "FastVariableGainOptions",
@@ -48,9 +52,11 @@ __all__ = [
     "fast_variable_gain_synthesis",
     "hinf_norm",
     "hinf_riccati_solution",
+    "load_design",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "relevant_coordinates",
+    "save_design",
     "scaled_variable_gain_synthesis",
     "variable_gain_synthesis",
 ]

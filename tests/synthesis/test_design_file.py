@@ -1,0 +1,143 @@
+"""``design.json`` (synthesis/design_file.py): exact round trip, deployment block, refusals.
+
+Oracles: bit equality of every array after a round trip (``repr`` floats are exact), the
+plant's own matrices for what each key means, and the error message for each bad file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from adaptive_hinf import DeploymentOptions, ParameterError, load_design, save_design
+from adaptive_hinf.control import AntiWindup
+from adaptive_hinf.plants import ActuatorLimits
+from adaptive_hinf.synthesis import evaluate_variable_gains
+from adaptive_hinf.synthesis.design_file import DESIGN_SCHEMA
+
+
+@pytest.fixture(scope="module")
+def design(paper_problem):
+    from adaptive_hinf.plants import PAPER_GAINS
+
+    aug, ell, w = paper_problem
+    d = evaluate_variable_gains(aug, ell, w, np.array([PAPER_GAINS["K0"]]),
+                                np.array(PAPER_GAINS["K"])[:, None, :])
+    assert d.success
+    return d
+
+
+def test_round_trip_is_bit_exact(design, tmp_path: Path) -> None:
+    path = save_design(design, tmp_path / "design.json", source="test")
+    back = load_design(path)
+    for name in ("K0", "K", "P", "X"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(design, name))
+    for name in ("A0", "A", "B0", "B", "Bw0", "Bw"):
+        np.testing.assert_array_equal(getattr(back.aug, name), getattr(design.aug, name))
+    np.testing.assert_array_equal(back.ellipsoid.sigma, design.ellipsoid.sigma)
+    np.testing.assert_array_equal(back.weights.Gamma, design.weights.Gamma)
+    assert back.gamma == design.gamma and back.status is design.status
+    assert back.certificate is None and back.info["source"] == "test"
+    assert back.aug.plant.state_names == design.aug.plant.state_names
+    # a second save of the loaded design writes the same bytes
+    again = save_design(back, tmp_path / "again.json")
+    assert again.read_bytes() == path.read_bytes()
+
+
+def test_keys_say_plant_or_augmented(design, tmp_path: Path) -> None:
+    """``plant.Bw0`` is the plant's B_ω0 (n×l); no augmented plant matrix is stored."""
+    data = json.loads(save_design(design, tmp_path / "d.json").read_text())
+    assert data["schema"] == DESIGN_SCHEMA and data["version"] == 1
+    np.testing.assert_array_equal(data["plant"]["Bw0"], design.aug.plant.Bw0)
+    assert "Bw" not in data and np.shape(data["gains"]["K"]) == (3, 1, 3)
+
+
+def test_deployment_block_round_trips(design, tmp_path: Path) -> None:
+    dep = DeploymentOptions(boundary_layer=1e-3, sample_time=0.01, integration="trapezoid",
+                            x_trim=(0.1, 0.0), u_trim=(7.6,),
+                            actuator=ActuatorLimits(lower=-5.0, upper=20.0),
+                            anti_windup=AntiWindup("back_calculation", gain=5.0))
+    path = save_design(design, tmp_path / "d.json", deployment=dep)
+    text = path.read_text()
+    assert "Infinity" not in text  # an unlimited rate is null, valid JSON
+    back = load_design(path).info["deployment"]
+    assert back == dep
+    assert math.isinf(back.actuator.rate)
+
+
+@pytest.mark.parametrize(("content", "match"), [
+    (b"", "not valid JSON"),
+    (b'{"schema": "adaptive-hinf/design", "version": 1, "plant": {', "truncated"),
+    (b"\xff\xfe{}", "not a UTF-8"),
+    (b"[1, 2]", "expected a JSON object"),
+    (b'{"schema": "other/tool", "version": 3}', "not an adaptive-hinf design"),
+    (b'{"schema": "adaptive-hinf/design", "version": 2}', "version 2"),
+    (b'{"K0": [[1, 2, 3]], "Bw": [[0], [1]]}', "rerun `adaptive-hinf reproduce"),
+])
+def test_bad_files_are_refused_by_name(tmp_path: Path, content: bytes, match: str) -> None:
+    path = tmp_path / "design.json"
+    path.write_bytes(content)
+    with pytest.raises(ParameterError, match=match) as err:
+        load_design(path)
+    assert str(path) in str(err.value)
+
+
+def test_directory_and_missing_file(tmp_path: Path) -> None:
+    with pytest.raises(ParameterError, match="is a directory"):
+        load_design(tmp_path)
+    with pytest.raises(ParameterError, match="no such design file"):
+        load_design(tmp_path / "nope.json")
+
+
+def _old_reproduce_layout(d) -> dict:
+    """What report/paper_report.py wrote before version 1: augmented B̄_ω0 in top 'Bw'."""
+    s = d.aug.plant
+    return {"status": "optimal", "K0": d.K0.tolist(), "K": d.K.tolist(), "gamma": d.gamma,
+            "P": d.P.tolist(), "Sigma": d.ellipsoid.sigma.tolist(),
+            "Bw": d.aug.Bw0.tolist(), "Gamma": d.weights.Gamma.tolist(),
+            "C": d.weights.C.tolist(), "D": d.weights.D.tolist(),
+            "plant": {k: getattr(s, k).tolist() for k in ("A0", "A", "B0", "B", "Bw0", "Bw",
+                                                         "C1")}}
+
+
+def _old_campaign_layout(d) -> dict:
+    """What campaign/design.py wrote before version 1: the plant's B_ω0 in top 'Bw'."""
+    s = d.aug.plant
+    return {"source": "paper", "gamma": d.gamma, "K0": d.K0.tolist(), "K": d.K.tolist(),
+            "P": d.P.tolist(), "Sigma": d.ellipsoid.sigma.tolist(),
+            "C": d.weights.C.tolist(), "D": d.weights.D.tolist(),
+            "Gamma": d.weights.Gamma.tolist(), "Bw": s.Bw0.tolist(), "A0": s.A0.tolist(),
+            "A": s.A.tolist(), "B0": s.B0.tolist(), "B": s.B.tolist(), "Bw0": s.Bw0.tolist(),
+            "Bw_dirs": s.Bw.tolist(), "C1": s.C1.tolist()}
+
+
+@pytest.mark.parametrize("layout", [_old_reproduce_layout, _old_campaign_layout])
+def test_old_unversioned_layouts_migrate_exactly(design, tmp_path: Path, layout) -> None:
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps(layout(design)))
+    back = load_design(path)
+    for name in ("A0", "A", "B0", "B", "Bw0", "Bw"):
+        np.testing.assert_array_equal(getattr(back.aug, name), getattr(design.aug, name))
+    np.testing.assert_array_equal(back.K, design.K)
+    np.testing.assert_array_equal(back.P, design.P)
+
+
+def test_old_layout_whose_bw_disagrees_is_refused(design, tmp_path: Path) -> None:
+    data = _old_reproduce_layout(design)
+    data["Bw"] = design.aug.plant.Bw0.tolist()  # the plant's, where B̄_ω0 was expected
+    (tmp_path / "x.json").write_text(json.dumps(data))
+    with pytest.raises(ParameterError, match="disagrees with its plant"):
+        load_design(tmp_path / "x.json")
+
+
+def test_failed_design_cannot_be_saved(design, tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    bad = replace(design, K=np.full_like(design.K, np.nan))
+    with pytest.raises(ParameterError, match="NaN or infinite"):
+        save_design(bad, tmp_path / "d.json")
+    assert not (tmp_path / "d.json").exists()
