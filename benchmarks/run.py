@@ -547,8 +547,7 @@ def batch_section(b: dict[str, Any]) -> str:
 
 # ---------------------------------------------------------------------------- 6 OBE
 def bench_obe(ns: list[int], n_samples: int) -> list[dict[str, Any]]:
-    from adaptive_hinf.identification import FogelHuangIdentifier, OBESettings
-    from adaptive_hinf.identification._fast import fogel_huang_volume_fast
+    from adaptive_hinf.identification import FogelHuangIdentifier
     from benchmarks.baselines.obe_numpy_loop import fogel_huang_loop
 
     rows = []
@@ -559,53 +558,58 @@ def bench_obe(ns: list[int], n_samples: int) -> list[dict[str, Any]]:
         y = Phi @ theta + rng.uniform(-0.1, 0.1, n_samples)
         P0 = 100.0 * np.eye(N)
 
-        def library(P0: np.ndarray = P0, Phi: np.ndarray = Phi, y: np.ndarray = y) -> Any:
-            ident = FogelHuangIdentifier(np.zeros(P0.shape[0]), P0,
-                                         settings=OBESettings(keep_history=False))
-            return ident.fit(Phi, y, 0.1)
+        def default(P0: np.ndarray = P0, Phi: np.ndarray = Phi, y: np.ndarray = y) -> Any:
+            # the call a user makes: default options (history kept), default backend
+            return FogelHuangIdentifier(np.zeros(P0.shape[0]), P0).fit(Phi, y, 0.1)
 
-        def fast(P0: np.ndarray = P0, Phi: np.ndarray = Phi, y: np.ndarray = y) -> Any:
-            return fogel_huang_volume_fast(np.zeros(P0.shape[0]), P0, Phi, y, 0.1)
+        def numpy_backend(P0: np.ndarray = P0, Phi: np.ndarray = Phi,
+                          y: np.ndarray = y) -> Any:
+            return FogelHuangIdentifier(np.zeros(P0.shape[0]), P0,
+                                        backend="numpy").fit(Phi, y, 0.1)
 
-        fast()  # compile / load
+        default()  # compile / load
         res = interleaved({
             "loop": lambda P0=P0, Phi=Phi, y=y: fogel_huang_loop(np.zeros(P0.shape[0]), P0,
                                                                  Phi, y, 0.1),
-            "library": library, "fast": fast}, 5)
+            "numpy": numpy_backend, "default": default}, 5)
         c_loop = res["loop"][1][0]
-        c_lib = np.asarray(res["library"][1].center)
-        c_fast = res["fast"][1].center
-        s_lib = np.asarray(res["library"][1].shape)
+        c_np = np.asarray(res["numpy"][1].center)
+        s_np = np.asarray(res["numpy"][1].shape)
+        d = res["default"][1]
         rows.append({"N": N, "sps_loop": n_samples / res["loop"][0],
-                     "sps_lib": n_samples / res["library"][0],
-                     "sps_fast": n_samples / res["fast"][0],
-                     "center_diff": float(np.max(np.abs(c_loop - c_lib))),
-                     "fast_diff": float(max(np.max(np.abs(c_fast - c_lib)),
-                                            np.max(np.abs(res["fast"][1].shape - s_lib))
-                                            / np.max(np.abs(s_lib))))})
+                     "sps_numpy": n_samples / res["numpy"][0],
+                     "sps_default": n_samples / res["default"][0],
+                     "backend": FogelHuangIdentifier(np.zeros(N), P0).backend,
+                     "center_diff": float(np.max(np.abs(c_loop - c_np))),
+                     "default_diff": float(max(np.max(np.abs(d.center - c_np)),
+                                               np.max(np.abs(d.shape - s_np))
+                                               / np.max(np.abs(s_np))))})
     return rows
 
 
 def obe_section(rows: list[dict[str, Any]]) -> str:
-    out = [[r["N"], fmt(r["sps_loop"]), fmt(r["sps_lib"]), fmt(r["sps_lib"] / r["sps_loop"]),
-            fmt(r["sps_fast"]), f"**{r['sps_fast'] / r['sps_loop']:.0f}**",
-            f"{r['center_diff']:.1e}", f"{r['fast_diff']:.1e}"] for r in rows]
-    worst = min(r["sps_fast"] / r["sps_loop"] for r in rows)
+    out = [[r["N"], fmt(r["sps_loop"]), fmt(r["sps_numpy"]),
+            fmt(r["sps_numpy"] / r["sps_loop"]), f"{fmt(r['sps_default'])} ({r['backend']})",
+            f"**{r['sps_default'] / r['sps_loop']:.0f}**",
+            f"{r['center_diff']:.1e}", f"{r['default_diff']:.1e}"] for r in rows]
+    worst = min(r["sps_default"] / r["sps_loop"] for r in rows)
     return "\n".join([
         "### Identification throughput (issue item 6)",
         "",
         "Fogel-Huang minimum-volume OBE, 2,000 samples of a random regression with "
-        "|v| ≤ 0.1 (history off for the library).",
+        "|v| ≤ 0.1. The default call is `FogelHuangIdentifier(c, P0).fit(Phi, y, 0.1)` "
+        "(default options: history kept; `backend=\"auto\"`, numba when installed); the "
+        "NumPy backend is the same class with `backend=\"numpy\"`.",
         "",
-        table(["N", "plain NumPy loop samples/s", "library `FogelHuangIdentifier.fit` "
-               "samples/s", "library / loop", "`fogel_huang_volume_fast` samples/s",
-               "fast / loop", "loop vs library: max |Δ centre|",
-               "fast vs library: max |Δ| (centre, rel. shape)"], out),
+        table(["N", "plain NumPy loop samples/s", "`backend=\"numpy\"` samples/s",
+               "numpy / loop", "**default call** samples/s (backend)", "default / loop",
+               "loop vs numpy: max |Δ centre|",
+               "default vs numpy: max |Δ| (centre, rel. shape)"], out),
         "",
         f"- Goal ≥ 20× over the plain loop: smallest ratio **{worst:.0f}×** — "
-        f"{'met' if worst >= 20 else 'NOT met'}. The fast path is the compiled recursion "
-        "(`identification/_fast.py`, numba) with the library's safeguards (empty "
-        "intersection, degenerate regressor, definiteness) but no history or result object.",
+        f"{'met' if worst >= 20 else 'NOT met'}. Both backends return the same "
+        "`SetMembershipResult` (history, volumes, running intervals, statuses); the "
+        "compiled one runs the recursion and its bookkeeping in one numba loop.",
     ])
 
 

@@ -8,18 +8,18 @@ from adaptive_hinf.identification import (
     DasguptaHuangIdentifier,
     FogelHuangIdentifier,
     OBEIdentifier,
-    OBESettings,
+    OBEOptions,
 )
 
 METHODS = ("fh-volume", "fh-trace", "dh")
 
 
 def make_identifier(method: str, lo: np.ndarray, hi: np.ndarray, **kw: object) -> OBEIdentifier:
-    settings = OBESettings(noise_inflation=1e-9)
+    options = OBEOptions(noise_inflation=1e-9)
     if method == "dh":
-        return DasguptaHuangIdentifier.from_box(lo, hi, settings=settings, **kw)
+        return DasguptaHuangIdentifier.from_box(lo, hi, options=options, **kw)
     crit = "volume" if method == "fh-volume" else "trace"
-    return FogelHuangIdentifier.from_box(lo, hi, criterion=crit, settings=settings, **kw)
+    return FogelHuangIdentifier.from_box(lo, hi, criterion=crit, options=options, **kw)
 
 
 def random_problem(rng: np.random.Generator, m: int, n: int, *, gamma: float = 0.2,

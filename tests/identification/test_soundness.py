@@ -106,10 +106,13 @@ def test_scalar_case_is_the_exact_interval(criterion, rng):
 
 @pytest.mark.parametrize("method", METHODS)
 def test_streaming_equals_batch(method, rng):
-    # Oracle: the same code path; bitwise equality of centre and shape.
+    # Oracle: the same code path (fit's NumPy backend is a loop over update's step);
+    # bitwise equality of centre and shape. The compiled backend is compared to it in
+    # tests/performance/test_fast_identification.py (round-off).
     _, Phi, y, g = random_problem(rng, 3, 80)
     lo, hi = -BOX * np.ones(3), BOX * np.ones(3)
-    batch = make_identifier(method, lo, hi).fit(Phi, y, g)
+    kw = {} if method == "dh" else {"backend": "numpy"}
+    batch = make_identifier(method, lo, hi, **kw).fit(Phi, y, g)
     stream = make_identifier(method, lo, hi)
     statuses = [stream.update(Phi[k], y[k], g[k]) for k in range(80)]
     res = stream.result()
@@ -128,9 +131,14 @@ def test_shrinks_and_counts_uninformative_samples(method, rng):
     assert res.n_uninformative > 0  # selective updating skips most late samples
     assert np.all(res.half_widths < 0.1 * BOX)
     assert res.used.sum() == res.n_updates
-    # Repeating a sample adds no information for the minimum-volume criterion.
+    # Repeating a sample adds no information for the minimum-volume criterion: the
+    # current ellipsoid is already the stationary point for that strip, so c = 0 in exact
+    # arithmetic (round-off picks its sign) and the volume may change by round-off only.
     if method == "fh-volume":
         ident = make_identifier(method, lo, hi)
         ident.fit(Phi, y, g)
         k = int(np.flatnonzero(res.used)[-1])
-        assert ident.update(Phi[k], y[k], g[k]) is SampleStatus.UNINFORMATIVE
+        before = ident.result().log_volumes[-1]
+        status = ident.update(Phi[k], y[k], g[k])
+        assert status in (SampleStatus.UNINFORMATIVE, SampleStatus.UPDATED)
+        assert abs(ident.result().log_volumes[-1] - before) <= 1e-9

@@ -12,7 +12,7 @@ from adaptive_hinf.identification import (
     DasguptaHuangIdentifier,
     FogelHuangIdentifier,
     IdentificationStatus,
-    OBESettings,
+    OBEOptions,
     SampleStatus,
 )
 
@@ -53,7 +53,7 @@ def test_contradiction_detected_at_the_sample_with_a_thin_ellipsoid():
 
 def test_skip_policy_goes_on_after_an_outlier(rng):
     Phi, y, g = _contradictory(rng)
-    ident = FogelHuangIdentifier.from_box(LO, HI, settings=OBESettings(on_empty="skip"))
+    ident = FogelHuangIdentifier.from_box(LO, HI, options=OBEOptions(on_empty="skip"))
     res = ident.fit(Phi, y, g)
     assert res.status is IdentificationStatus.EMPTY_INTERSECTION
     assert not np.any(res.sample_status == SampleStatus.NOT_PROCESSED)
@@ -126,7 +126,7 @@ def test_bad_options_raise(kwargs, error, match):
 )
 def test_bad_settings_raise(settings, match):
     with pytest.raises(ParameterError, match=match):
-        OBESettings(**settings)
+        OBEOptions(**settings)
 
 
 @pytest.mark.parametrize("alpha", [0.0, 1.0, 1.5])

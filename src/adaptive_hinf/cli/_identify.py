@@ -19,7 +19,7 @@ import numpy as np
 from .._exceptions import AdaptiveHinfError
 from ..identification import (
     PAPER_YAW_TRIM,
-    OBESettings,
+    OBEOptions,
     identify_yaw_uncertainty,
     load_yaw_csv,
 )
@@ -98,11 +98,11 @@ def run(args: argparse.Namespace) -> int:
     """Run the ``identify`` subcommand; returns the exit status."""
     try:
         data = load_yaw_csv(args.data)
-        settings = OBESettings(noise_inflation=args.noise_inflation)
+        options = OBEOptions(noise_inflation=args.noise_inflation)
         ident = identify_yaw_uncertainty(
             data, noise_phi=args.noise_phi, noise_r=args.noise_r, theta_trim=args.theta_trim,
             prior_center=args.prior_center, prior_relative=args.prior_relative,
-            method=args.method, parameterisation=args.parameterisation, settings=settings)
+            method=args.method, parameterisation=args.parameterisation, options=options)
     except FileNotFoundError as err:
         print(f"adaptive-hinf identify: error: {err}", file=sys.stderr)
         return 2

@@ -8,7 +8,7 @@ to the ``Σ`` of the uncertain affine model (eqs 8-9).
 """
 
 from ._base import OBEIdentifier as OBEIdentifier
-from ._base import OBESettings as OBESettings
+from ._base import OBEOptions as OBEOptions
 from ._dasgupta_huang import DasguptaHuangIdentifier as DasguptaHuangIdentifier
 from ._dasgupta_huang import dasgupta_huang_lambda as dasgupta_huang_lambda
 from ._exact_polytope import ExactPolytopeIdentifier as ExactPolytopeIdentifier
@@ -19,8 +19,7 @@ from ._excitation import prbs as prbs
 from ._excitation import simulate_yaw as simulate_yaw
 from ._excitation import yaw_equilibrium_angle as yaw_equilibrium_angle
 from ._excitation import yaw_identification_experiment as yaw_identification_experiment
-from ._fast import FastOBEResult as FastOBEResult
-from ._fast import fogel_huang_volume_fast as fogel_huang_volume_fast
+from ._fogel_huang import FogelHuangBackend as FogelHuangBackend
 from ._fogel_huang import FogelHuangIdentifier as FogelHuangIdentifier
 from ._fogel_huang import min_trace_lambda as min_trace_lambda
 from ._fogel_huang import min_volume_lambda as min_volume_lambda
@@ -48,11 +47,11 @@ __all__ = [
     "PAPER_YAW_TRIM",
     "DasguptaHuangIdentifier",
     "ExactPolytopeIdentifier",
-    "FastOBEResult",
+    "FogelHuangBackend",
     "FogelHuangIdentifier",
     "IdentificationStatus",
     "OBEIdentifier",
-    "OBESettings",
+    "OBEOptions",
     "PolytopeResult",
     "SampleStatus",
     "SetMembershipResult",
@@ -62,7 +61,6 @@ __all__ = [
     "YawRegression",
     "YawUncertainty",
     "dasgupta_huang_lambda",
-    "fogel_huang_volume_fast",
     "identify_yaw_uncertainty",
     "load_yaw_csv",
     "min_trace_lambda",

@@ -28,7 +28,7 @@ from ._result import (
     _log_unit_ball,
 )
 
-__all__ = ["OBEIdentifier", "OBESettings", "OBEStep", "as_noise_bounds"]
+__all__ = ["OBEIdentifier", "OBEOptions", "OBEStep", "as_noise_bounds"]
 
 logger = logging.getLogger(__name__)
 
@@ -36,8 +36,8 @@ _ON_EMPTY = ("stop", "skip")
 
 
 @dataclass(frozen=True)
-class OBESettings:
-    """Options shared by the OBE identifiers.
+class OBEOptions:
+    """Options shared by the OBE identifiers (the package's ``*Options`` convention).
 
     Parameters
     ----------
@@ -88,10 +88,33 @@ class OBEStep:
 
 @dataclass
 class _History:
+    """Per-sample records as blocks of rows (one row per sample), so that a backend that
+    processes a batch appends it in one piece; ``log_volumes`` has one row more (the
+    prior's)."""
+
     centers: list[FloatArray] = field(default_factory=list)
     shapes: list[FloatArray] = field(default_factory=list)
-    log_volumes: list[float] = field(default_factory=list)
-    status: list[int] = field(default_factory=list)
+    log_volumes: list[FloatArray] = field(default_factory=list)
+    status: list[np.ndarray] = field(default_factory=list)
+    n_samples: int = 0
+
+    def add(self, status: np.ndarray | None, log_volumes: FloatArray,
+            centers: FloatArray | None, shapes: FloatArray | None) -> None:
+        """Append a block: ``status`` (k,), ``log_volumes`` (k,), ``centers`` (k, m) and
+        ``shapes`` (k, m, m) or ``None`` without history."""
+        if status is not None:
+            self.status.append(status)
+            self.n_samples += int(status.shape[0])
+        self.log_volumes.append(log_volumes)
+        if centers is not None and shapes is not None:
+            self.centers.append(centers)
+            self.shapes.append(shapes)
+
+    def statuses(self) -> np.ndarray:
+        """All sample statuses, shape (n,), int8."""
+        if not self.status:
+            return np.zeros(0, dtype=np.int8)
+        return np.concatenate(self.status).astype(np.int8)
 
 
 def as_noise_bounds(gamma: ArrayLike, n: int) -> FloatArray:
@@ -127,7 +150,7 @@ class OBEIdentifier(abc.ABC):
     shape : array_like, shape (m, m)
         Shape ``S_0`` of the prior ellipsoid (``P_0 = S_0``, ``σ_0² = 1``), symmetric
         positive definite.
-    settings : OBESettings, optional
+    options : OBEOptions, optional
     parameter_names : sequence of str, optional
     """
 
@@ -139,7 +162,7 @@ class OBEIdentifier(abc.ABC):
         center: ArrayLike,
         shape: ArrayLike,
         *,
-        settings: OBESettings | None = None,
+        options: OBEOptions | None = None,
         parameter_names: tuple[str, ...] | list[str] = (),
     ) -> None:
         c = as_vector(center, "center")
@@ -153,7 +176,7 @@ class OBEIdentifier(abc.ABC):
             raise ParameterError(
                 "shape must be positive definite (the prior ellipsoid needs a volume)"
             ) from err
-        self.settings = settings if settings is not None else OBESettings()
+        self.options = options if options is not None else OBEOptions()
         names = tuple(parameter_names)
         if names and len(names) != m:
             raise DimensionError(f"parameter_names must have {m} entries; got {len(names)}")
@@ -217,23 +240,21 @@ class OBEIdentifier(abc.ABC):
     @property
     def n_samples(self) -> int:
         """Samples offered so far."""
-        return len(self._history.status)
+        return self._history.n_samples
 
     def _log_volume(self) -> float:
         return _log_unit_ball(self._m) + 0.5 * (self._m * math.log(self._sigma2)
                                                 + self._logdet)
 
     def _record(self, status: SampleStatus | None) -> None:
-        h = self._history
-        if status is not None:
-            h.status.append(int(status))
-        h.log_volumes.append(self._log_volume())
         half = np.sqrt(self._sigma2 * np.diag(self._P))
         np.maximum(self._run_lo, self._theta - half, out=self._run_lo)
         np.minimum(self._run_hi, self._theta + half, out=self._run_hi)
-        if self.settings.keep_history:
-            h.centers.append(self._theta.copy())
-            h.shapes.append(self._sigma2 * self._P)
+        keep = self.options.keep_history
+        self._history.add(None if status is None else np.array([int(status)], dtype=np.int8),
+                          np.array([self._log_volume()]),
+                          self._theta[None, :].copy() if keep else None,
+                          (self._sigma2 * self._P)[None] if keep else None)
 
     # ------------------------------------------------------------------ template
     def update(self, phi: ArrayLike, y: float, gamma: float) -> SampleStatus:
@@ -276,9 +297,13 @@ class OBEIdentifier(abc.ABC):
         n = ph.shape[0]
         yy = as_vector(y, "y", n)
         g = as_noise_bounds(gamma, n)
-        for k in range(n):
-            self._process(ph[k], float(yy[k]), float(g[k]))
+        self._fit_batch(ph, yy, g)
         return self.result()
+
+    def _fit_batch(self, Phi: FloatArray, y: FloatArray, gamma: FloatArray) -> None:
+        """Process validated samples in order (a backend may replace this loop)."""
+        for k in range(Phi.shape[0]):
+            self._process(Phi[k], float(y[k]), float(gamma[k]))
 
     def _process(self, phi: FloatArray, y: float, gamma: float) -> SampleStatus:
         k = self.n_samples
@@ -295,16 +320,16 @@ class OBEIdentifier(abc.ABC):
 
     def _classify_and_update(self, phi: FloatArray, y: float, gamma: float, k: int
                              ) -> SampleStatus:
-        if self._failed_sample is not None and self.settings.on_empty == "stop":
+        if self._failed_sample is not None and self.options.on_empty == "stop":
             return SampleStatus.NOT_PROCESSED
-        gamma = gamma * (1.0 + self.settings.noise_inflation)
+        gamma = gamma * (1.0 + self.options.noise_inflation)
         Pphi = self._P @ phi
         G = float(phi @ Pphi)
         e = y - float(phi @ self._theta)
         if abs(e) > gamma + math.sqrt(max(self._sigma2 * G, 0.0)):
             return SampleStatus.EMPTY
         scale = float(phi @ phi) * float(np.trace(self._P))
-        if G <= self.settings.degenerate_tol * scale or G <= 0.0:
+        if G <= self.options.degenerate_tol * scale or G <= 0.0:
             return SampleStatus.DEGENERATE
         step = self._update_impl(phi, Pphi, G, e, gamma)
         if step is None:
@@ -341,7 +366,7 @@ class OBEIdentifier(abc.ABC):
         if top <= 0.0:
             dirs = np.eye(self._m)
         else:
-            dirs = v[:, w <= self.settings.rank_rtol * top]
+            dirs = v[:, w <= self.options.rank_rtol * top]
         if dirs.shape[1] == 0:
             return np.zeros((self._m, 0))
         # Back to parameter coordinates: L0ᵀ M L0 v = 0 iff M (L0 v) = 0.
@@ -358,7 +383,8 @@ class OBEIdentifier(abc.ABC):
     def result(self) -> SetMembershipResult:
         """Snapshot of the current set, its history and the status of the run."""
         h = self._history
-        n = len(h.status)
+        n = h.n_samples
+        codes = h.statuses()
         unexcited = self._unexcited() if n else np.zeros((self._m, 0))
         if n == 0:
             status, message = IdentificationStatus.NO_DATA, "no sample was given"
@@ -380,20 +406,21 @@ class OBEIdentifier(abc.ABC):
                 "Excite the system differently, or remove or lump the parameters.")
         else:
             status = IdentificationStatus.SUCCESS
-            message = (f"{n} samples: {h.status.count(SampleStatus.UPDATED)} updates, "
-                       f"{h.status.count(SampleStatus.UNINFORMATIVE)} uninformative, "
-                       f"{h.status.count(SampleStatus.DEGENERATE)} degenerate")
-        keep = self.settings.keep_history
+            count = np.bincount(codes, minlength=len(SampleStatus))
+            message = (f"{n} samples: {count[SampleStatus.UPDATED]} updates, "
+                       f"{count[SampleStatus.UNINFORMATIVE]} uninformative, "
+                       f"{count[SampleStatus.DEGENERATE]} degenerate")
+        keep = self.options.keep_history
         return SetMembershipResult(
             center=self._theta.copy(),
             shape=self._sigma2 * self._P,
             status=status,
             message=message,
             failed_sample=self._failed_sample,
-            sample_status=np.asarray(h.status, dtype=np.int8),
-            log_volumes=np.asarray(h.log_volumes, dtype=np.float64),
-            centers=np.asarray(h.centers) if keep else None,
-            shapes=np.asarray(h.shapes) if keep else None,
+            sample_status=codes,
+            log_volumes=np.concatenate(h.log_volumes),
+            centers=np.concatenate(h.centers) if keep else None,
+            shapes=np.concatenate(h.shapes) if keep else None,
             unexcited_directions=unexcited,
             running_intervals=np.column_stack([self._run_lo, self._run_hi]),
             parameter_names=self.parameter_names,

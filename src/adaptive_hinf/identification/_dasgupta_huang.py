@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike
 
 from .._exceptions import ParameterError
 from .._validation import FloatArray
-from ._base import OBEIdentifier, OBESettings, OBEStep
+from ._base import OBEIdentifier, OBEOptions, OBEStep
 from ._fogel_huang import fogel_huang_step
 
 __all__ = ["DasguptaHuangIdentifier", "dasgupta_huang_lambda"]
@@ -67,7 +67,7 @@ class DasguptaHuangIdentifier(OBEIdentifier):
         inflate the ellipsoid across the strip by ``≈ 1 + αγ²/((1 − α)σ²)`` while
         ``cond(P)`` grows by ``1/(1 − α)`` per sample, which loses soundness to round-off
         when the noise reaches its bound. Default True.
-    settings : OBESettings, optional
+    options : OBEOptions, optional
     parameter_names : sequence of str, optional
 
     Notes
@@ -85,7 +85,7 @@ class DasguptaHuangIdentifier(OBEIdentifier):
         *,
         alpha: float = 0.9,
         rescale_prior: bool = True,
-        settings: OBESettings | None = None,
+        options: OBEOptions | None = None,
         parameter_names: tuple[str, ...] | list[str] = (),
     ) -> None:
         a = float(alpha)
@@ -93,7 +93,7 @@ class DasguptaHuangIdentifier(OBEIdentifier):
             raise ParameterError(f"alpha must be in (0, 1); got {alpha}")
         self.alpha = a
         self._pending_rescale = bool(rescale_prior)
-        super().__init__(center, shape, settings=settings, parameter_names=parameter_names)
+        super().__init__(center, shape, options=options, parameter_names=parameter_names)
 
     def _method(self) -> str:
         return "dasgupta-huang"

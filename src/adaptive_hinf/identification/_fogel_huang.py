@@ -3,12 +3,26 @@
 Fogel & Huang (1982), "On the value of information in system identification - bounded noise
 case", Automatica 18(2); the recursions are those of /work/shared/paper/IDENTIFICATION.md,
 re-checked in ``tests/identification`` against brute-force minimisation over ``λ``.
+
+Two back-ends run the same per-sample logic in :meth:`FogelHuangIdentifier.fit`:
+``"numpy"``, the template method of :class:`~adaptive_hinf.identification.OBEIdentifier`
+(one Python call per sample), and ``"numba"``, the minimum-volume recursion with every
+safeguard of the template (empty intersection, degenerate regressor, symmetrisation,
+definiteness) and all its bookkeeping (history, volumes, running intervals, information)
+in one compiled loop. ``"auto"`` (the default) takes numba when it is installed and the
+problem is one it covers (``criterion="volume"``, ``m >= 2``). Both return the same
+:class:`~adaptive_hinf.identification.SetMembershipResult`, equal to round-off (the tests
+compare them).
 """
 
 from __future__ import annotations
 
+import functools
+import importlib.util
+import logging
 import math
-from typing import Literal
+from collections.abc import Callable
+from typing import Any, Literal, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -16,17 +30,27 @@ from scipy.optimize import minimize_scalar
 
 from .._exceptions import ParameterError
 from .._validation import FloatArray
-from ._base import OBEIdentifier, OBESettings, OBEStep
+from ._base import OBEIdentifier, OBEOptions, OBEStep
+from ._result import SampleStatus, _log_unit_ball
 
 __all__ = [
+    "HAVE_NUMBA",
+    "FogelHuangBackend",
     "FogelHuangIdentifier",
     "fogel_huang_step",
     "min_trace_lambda",
     "min_volume_lambda",
 ]
 
+logger = logging.getLogger(__name__)
+
 Criterion = Literal["volume", "trace"]
 _CRITERIA = ("volume", "trace")
+#: ``"auto"``: numba when installed and applicable, else NumPy.
+FogelHuangBackend = Literal["auto", "numpy", "numba"]
+_BACKENDS: tuple[str, ...] = get_args(FogelHuangBackend)
+#: Whether numba can be imported (it is imported, and the kernel compiled, on first use).
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 
 
 def min_volume_lambda(G: float, e: float, gamma: float, sigma2: float, m: int) -> float:
@@ -105,6 +129,142 @@ def fogel_huang_step(theta: FloatArray, P: FloatArray, sigma2: float, logdet: fl
                    logdet=logdet - math.log1p(lam * G))
 
 
+def _volume_kernel(theta, P, Phi, y, gamma, inflation, degenerate_tol, stop_on_empty,
+                   failed, state, status, information, run_lo, run_hi, log_volumes,
+                   keep_history, centers, shapes, log_unit_ball):  # pragma: no cover
+    """The minimum-volume recursion over samples, in place (compiled by numba).
+
+    The same steps as ``OBEIdentifier._process`` with ``min_volume_lambda`` and
+    ``fogel_huang_step``; ``state = [σ², log det P]``; ``failed`` whether a sample already
+    missed the ellipsoid. Returns the new ``failed``.
+    """
+    m = theta.shape[0]
+    n = Phi.shape[0]
+    sigma2 = state[0]
+    logdet = state[1]
+    Pphi = np.empty(m)
+    k_vec = np.empty(m)
+    Mphi = np.empty(m)
+    Pn = np.empty((m, m))
+    for s in range(n):
+        code = 0  # UPDATED
+        if failed and stop_on_empty:
+            code = 4  # NOT_PROCESSED
+        else:
+            g = gamma[s] * (1.0 + inflation)
+            G = 0.0
+            e = y[s]
+            tr = 0.0
+            pp = 0.0
+            for i in range(m):
+                acc = 0.0
+                for j in range(m):
+                    acc += P[i, j] * Phi[s, j]
+                Pphi[i] = acc
+                G += Phi[s, i] * acc
+                e -= Phi[s, i] * theta[i]
+                tr += P[i, i]
+                pp += Phi[s, i] * Phi[s, i]
+            if abs(e) > g + math.sqrt(max(sigma2 * G, 0.0)):
+                code = 3  # EMPTY
+                failed = True
+            elif G <= degenerate_tol * pp * tr or G <= 0.0:
+                code = 2  # DEGENERATE
+            else:
+                g2 = g * g
+                c = m * (g2 - e * e) - sigma2 * G
+                lam = 0.0
+                if c < 0.0:
+                    a = (m - 1) * g2 * G * G
+                    b = G * ((2 * m - 1) * g2 - sigma2 * G + e * e)
+                    disc = max(b * b - 4.0 * a * c, 0.0)
+                    lam = 2.0 * c / (-b - math.sqrt(disc))
+                if not lam > 0.0:
+                    code = 1  # UNINFORMATIVE
+                else:
+                    d = 1.0 + lam * G
+                    for i in range(m):
+                        k_vec[i] = (lam / d) * Pphi[i]
+                        Mphi[i] = Pphi[i] - k_vec[i] * G
+                    ok = True
+                    for i in range(m):
+                        for j in range(m):
+                            Pn[i, j] = ((P[i, j] - k_vec[i] * Pphi[j]) - Mphi[i] * k_vec[j]
+                                        + k_vec[i] * k_vec[j] / lam)
+                    for i in range(m):
+                        for j in range(i + 1, m):
+                            v = 0.5 * (Pn[i, j] + Pn[j, i])
+                            Pn[i, j] = v
+                            Pn[j, i] = v
+                    for i in range(m):
+                        if not Pn[i, i] > 0.0:
+                            ok = False
+                        for j in range(m):
+                            if not math.isfinite(Pn[i, j]):
+                                ok = False
+                    s2 = sigma2 + lam * g2 - lam * e * e / d
+                    ld = logdet - math.log1p(lam * G)
+                    if not (ok and math.isfinite(s2) and s2 > 0.0 and math.isfinite(ld)):
+                        code = 2  # DEGENERATE: keep the old, larger ellipsoid
+                    else:
+                        for i in range(m):
+                            theta[i] += k_vec[i] * e
+                            for j in range(m):
+                                P[i, j] = Pn[i, j]
+                        sigma2 = s2
+                        logdet = ld
+            if code != 3:  # as OBEIdentifier._process: information of every used sample
+                w = 1.0 / (gamma[s] * gamma[s])
+                for i in range(m):
+                    for j in range(m):
+                        information[i, j] += Phi[s, i] * Phi[s, j] * w
+        status[s] = code
+        log_volumes[s] = log_unit_ball + 0.5 * (m * math.log(sigma2) + logdet)
+        for i in range(m):
+            half = math.sqrt(sigma2 * P[i, i])
+            run_lo[i] = max(run_lo[i], theta[i] - half)
+            run_hi[i] = min(run_hi[i], theta[i] + half)
+            if keep_history:
+                centers[s, i] = theta[i]
+                for j in range(m):
+                    shapes[s, i, j] = sigma2 * P[i, j]
+    state[0] = sigma2
+    state[1] = logdet
+    return failed
+
+
+@functools.cache
+def _compiled_volume_kernel() -> Callable[..., Any]:
+    """numba's compilation of :func:`_volume_kernel`, cached on disk when it can be."""
+    import numba
+
+    try:
+        return numba.njit(cache=True, error_model="numpy")(_volume_kernel)
+    except (OSError, RuntimeError) as err:  # e.g. a read-only install: no cache locator
+        logger.warning("numba cannot cache the Fogel-Huang kernel (%s); compiling it "
+                       "without a cache", err)
+        return numba.njit(cache=False, error_model="numpy")(_volume_kernel)
+
+
+def _resolve_backend(backend: object, criterion: str, m: int) -> str:
+    if backend not in _BACKENDS:
+        raise ParameterError(f"backend must be one of {_BACKENDS}; got {backend!r}")
+    applicable = criterion == "volume" and m >= 2
+    if backend == "numba":
+        if not applicable:
+            raise ParameterError(
+                "the numba backend implements the minimum-volume recursion for m >= 2 "
+                f"parameters (got criterion={criterion!r}, m = {m}); use backend='numpy' "
+                "or 'auto'")
+        if not HAVE_NUMBA:
+            raise ParameterError("backend='numba' needs numba, which is not installed; "
+                                 "use backend='numpy' or 'auto', or install numba")
+        return "numba"
+    if backend == "auto" and applicable and HAVE_NUMBA:
+        return "numba"
+    return "numpy"
+
+
 class FogelHuangIdentifier(OBEIdentifier):
     r"""Fogel-Huang OBE identifier with the minimum-volume or minimum-trace criterion.
 
@@ -121,7 +281,12 @@ class FogelHuangIdentifier(OBEIdentifier):
         Shape of the prior ellipsoid, symmetric positive definite.
     criterion : {"volume", "trace"}
         ``"volume"`` minimises ``det(σ_k² P_k)``, ``"trace"`` minimises ``tr(σ_k² P_k)``.
-    settings : OBESettings, optional
+    backend : {"auto", "numpy", "numba"}
+        How :meth:`fit` runs the recursion (see the module docstring); ``"auto"`` (default)
+        is numba for ``criterion="volume"`` with ``m >= 2`` when numba is installed, NumPy
+        otherwise. :meth:`update` (one sample) always runs the NumPy step. The resolved
+        choice is the attribute ``backend``.
+    options : OBEOptions, optional
     parameter_names : sequence of str, optional
 
     Notes
@@ -146,13 +311,47 @@ class FogelHuangIdentifier(OBEIdentifier):
         shape: ArrayLike,
         *,
         criterion: Criterion = "volume",
-        settings: OBESettings | None = None,
+        backend: FogelHuangBackend = "auto",
+        options: OBEOptions | None = None,
         parameter_names: tuple[str, ...] | list[str] = (),
     ) -> None:
         if criterion not in _CRITERIA:
             raise ParameterError(f"criterion must be one of {_CRITERIA}; got {criterion!r}")
         self.criterion: Criterion = criterion
-        super().__init__(center, shape, settings=settings, parameter_names=parameter_names)
+        super().__init__(center, shape, options=options, parameter_names=parameter_names)
+        self.backend: Literal["numpy", "numba"] = _resolve_backend(  # type: ignore[assignment]
+            backend, criterion, self._m)
+
+    def _fit_batch(self, Phi: FloatArray, y: FloatArray, gamma: FloatArray) -> None:
+        if self.backend == "numpy":
+            super()._fit_batch(Phi, y, gamma)
+            return
+        n, m = Phi.shape
+        opt = self.options
+        keep = opt.keep_history
+        status = np.zeros(n, dtype=np.int8)
+        log_volumes = np.empty(n)
+        centers = np.empty((n if keep else 0, m))
+        shapes = np.empty((n if keep else 0, m, m))
+        state = np.array([self._sigma2, self._logdet])
+        theta, P = self._theta.copy(), np.ascontiguousarray(self._P)
+        P = P.copy()
+        _compiled_volume_kernel()(
+            theta, P, np.ascontiguousarray(Phi), y, gamma, float(opt.noise_inflation),
+            float(opt.degenerate_tol), opt.on_empty == "stop",
+            self._failed_sample is not None, state, status, self._information,
+            self._run_lo, self._run_hi, log_volumes, keep, centers, shapes,
+            _log_unit_ball(m))
+        self._theta, self._P = theta, P
+        self._sigma2, self._logdet = float(state[0]), float(state[1])
+        empty = np.flatnonzero(status == SampleStatus.EMPTY)
+        if empty.size:
+            self._n_empty += int(empty.size)
+            if self._failed_sample is None:
+                self._failed_sample = self.n_samples + int(empty[0])
+                logger.info("sample %d contradicts the noise bound", self._failed_sample)
+        self._history.add(status.astype(np.int8), log_volumes, centers if keep else None,
+                          shapes if keep else None)
 
     def _method(self) -> str:
         return f"fogel-huang/{self.criterion}"

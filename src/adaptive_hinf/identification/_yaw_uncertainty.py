@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 from .._exceptions import ParameterError
 from .._validation import FloatArray, as_positive_scalar, as_vector
 from ..models import Ellipsoid, UncertainAffineSystem
-from ._base import OBEIdentifier, OBESettings
+from ._base import OBEIdentifier, OBEOptions
 from ._dasgupta_huang import DasguptaHuangIdentifier
 from ._fogel_huang import FogelHuangIdentifier
 from ._result import SetMembershipResult
@@ -142,7 +142,7 @@ def identify_yaw_uncertainty(
     method: Method = "volume",
     parameterisation: Parameterisation = "auto",
     alpha: float = 0.9,
-    settings: OBESettings | None = None,
+    options: OBEOptions | None = None,
 ) -> YawUncertainty:
     r"""Set-membership identification of eq (22) and the ``Σ`` of the paper's model.
 
@@ -167,7 +167,7 @@ def identify_yaw_uncertainty(
         See :func:`yaw_regression`.
     alpha : float
         Dasgupta-Huang's bound on ``λ``.
-    settings : OBESettings, optional
+    options : OBEOptions, optional
 
     Returns
     -------
@@ -208,7 +208,7 @@ def identify_yaw_uncertainty(
                                      k5_max=abs(center[-1]) + half[-1])
     lo, hi = center - half, center + half
     ident: OBEIdentifier
-    names = {"parameter_names": reg.parameter_names, "settings": settings}
+    names = {"parameter_names": reg.parameter_names, "options": options}
     if method == "dasgupta-huang":
         ident = DasguptaHuangIdentifier.from_box(lo, hi, alpha=alpha, **names)
     else:
