@@ -31,7 +31,6 @@ from .simulation import Scenario as Scenario
 from .simulation import SimulationResult as SimulationResult
 from .simulation import SimulationStatus as SimulationStatus
 from .simulation import TrackingMetrics as TrackingMetrics
-from .simulation import paper_scenario as paper_scenario
 from .simulation import simulate as simulate
 from .synthesis import DampingCone as DampingCone
 from .synthesis import DecayRate as DecayRate
@@ -51,6 +50,7 @@ from .synthesis import nominal_hinf_lmi as nominal_hinf_lmi
 from .synthesis import nominal_hinf_riccati as nominal_hinf_riccati
 from .synthesis import save_design as save_design
 from .synthesis import variable_gain_synthesis as variable_gain_synthesis
+from .workflows import paper_scenario as paper_scenario
 
 __version__ = "0.1.0"
 

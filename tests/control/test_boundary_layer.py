@@ -11,7 +11,8 @@ from adaptive_hinf import ParameterError
 from adaptive_hinf.control import AdaptiveLaw, FixedGainLaw
 from adaptive_hinf.models import augment_with_integrator
 from adaptive_hinf.plants import PAPER_GAINS, paper_yaw_ellipsoid, paper_yaw_system
-from adaptive_hinf.simulation import LinearUncertainPlant, paper_scenario, simulate
+from adaptive_hinf.simulation import LinearUncertainPlant, simulate
+from adaptive_hinf.workflows import paper_scenario
 
 
 @pytest.fixture(scope="module")

@@ -10,13 +10,8 @@ import numpy as np
 import pytest
 
 from adaptive_hinf import NonFiniteError, ParameterError
-from adaptive_hinf.identification import (
-    ExactPolytopeIdentifier,
-    FogelHuangIdentifier,
-    load_yaw_csv,
-    save_yaw_csv,
-    yaw_identification_experiment,
-)
+from adaptive_hinf.identification import ExactPolytopeIdentifier, FogelHuangIdentifier
+from adaptive_hinf.plants import load_yaw_csv, save_yaw_csv, yaw_identification_experiment
 
 matplotlib.use("Agg")
 

@@ -7,15 +7,15 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from adaptive_hinf import ParameterError
-from adaptive_hinf.identification import (
+from adaptive_hinf.identification import ExactPolytopeIdentifier, IdentificationStatus
+from adaptive_hinf.plants import (
     PAPER_YAW_K,
     PAPER_YAW_OMEGA,
     PAPER_YAW_TRIM,
-    ExactPolytopeIdentifier,
-    IdentificationStatus,
     YawData,
     identify_yaw_uncertainty,
     multisine,
+    paper_yaw_system,
     prbs,
     simulate_yaw,
     yaw_equation_error_bound,
@@ -24,7 +24,6 @@ from adaptive_hinf.identification import (
     yaw_regression,
     yaw_uncertain_system,
 )
-from adaptive_hinf.plants import paper_yaw_system
 
 K = np.asarray(PAPER_YAW_K)
 LUMPED_TRUE = np.array([K[0], K[1] + K[3] * PAPER_YAW_OMEGA, K[2], K[4]])

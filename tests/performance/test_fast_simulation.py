@@ -15,11 +15,12 @@ from adaptive_hinf.plants import (
     paper_yaw_system,
     paper_yaw_weights,
 )
-from adaptive_hinf.simulation import LinearUncertainPlant, Scenario, paper_scenario, simulate
+from adaptive_hinf.simulation import LinearUncertainPlant, Scenario, simulate
 from adaptive_hinf.simulation._kernels import HAVE_NUMBA
 from adaptive_hinf.simulation.batch import ParameterPaths, simulate_batch
 from adaptive_hinf.simulation.fast import simulate_linear_fast
 from adaptive_hinf.synthesis import evaluate_variable_gains
+from adaptive_hinf.workflows import paper_scenario
 
 needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba is not installed")
 BACKENDS = ["numpy", pytest.param("numba", marks=needs_numba)]

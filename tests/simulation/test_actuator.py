@@ -32,11 +32,11 @@ from adaptive_hinf.simulation import (
     LinearUncertainPlant,
     NonlinearPlant,
     Scenario,
-    paper_scenario,
     pulse_signal,
     simulate,
     step_signal,
 )
+from adaptive_hinf.workflows import paper_scenario
 
 K0 = np.array([PAPER_GAINS["K0"]], dtype=float)
 K = np.array(PAPER_GAINS["K"], dtype=float)[:, None, :]

@@ -16,7 +16,7 @@ from adaptive_hinf import ParameterError
 from adaptive_hinf.control import AntiWindup, FixedGainLaw
 from adaptive_hinf.plants import PAPER_GAINS, ActuatorLimits
 from adaptive_hinf.simulation import simulate
-from adaptive_hinf.simulation.saturation_study import paper_saturation_study, saturation_study
+from adaptive_hinf.workflows.saturation_study import paper_saturation_study, saturation_study
 
 AW = AntiWindup("back_calculation")
 
@@ -154,7 +154,7 @@ def test_certified_step_sits_on_the_saturation_free_level(published_design, ener
     # deviation plus γ²E equals the saturation-free level for the margin w - u_1 s
     # (relative 1e-9); a 1 % larger step exceeds it.
     from adaptive_hinf.plants import paper_yaw_system, saturation_free_level
-    from adaptive_hinf.simulation.saturation_study import certified_step_amplitude
+    from adaptive_hinf.workflows.saturation_study import certified_step_amplitude
 
     d, corner_gains = published_design
     w = 40.0
@@ -177,7 +177,7 @@ def test_certified_step_of_the_paper(published_design):
     # ζ1 = 5 during 1 s: with those half-widths the certified step is 20° (2 %). With the
     # ±2° of the docs, 0.389° / 0.372° without the disturbance, none with it.
     from adaptive_hinf.plants import paper_yaw_system
-    from adaptive_hinf.simulation.saturation_study import certified_step_amplitude
+    from adaptive_hinf.workflows.saturation_study import certified_step_amplitude
 
     d, corner_gains = published_design
     u_eq = 20 * 3.33 / 72.32

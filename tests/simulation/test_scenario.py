@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from adaptive_hinf import ParameterError
-from adaptive_hinf.simulation import Scenario, paper_scenario
+from adaptive_hinf.simulation import Scenario
+from adaptive_hinf.workflows import paper_scenario
 
 
 def test_paper_scenario_has_the_published_numbers():

@@ -20,9 +20,9 @@ from adaptive_hinf.simulation import (
     Scenario,
     SimulationStatus,
     ellipsoid_trajectory,
-    paper_scenario,
     simulate,
 )
+from adaptive_hinf.workflows import paper_scenario
 
 # eq (22) coefficients; the nonlinear test model below leaves out the k4 Ω term
 # (the reading under which the linearisation has B0 = 72.32, see NOTES.md).

@@ -10,10 +10,7 @@ turns a loaded design into the campaign's view of it and refuses one that is not
 
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass
-
-import numpy as np
 
 from .._exceptions import ParameterError
 from .._validation import FloatArray
@@ -22,13 +19,10 @@ from ..models import (
     Ellipsoid,
     PerformanceWeights,
     UncertainAffineSystem,
-    augment_with_integrator,
 )
 from ..synthesis import VariableGainDesign
 
 __all__ = ["CampaignDesign", "paper_campaign_design"]
-
-logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,58 +83,14 @@ class CampaignDesign:
                    source=source or str(design.info.get("source", "design")))
 
 
-def paper_campaign_design(*, k0: str = "published", gains: str = "synthesize",
+def paper_campaign_design(*, k0: str = "published",
+                          gains: str = "synthesize",
                           suboptimality: float = 0.1) -> CampaignDesign:
-    r"""The paper's design (Section IV).
+    """The paper's design (:func:`adaptive_hinf.workflows.paper_design`) as a campaign flies it.
 
-    Parameters
-    ----------
-    k0 : {"published", "lmi"}
-        Step 1: the published ``K0 = [39.18, -22.72, -1.29]`` or
-        :func:`~adaptive_hinf.synthesis.nominal_hinf_lmi` at ``(1 + suboptimality) γ_min``.
-    gains : {"synthesize", "published"}
-        Step 2: :func:`~adaptive_hinf.synthesis.variable_gain_synthesis` for ``K0``, or the
-        published ``K1..K3`` with the best ``P`` of
-        :func:`~adaptive_hinf.synthesis.evaluate_variable_gains`.
-    suboptimality : float
-        Used with ``k0 = "lmi"``.
-
-    Raises
-    ------
-    SolverError, ParameterError
-        If a step does not give a certified design.
+    Parameters and errors as :func:`~adaptive_hinf.workflows.paper_design`.
     """
-    from .._exceptions import SolverError
-    from ..plants import PAPER_GAINS, paper_yaw_ellipsoid, paper_yaw_system, paper_yaw_weights
-    from ..synthesis import (
-        NominalHinfOptions,
-        evaluate_variable_gains,
-        nominal_hinf_lmi,
-        variable_gain_synthesis,
-    )
+    from ..workflows import paper_design
 
-    system = paper_yaw_system()
-    aug = augment_with_integrator(system)
-    ell, weights = paper_yaw_ellipsoid(), paper_yaw_weights()
-    if k0 == "published":
-        k0_mat = np.array([PAPER_GAINS["K0"]], dtype=np.float64)
-    elif k0 == "lmi":
-        nom = nominal_hinf_lmi(aug, weights,
-                               options=NominalHinfOptions(suboptimality=suboptimality))
-        if not nom.success:
-            raise SolverError(f"Step 1 failed: {nom.message}")
-        k0_mat = nom.K
-    else:
-        raise ParameterError(f"k0 must be 'published' or 'lmi'; got {k0!r}")
-    if gains == "synthesize":
-        d = variable_gain_synthesis(aug, ell, weights, k0_mat)
-    elif gains == "published":
-        d = evaluate_variable_gains(aug, ell, weights, k0_mat,
-                                    np.array(PAPER_GAINS["K"], dtype=np.float64)[:, None, :])
-    else:
-        raise ParameterError(f"gains must be 'synthesize' or 'published'; got {gains!r}")
-    if not d.success:
-        raise SolverError(f"Step 2 failed: {d.message}")
-    logger.info("paper design: %s", d.message)
-    return CampaignDesign(system=system, aug=aug, ellipsoid=ell, weights=d.weights,
-                          K0=d.K0, K=d.K, P=d.P, gamma=float(d.gamma), source="paper")
+    return CampaignDesign.from_design(
+        paper_design(k0=k0, gains=gains, suboptimality=suboptimality), source="paper")

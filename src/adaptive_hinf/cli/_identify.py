@@ -1,6 +1,6 @@
 """``adaptive-hinf identify DATA.csv``: set-membership identification of the yaw model.
 
-A thin layer over :func:`adaptive_hinf.identification.identify_yaw_uncertainty`: parse,
+A thin layer over :func:`adaptive_hinf.plants.identify_yaw_uncertainty`: parse,
 load, identify, print a summary, optionally write JSON and figures. Exit status 0 on
 success, 1 when the identification has a non-success status (e.g. the data contradict the
 noise bounds), 2 on bad input.
@@ -17,12 +17,8 @@ from typing import Any
 import numpy as np
 
 from .._exceptions import AdaptiveHinfError
-from ..identification import (
-    PAPER_YAW_TRIM,
-    OBEOptions,
-    identify_yaw_uncertainty,
-    load_yaw_csv,
-)
+from ..identification import OBEOptions
+from ..plants import PAPER_YAW_TRIM, identify_yaw_uncertainty, load_yaw_csv
 
 __all__ = ["add_parser", "run"]
 

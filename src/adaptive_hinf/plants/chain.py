@@ -16,6 +16,7 @@ from .linearize import (
     linearization_error,
     uncertain_linear_model,
 )
+from .paper_constants import PAPER_SIGMA, PAPER_UNCERTAIN
 from .rotor import RotorParameters, small_electric_main_rotor, small_electric_tail_rotor
 from .rotor_fits import QuadraticFit, fit_main_rotor_torque, fit_tail_rotor_thrust
 from .trim import TrimPoint
@@ -26,7 +27,8 @@ from .yaw_linear import LinearYawModel
 __all__ = ["PAPER_RELATIVE_BOUNDS", "PlantChain", "build_plant_chain"]
 
 #: "k5 ±50 %, k1 ±30 %, input gain ±20 %" (Section IV, Σ = diag(0.5, 0.3, 0.2)).
-PAPER_RELATIVE_BOUNDS: tuple[tuple[str, float], ...] = (("k5", 0.5), ("k1", 0.3), ("gain", 0.2))
+PAPER_RELATIVE_BOUNDS: tuple[tuple[str, float], ...] = tuple(zip(PAPER_UNCERTAIN, PAPER_SIGMA,
+                                                                 strict=True))
 
 
 @dataclass(frozen=True, eq=False)

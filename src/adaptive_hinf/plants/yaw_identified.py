@@ -28,17 +28,15 @@ from .._exceptions import DimensionError, ParameterError
 from .._validation import FloatArray
 from ._arrays import shaped_vector
 from ._relative_uncertainty import RelativeUncertainty
+from .paper_constants import PAPER_INPUT_GAIN, PAPER_YAW_K, PAPER_YAW_OMEGA
 from .trim import TrimPoint
 
 __all__ = [
-    "PAPER_INPUT_GAIN",
     "IdentifiedYawModel",
     "paper_identified_yaw_model",
     "paper_trim",
 ]
 
-#: ``B0[1] = 72.32`` printed in Section IV.
-PAPER_INPUT_GAIN = 72.32
 
 OmegaTerm = Literal["included", "dropped"]
 AngleUnit = Literal["deg", "rad"]
@@ -272,7 +270,8 @@ def paper_identified_yaw_model(*, omega_term: OmegaTerm = "included") -> Identif
     omega_term : {'included', 'dropped'}, optional
         See :class:`IdentifiedYawModel`.
     """
-    return IdentifiedYawModel(k1=-1.38, k2=63.09, k3=11.65, k4=-0.14, k5=-3.33, omega=1200.0,
+    k1, k2, k3, k4, k5 = PAPER_YAW_K
+    return IdentifiedYawModel(k1=k1, k2=k2, k3=k3, k4=k4, k5=k5, omega=PAPER_YAW_OMEGA,
                               omega_term=omega_term, angle_unit="deg")
 
 

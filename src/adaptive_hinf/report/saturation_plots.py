@@ -1,7 +1,7 @@
 """Figures of a saturation study: yaw angle, commanded and applied tail pitch, ``∫e``.
 
 The functions draw the runs kept in a
-:class:`~adaptive_hinf.simulation.saturation_study.SaturationStudy`; none simulates.
+:class:`~adaptive_hinf.workflows.SaturationStudy`; none simulates.
 Each returns the :class:`matplotlib.figure.Figure` it drew on; figures are not
 registered with pyplot, so save them with ``fig.savefig(path)``.
 """
@@ -20,7 +20,7 @@ if TYPE_CHECKING:
 
     from matplotlib.figure import Figure
 
-    from ..simulation.saturation_study import SaturationCase, SaturationStudy
+    from ..workflows.saturation_study import SaturationCase, SaturationStudy
 
 __all__ = ["plot_saturation_case", "plot_saturation_study", "save_saturation_figures"]
 

@@ -1,5 +1,7 @@
-"""Closed-loop simulation: plants, signals, fixed-step integrators, scenarios, metrics, and the
-actuator-saturation study."""
+"""Closed-loop simulation: plants, signals, fixed-step integrators, scenarios and metrics.
+
+The paper's scenario and the actuator-saturation study live in :mod:`adaptive_hinf.workflows`.
+"""
 
 from .batch import BatchMetrics as BatchMetrics
 from .batch import BatchSimulationResult as BatchSimulationResult
@@ -15,12 +17,7 @@ from .metrics import tracking_metrics as tracking_metrics
 from .plant import LinearUncertainPlant as LinearUncertainPlant
 from .plant import NonlinearPlant as NonlinearPlant
 from .plant import PlantModel as PlantModel
-from .saturation_study import SaturationCase as SaturationCase
-from .saturation_study import SaturationStudy as SaturationStudy
-from .saturation_study import paper_saturation_study as paper_saturation_study
-from .saturation_study import saturation_study as saturation_study
 from .scenario import Scenario as Scenario
-from .scenario import paper_scenario as paper_scenario
 from .signals import Signal as Signal
 from .signals import as_signal as as_signal
 from .signals import ellipsoid_trajectory as ellipsoid_trajectory
@@ -44,8 +41,6 @@ __all__ = [
     "NonlinearPlant",
     "ParameterPaths",
     "PlantModel",
-    "SaturationCase",
-    "SaturationStudy",
     "Scenario",
     "Signal",
     "SimulationOptions",
@@ -54,10 +49,7 @@ __all__ = [
     "TrackingMetrics",
     "as_signal",
     "ellipsoid_trajectory",
-    "paper_saturation_study",
-    "paper_scenario",
     "pulse_signal",
-    "saturation_study",
     "simulate",
     "simulate_batch",
     "simulate_linear_fast",

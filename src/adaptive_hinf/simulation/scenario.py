@@ -9,9 +9,9 @@ from numpy.typing import ArrayLike
 from .._exceptions import ParameterError
 from .._validation import FloatArray, as_positive_scalar, as_vector
 from ..models import Ellipsoid, PerformanceWeights
-from .signals import Signal, SignalLike, as_signal, ellipsoid_trajectory, pulse_signal, step_signal
+from .signals import Signal, SignalLike, as_signal
 
-__all__ = ["Scenario", "paper_scenario"]
+__all__ = ["Scenario"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,61 +92,3 @@ class Scenario:
         for key, value in values.items():
             object.__setattr__(self, key, value)
 
-
-def paper_scenario(
-    *,
-    theta: SignalLike | None = None,
-    time_varying: bool = False,
-    t_final: float = 10.0,
-    reference_amplitude: float = 20.0,
-    disturbance_amplitude: float = 5.0,
-    disturbance_window: tuple[float, float] = (3.0, 4.0),
-    radius: float = 0.9,
-) -> Scenario:
-    r"""The simulation of Section IV.
-
-    ``φ(0) = r(0) = 0``, command ``φ_d = 20`` from ``t = 0`` (the paper's ``t_off`` is not
-    given; the command is held to the end), disturbance ``ζ1 = 5`` on
-    ``3 <= t <= 4`` s, 10 s, weights ``C = diag(4, 1, 1)``, ``D = [0; 0; 1]``, ``Γ = 0``
-    and the ellipsoid ``Σ = diag(0.5, 0.3, 0.2)``.
-
-    Parameters
-    ----------
-    theta : signal-like, optional
-        The true parameter; ``θ ≡ 0`` (nominal plant) by default.
-    time_varying : bool, optional
-        If true (and ``theta`` is not given), ``θ(t)`` is
-        :func:`ellipsoid_trajectory` of the paper's ellipsoid with ``radius``.
-    t_final, reference_amplitude, disturbance_amplitude, disturbance_window, radius
-        Overrides of the paper's numbers.
-
-    Notes
-    -----
-    Units: the linear model is unit-agnostic; ``φ_d = 20`` is used as printed
-    (presumably degrees), see docs/paper-errata.md.
-
-    Examples
-    --------
-    >>> s = paper_scenario()
-    >>> s.t_final, float(s.reference(1.0)[0]), float(s.disturbance(3.5)[0])
-    (10.0, 20.0, 5.0)
-    """
-    from ..plants import paper_yaw_ellipsoid, paper_yaw_weights
-
-    ell = paper_yaw_ellipsoid()
-    if theta is not None and time_varying:
-        raise ParameterError("give either theta or time_varying=True, not both")
-    th: SignalLike | None = theta
-    if time_varying:
-        th = ellipsoid_trajectory(ell, radius=radius)
-    t0, t1 = disturbance_window
-    return Scenario(
-        t_final,
-        step_signal(reference_amplitude),
-        disturbance=pulse_signal(disturbance_amplitude, t0, t1),
-        theta=th,
-        x0=[0.0, 0.0],
-        weights=paper_yaw_weights(),
-        ellipsoid=ell,
-        name="paper Section IV" + (" (time-varying θ)" if time_varying else ""),
-    )

@@ -353,7 +353,8 @@ def simulate(
     --------
     >>> from adaptive_hinf.control import FixedGainLaw
     >>> from adaptive_hinf.plants import PAPER_GAINS, paper_yaw_system
-    >>> from adaptive_hinf.simulation import LinearUncertainPlant, paper_scenario
+    >>> from adaptive_hinf.simulation import LinearUncertainPlant
+    >>> from adaptive_hinf.workflows import paper_scenario
     >>> res = simulate(LinearUncertainPlant(paper_yaw_system()),
     ...                FixedGainLaw([PAPER_GAINS["K0"]], n_params=3), paper_scenario())
     >>> res.success, res.x.shape, round(float(res.y[-1, 0]), 3)

@@ -311,8 +311,8 @@ def save_design(design: DesignLike, path: str | os.PathLike[str], *,
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from adaptive_hinf.campaign import paper_campaign_design
-    >>> d = paper_campaign_design(gains="published")
+    >>> from adaptive_hinf.workflows import paper_design
+    >>> d = paper_design(gains="published")
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     path = save_design(d, pathlib.Path(tmp) / "design.json")
     ...     back = load_design(path)

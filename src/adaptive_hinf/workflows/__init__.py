@@ -1,8 +1,32 @@
-"""End-to-end workflows that chain the library's steps (no plotting, no printing)."""
+"""The paper's studies: the scenario of Section IV, the campaign's design, the saturation
+study and the whole reproduction. Workflows may import every package below them (plants,
+identification, simulation, synthesis, control, models); only ``campaign`` (which flies the
+paper's design), ``report`` and ``cli`` import workflows."""
 
 from .paper import PaperReproduction as PaperReproduction
 from .paper import ReproductionSettings as ReproductionSettings
 from .paper import ScenarioRun as ScenarioRun
 from .paper import reproduce_paper as reproduce_paper
+from .paper_design import paper_design as paper_design
+from .paper_scenario import paper_scenario as paper_scenario
+from .saturation_study import PAPER_ANTI_WINDUP as PAPER_ANTI_WINDUP
+from .saturation_study import PAPER_HALF_WIDTHS as PAPER_HALF_WIDTHS
+from .saturation_study import SaturationCase as SaturationCase
+from .saturation_study import SaturationStudy as SaturationStudy
+from .saturation_study import paper_saturation_study as paper_saturation_study
+from .saturation_study import saturation_study as saturation_study
 
-__all__ = ["PaperReproduction", "ReproductionSettings", "ScenarioRun", "reproduce_paper"]
+__all__ = [
+    "PAPER_ANTI_WINDUP",
+    "PAPER_HALF_WIDTHS",
+    "PaperReproduction",
+    "ReproductionSettings",
+    "SaturationCase",
+    "SaturationStudy",
+    "ScenarioRun",
+    "paper_design",
+    "paper_saturation_study",
+    "paper_scenario",
+    "reproduce_paper",
+    "saturation_study",
+]

@@ -14,36 +14,23 @@ from typing import Any
 import numpy as np
 
 from ..control import AdaptiveLaw, FixedGainLaw
-from ..identification import (
-    YawUncertainty,
-    identify_yaw_uncertainty,
-    yaw_identification_experiment,
-)
 from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights, augment_with_integrator
 from ..models.uncertain_system import UncertainAffineSystem
 from ..plants import (
-    PAPER_GAINS,
+    PAPER_T_FINAL,
     PlantChain,
+    YawUncertainty,
     build_plant_chain,
+    identify_yaw_uncertainty,
+    paper_gains,
     paper_identified_yaw_model,
     paper_trim,
     paper_yaw_ellipsoid,
     paper_yaw_system,
     paper_yaw_weights,
+    yaw_identification_experiment,
 )
-from ..simulation import (
-    LinearUncertainPlant,
-    NonlinearPlant,
-    SaturationStudy,
-    Scenario,
-    SimulationResult,
-    ellipsoid_trajectory,
-    paper_saturation_study,
-    paper_scenario,
-    pulse_signal,
-    simulate,
-    step_signal,
-)
+from ..simulation import LinearUncertainPlant, NonlinearPlant, SimulationResult, simulate
 from ..synthesis import (
     NominalDesign,
     NominalHinfOptions,
@@ -53,6 +40,8 @@ from ..synthesis import (
     nominal_hinf_riccati,
     variable_gain_synthesis,
 )
+from .paper_scenario import paper_scenario
+from .saturation_study import SaturationStudy, paper_saturation_study
 
 __all__ = ["PaperReproduction", "ReproductionSettings", "ScenarioRun", "reproduce_paper"]
 
@@ -91,7 +80,7 @@ class ReproductionSettings:
     step1: NominalHinfOptions = field(default_factory=lambda: NominalHinfOptions(
         suboptimality=0.05))
     dt: float = 1e-3
-    t_final: float = 10.0
+    t_final: float = PAPER_T_FINAL
     tv_radius: float = 0.9
     corner_direction: tuple[float, ...] = (-1.0, -1.0, -1.0)
     nonlinear: bool = True
@@ -169,12 +158,6 @@ class PaperReproduction:
     timings: dict[str, float]
 
 
-def published_gains() -> tuple[np.ndarray, np.ndarray]:
-    """The printed ``K0`` (1, 3) and ``K1..K3`` (3, 1, 3)."""
-    return (np.array([PAPER_GAINS["K0"]], dtype=np.float64),
-            np.array(PAPER_GAINS["K"], dtype=np.float64)[:, None, :])
-
-
 def reproduce_paper(
     settings: ReproductionSettings | None = None,
     *,
@@ -206,7 +189,7 @@ def reproduce_paper(
     aug = augment_with_integrator(plant)
     ell = paper_yaw_ellipsoid()
     w = paper_yaw_weights().checked_for(aug)
-    k0_pub, k_pub = published_gains()
+    k0_pub, k_pub = paper_gains()
 
     say("certifying the published gains (Theorem 1, 64 corner pairs)")
     published = timed("published_certificate", evaluate_variable_gains, aug, ell, w, k0_pub,
@@ -262,14 +245,13 @@ def reproduce_paper(
                                ident.ellipsoid, w, k0)
             if identified.success:
                 ell_id = ident.ellipsoid
-                for name, desc, theta in (
-                    ("nominal", "θ ≡ 0 (nominal plant)", None),
+                for name, desc, varying in (
+                    ("nominal", "θ ≡ 0 (nominal plant)", False),
                     ("time_varying", f"time-varying θ(t) inside the identified Δ (radius "
-                     f"{s.tv_radius:g})", ellipsoid_trajectory(ell_id, radius=s.tv_radius)),
+                     f"{s.tv_radius:g})", True),
                 ):
-                    sc = Scenario(s.t_final, step_signal([20.0]),
-                                  disturbance=pulse_signal([5.0], 3.0, 4.0), theta=theta,
-                                  weights=w, ellipsoid=ell_id, name=name)
+                    sc = paper_scenario(time_varying=varying, radius=s.tv_radius,
+                                        t_final=s.t_final, ellipsoid=ell_id)
                     runs.append(ScenarioRun(
                         name=name, description=desc, design="identified",
                         nominal=simulate(lin, FixedGainLaw(identified.K0, n_params=3), sc,
@@ -303,19 +285,17 @@ def _nonlinear_runs(
     nl = NonlinearPlant.from_model(model, trim=trim, name="eq (22)")
     phi0 = float(trim.x[0])
     cases = [
-        ("nominal", "eq (22), θ ≡ 0", None),
-        ("time_varying", f"eq (22), time-varying θ(t) (radius {s.tv_radius:g})",
-         ellipsoid_trajectory(ell, radius=s.tv_radius)),
+        ("nominal", "eq (22), θ ≡ 0", False),
+        ("time_varying", f"eq (22), time-varying θ(t) (radius {s.tv_radius:g})", True),
     ]
     out = []
     for label, design in designs:
         if not design.success:
             continue
-        for name, desc, theta in cases:
+        for name, desc, varying in cases:
             say(f"simulating {label} gains on the nonlinear model, {desc}")
-            sc = Scenario(s.t_final, step_signal([phi0 + 20.0]),
-                          disturbance=pulse_signal([5.0], 3.0, 4.0), theta=theta,
-                          x0=trim.x, weights=design.weights, ellipsoid=ell, name=name)
+            sc = paper_scenario(time_varying=varying, radius=s.tv_radius, t_final=s.t_final,
+                                ellipsoid=ell, x0=trim.x, reference_offset=phi0)
             nominal = simulate(nl, FixedGainLaw(design.K0, n_params=ell.dim), sc, dt=s.dt)
             adaptive = simulate(nl, AdaptiveLaw.from_design(design), sc, dt=s.dt)
             out.append(ScenarioRun(name=name, description=desc, design=label,

@@ -17,50 +17,28 @@ from numpy.typing import ArrayLike
 
 from .._exceptions import ParameterError
 from .._validation import FloatArray, as_positive_scalar, as_vector
+from ..identification import (
+    DasguptaHuangIdentifier,
+    FogelHuangIdentifier,
+    OBEIdentifier,
+    OBEOptions,
+    SetMembershipResult,
+)
 from ..models import Ellipsoid, UncertainAffineSystem
-from ._base import OBEIdentifier, OBEOptions
-from ._dasgupta_huang import DasguptaHuangIdentifier
-from ._fogel_huang import FogelHuangIdentifier
-from ._result import SetMembershipResult
-from ._yaw_data import YawData
-from ._yaw_regression import (
-    PAPER_YAW_K,
-    PAPER_YAW_OMEGA,
-    PAPER_YAW_TRIM,
+from .paper_constants import PAPER_SIGMA, PAPER_YAW_K, PAPER_YAW_OMEGA, PAPER_YAW_TRIM
+from .paper_yaw import yaw_uncertain_system
+from .yaw_data import YawData
+from .yaw_regression import (
     Parameterisation,
     YawRegression,
     yaw_equation_error_bound,
     yaw_regression,
 )
 
-__all__ = ["YawUncertainty", "identify_yaw_uncertainty", "yaw_uncertain_system"]
+__all__ = ["YawUncertainty", "identify_yaw_uncertainty"]
 
 Method = Literal["volume", "trace", "dasgupta-huang"]
 _METHODS = ("volume", "trace", "dasgupta-huang")
-PAPER_SIGMA_DIAG = (0.5, 0.3, 0.2)
-
-
-def yaw_uncertain_system(k5: float, k1: float, gain: float) -> UncertainAffineSystem:
-    """The paper's uncertain linear yaw model (Section IV) at a given nominal.
-
-    ``A0 = [[0, 1], [k5, k1]]``, ``A1 = [[0, 0], [k5, 0]]``, ``A2 = [[0, 0], [0, k1]]``,
-    ``A3 = 0``, ``B0 = B3 = [0; a]``, ``B1 = B2 = 0``, ``B_ω = [0; 1]``, ``C1 = [1, 0]``:
-    ``δ`` are relative deviations of ``(k5, k1, a)``. With ``(−3.33, −1.38, 72.32)`` this is
-    :func:`adaptive_hinf.plants.paper_yaw_system`.
-    """
-    z = [[0.0, 0.0], [0.0, 0.0]]
-    return UncertainAffineSystem(
-        A0=[[0.0, 1.0], [k5, k1]],
-        A=[[[0.0, 0.0], [k5, 0.0]], [[0.0, 0.0], [0.0, k1]], z],
-        B0=[[0.0], [gain]],
-        B=[[[0.0], [0.0]], [[0.0], [0.0]], [[0.0], [gain]]],
-        Bw0=[[0.0], [1.0]],
-        C1=[[1.0, 0.0]],
-        state_names=("phi", "r"),
-        input_names=("theta_tr",),
-        output_names=("phi",),
-        parameter_names=("dk5", "dk1", "dgain"),
-    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,7 +104,7 @@ class YawUncertainty:
             "sigma_relative": self.sigma.tolist(),
             "sigma_relative_half_widths": self.sigma_diagonal.tolist(),
             "sigma_axis_aligned": self.sigma_axis_aligned.tolist(),
-            "paper_sigma": list(PAPER_SIGMA_DIAG),
+            "paper_sigma": list(PAPER_SIGMA),
             "gamma_max": float(np.max(self.gamma)),
         }
 

@@ -22,12 +22,19 @@ from .._validation import as_matrix, as_positive_scalar
 from ..control import AntiWindup, StateFeedbackLaw
 from ..models import UncertainAffineSystem
 from ..plants.actuator import ActuatorLimits, saturation_free_level
-from .integrators import Method
-from .metrics import TrackingMetrics, tracking_metrics
-from .plant import NonlinearPlant, PlantModel
-from .scenario import Scenario
-from .signals import Signal, pulse_signal, step_signal
-from .simulator import ControllerUpdate, SimulationResult, SimulationStatus, simulate
+from ..simulation import (
+    ControllerUpdate,
+    NonlinearPlant,
+    PlantModel,
+    Scenario,
+    SimulationResult,
+    SimulationStatus,
+    TrackingMetrics,
+    simulate,
+    tracking_metrics,
+)
+from ..simulation.integrators import Method
+from ..simulation.signals import Signal, pulse_signal, step_signal
 
 __all__ = [
     "PAPER_ANTI_WINDUP",
@@ -299,7 +306,10 @@ def paper_saturation_study(
     from ..control import AdaptiveLaw, FixedGainLaw
     from ..models import augment_with_integrator
     from ..plants import (
-        PAPER_GAINS,
+        PAPER_DISTURBANCE,
+        PAPER_DISTURBANCE_WINDOW,
+        PAPER_REFERENCE,
+        paper_gains,
         paper_identified_yaw_model,
         paper_trim,
         paper_yaw_ellipsoid,
@@ -311,8 +321,7 @@ def paper_saturation_study(
     model = paper_identified_yaw_model()
     trim = paper_trim(model)
     aug = augment_with_integrator(paper_yaw_system())
-    k0 = np.array([PAPER_GAINS["K0"]], dtype=np.float64)
-    k = np.array(PAPER_GAINS["K"], dtype=np.float64)[:, None, :]
+    k0, k = paper_gains()
     design = evaluate_variable_gains(aug, paper_yaw_ellipsoid(), paper_yaw_weights(), k0, k)
     if not design.success:
         raise ParameterError(f"the published gains are not certified: {design.message}")
@@ -322,14 +331,15 @@ def paper_saturation_study(
     }
     plant = NonlinearPlant.from_model(model, trim=trim, name="yaw eq (22)")
     phi0, u0 = float(trim.x[0]), float(trim.u[0])
-    reference = step_signal([phi0 + 20.0])
+    reference = step_signal([phi0 + PAPER_REFERENCE])
     if command_off is not None:
         off = float(command_off)
-        step = step_signal([20.0], t_off=off)
+        step = step_signal([PAPER_REFERENCE], t_off=off)
         reference = Signal(1, lambda t: phi0 + step.batch(t),
                            f"φ0 + 20 on [0, {off:g}), φ0 after")
     scenario = Scenario(t_final, reference,
-                        disturbance=pulse_signal([5.0], 3.0, 4.0), x0=trim.x,
+                        disturbance=pulse_signal([PAPER_DISTURBANCE],
+                                                 *PAPER_DISTURBANCE_WINDOW), x0=trim.x,
                         name="Section IV about the trim of eq (22)")
     limits = [None if w is None else ActuatorLimits(lower=u0 - w, upper=u0 + w, rate=rate)
               for w in half_widths]

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .._exceptions import NonFiniteError, ParameterError
-from ._yaw_data import YawData
+from .yaw_data import YawData
 
 __all__ = ["REQUIRED_COLUMNS", "load_yaw_csv", "save_yaw_csv"]
 

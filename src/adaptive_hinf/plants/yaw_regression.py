@@ -20,25 +20,13 @@ import numpy as np
 
 from .._exceptions import ParameterError
 from .._validation import FloatArray, as_positive_scalar
-from ._yaw_data import YawData
+from .yaw_data import YawData
 
 __all__ = [
-    "PAPER_YAW_K",
-    "PAPER_YAW_OMEGA",
-    "PAPER_YAW_TRIM",
     "YawRegression",
     "yaw_equation_error_bound",
     "yaw_regression",
 ]
-
-#: Identified parameters printed with eq (22): ``k1..k5``.
-PAPER_YAW_K: tuple[float, float, float, float, float] = (-1.38, 63.09, 11.65, -0.14, -3.33)
-#: Main-rotor speed printed with eq (22).
-PAPER_YAW_OMEGA = 1200.0
-#: Trim pitch at which eq (22) as printed (k4 Ω included) gives the printed input gain
-#: ``B0 = 72.32 = 2 k3 θ_tr0 + k2 + k4 Ω``: ``θ_tr0 = 7.6064`` (degrees, the project's
-#: reading; see docs/plants.md).
-PAPER_YAW_TRIM = (72.32 - PAPER_YAW_K[1] - PAPER_YAW_K[3] * PAPER_YAW_OMEGA) / (2 * PAPER_YAW_K[2])
 
 Parameterisation = Literal["auto", "full", "lumped"]
 _PARAMETERISATIONS = ("auto", "full", "lumped")

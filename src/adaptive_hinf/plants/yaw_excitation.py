@@ -19,8 +19,8 @@ from scipy.linalg import expm
 
 from .._exceptions import DimensionError, ParameterError
 from .._validation import FloatArray, as_positive_scalar, as_vector
-from ._yaw_data import YawData
-from ._yaw_regression import PAPER_YAW_K, PAPER_YAW_OMEGA, PAPER_YAW_TRIM
+from .paper_constants import PAPER_YAW_K, PAPER_YAW_OMEGA, PAPER_YAW_TRIM
+from .yaw_data import YawData
 
 __all__ = [
     "YawExperiment",
