@@ -107,3 +107,40 @@ def test_plots_write_files(tmp_path, rng):
     assert all(p.stat().st_size > 1000 for p in paths)
     with pytest.raises(ValueError, match="pair"):
         plot_projection_history(res, pair=(0, 0))
+
+
+def test_cli_identify_redesigns_through_the_design_file(tmp_path, experiment, capsys):
+    """``--design``/``--design-out``: read a design.json, redo Step 2 on the identified
+    problem, write a design.json. Oracle: the written file, loaded, passes the independent
+    Theorem 1 certificate at its own γ (rel 1e-6), on the identified plant and ellipsoid."""
+    from adaptive_hinf import DeploymentOptions, load_design, save_design
+    from adaptive_hinf.cli._identify import run
+    from adaptive_hinf.synthesis import certify_variable_gains
+    from adaptive_hinf.workflows import paper_design
+
+    base = save_design(paper_design(gains="published"), tmp_path / "design.json",
+                       deployment=DeploymentOptions(sample_time=0.01))
+    data = save_yaw_csv(tmp_path / "d.csv", experiment.data)
+    out = tmp_path / "new" / "design.json"
+    code = run(_args(["identify", str(data), "--noise-phi", "0.05", "--noise-r", "0.1",
+                      "--design", str(base), "--design-out", str(out)]))
+    text = capsys.readouterr().out
+    assert "Step 2 on the identified plant" in text
+    assert code == 0, text
+    d = load_design(out)
+    assert d.info["deployment"] == DeploymentOptions(sample_time=0.01)
+    np.testing.assert_array_equal(d.K0, load_design(base).K0)
+    cert = certify_variable_gains(d.aug, d.ellipsoid, d.weights, d.K0, d.K, d.X)
+    assert cert.passed and cert.gamma_certified == pytest.approx(d.gamma, rel=1e-6)
+
+
+def test_cli_identify_refuses_a_bad_design_file(tmp_path, experiment, capsys):
+    from adaptive_hinf.cli._identify import run
+
+    data = save_yaw_csv(tmp_path / "d.csv", experiment.data)
+    bad = _write(tmp_path / "design.json", '{"K0": [[1, 2, 3]]}')
+    assert run(_args(["identify", str(data), "--noise-phi", "0.05", "--noise-r", "0.1",
+                      "--design", str(bad)])) == 2
+    assert "rerun `adaptive-hinf reproduce" in capsys.readouterr().err
+    assert run(_args(["identify", str(data), "--noise-phi", "0.05", "--noise-r", "0.1",
+                      "--design-out", str(tmp_path / "x.json")])) == 2

@@ -1,9 +1,13 @@
 """``adaptive-hinf identify DATA.csv``: set-membership identification of the yaw model.
 
 A thin layer over :func:`adaptive_hinf.plants.identify_yaw_uncertainty`: parse,
-load, identify, print a summary, optionally write JSON and figures. Exit status 0 on
-success, 1 when the identification has a non-success status (e.g. the data contradict the
-noise bounds), 2 on bad input.
+load, identify, print a summary, optionally write JSON and figures. With ``--design
+design.json`` (the file :func:`~adaptive_hinf.load_design` reads), Step 2 of Theorem 1 is
+redone on the identified plant and ellipsoid with the file's ``K0`` and weights, and with
+``--design-out`` the new design is written by :func:`~adaptive_hinf.save_design` (its
+deployment block carried over). Exit status 0 on success, 1 when the identification or the
+redesign has a non-success status (e.g. the data contradict the noise bounds), 2 on bad
+input or an OS error.
 """
 
 from __future__ import annotations
@@ -16,9 +20,12 @@ from typing import Any
 
 import numpy as np
 
-from .._exceptions import AdaptiveHinfError
+from .._atomic import atomic_write_text
+from .._exceptions import AdaptiveHinfError, ParameterError
 from ..identification import OBEOptions
-from ..plants import PAPER_YAW_TRIM, identify_yaw_uncertainty, load_yaw_csv
+from ..models import PerformanceWeights
+from ..plants import PAPER_YAW_TRIM, YawUncertainty, identify_yaw_uncertainty, load_yaw_csv
+from ..synthesis import VariableGainDesign, load_design, save_design
 
 __all__ = ["add_parser", "run"]
 
@@ -60,6 +67,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--noise-inflation", type=float, default=0.0,
                    help="relative inflation of the equation-error bound (default 0)")
     p.add_argument("--output", type=Path, default=None, help="write a JSON summary here")
+    p.add_argument("--design", type=Path, default=None, metavar="DESIGN.json",
+                   help="redo Step 2 with this design's K0 and weights on the identified "
+                        "plant and ellipsoid")
+    p.add_argument("--design-out", type=Path, default=None, metavar="FILE",
+                   help="with --design: write the redesigned design.json here")
     p.add_argument("--plots", type=Path, default=None, metavar="DIR",
                    help="write figures of the identification to this directory")
     p.set_defaults(func=run)
@@ -90,29 +102,61 @@ def _summary(report: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _error(message: object) -> int:
+    print(f"adaptive-hinf identify: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _redesign(ident: YawUncertainty, base: VariableGainDesign, data: Path) -> VariableGainDesign:
+    """Step 2 (Theorem 1) with ``base``'s ``K0`` and weights on the identified problem."""
+    from ..models import augment_with_integrator
+    from ..synthesis import variable_gain_synthesis
+
+    if ident.ellipsoid is None:
+        raise ParameterError("the identification gave no ellipsoid to design for")
+    aug = augment_with_integrator(ident.system())
+    weights = PerformanceWeights(base.weights.C, base.weights.D, base.weights.Gamma)
+    design = variable_gain_synthesis(aug, ident.ellipsoid, weights.checked_for(aug), base.K0)
+    design.info.update(source=f"identify {data.name}", deployment=base.info.get("deployment"),
+                       notes={"redesigned_from": str(base.info.get("file", "")),
+                              "identification": ident.as_dict()})
+    return design
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the ``identify`` subcommand; returns the exit status."""
+    if args.design_out is not None and args.design is None:
+        return _error("--design-out needs --design (the design whose K0 and weights to use)")
     try:
+        base = None if args.design is None else load_design(args.design)
         data = load_yaw_csv(args.data)
         options = OBEOptions(noise_inflation=args.noise_inflation)
         ident = identify_yaw_uncertainty(
             data, noise_phi=args.noise_phi, noise_r=args.noise_r, theta_trim=args.theta_trim,
             prior_center=args.prior_center, prior_relative=args.prior_relative,
             method=args.method, parameterisation=args.parameterisation, options=options)
-    except FileNotFoundError as err:
-        print(f"adaptive-hinf identify: error: {err}", file=sys.stderr)
-        return 2
-    except AdaptiveHinfError as err:
-        print(f"adaptive-hinf identify: error: {err}", file=sys.stderr)
-        return 2
+    except (OSError, AdaptiveHinfError) as err:
+        return _error(err)
     report = ident.as_dict()
     print(_summary(report))
-    if args.output is not None:
-        args.output.write_text(json.dumps(report, indent=2), encoding="utf-8")
-        print(f"wrote {args.output}")
-    if args.plots is not None:
-        from ..report.identification_plots import save_identification_figures
+    ok = ident.result.success
+    try:
+        if args.output is not None:
+            atomic_write_text(args.output, json.dumps(report, indent=2) + "\n")
+            print(f"wrote {args.output}")
+        if base is not None and ok:
+            design = _redesign(ident, base, args.data)
+            print(f"Step 2 on the identified plant with {args.design.name}'s K0: "
+                  f"{design.status.value}, gamma = {design.gamma:.6g} (the file's: "
+                  f"{base.gamma:.6g}); {design.message}")
+            ok = design.success
+            if args.design_out is not None and design.success:
+                print(f"wrote {save_design(design, args.design_out)}")
+        if args.plots is not None:
+            from ..report.identification_plots import save_identification_figures
 
-        for path in save_identification_figures(ident.result, args.plots):
-            print(f"wrote {path}")
-    return 0 if ident.result.success else 1
+            for path in save_identification_figures(ident.result, args.plots):
+                print(f"wrote {path}")
+    except (OSError, AdaptiveHinfError) as err:
+        return _error(err)
+    return 0 if ok else 1
