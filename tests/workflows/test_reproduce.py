@@ -31,22 +31,28 @@ def test_reproduce_exits_zero_and_writes_everything(reproduced):
     assert not list(out.glob(".*.tmp"))  # atomic writes leave no temporaries
 
 
-def test_design_json_has_required_fields(reproduced, paper_problem):
+def test_design_json_is_the_versioned_design_file(reproduced, paper_problem):
     _, out = reproduced
     d = json.loads((out / "design.json").read_text())
-    for key in ("K0", "K", "gamma", "P", "Sigma", "Bw", "Gamma", "C", "D"):
-        assert key in d, key
-    assert np.shape(d["K0"]) == (1, 3) and np.shape(d["K"]) == (3, 1, 3)
-    # Oracle: re-certify the saved gains and P independently of the run that wrote them.
+    assert d["schema"] == "adaptive-hinf/design" and d["version"] == 1
+    assert d["source"] == "reproduce" and d["status"] == "optimal"
+    g = d["gains"]
+    assert np.shape(g["K0"]) == (1, 3) and np.shape(g["K"]) == (3, 1, 3)
+    # Oracle: re-certify the saved gains and P (read through the one loader) independently
+    # of the run that wrote them, on the paper's problem.
+    from adaptive_hinf import load_design
     from adaptive_hinf.synthesis import certify_variable_gains
 
+    design = load_design(out / "design.json")
     aug, ell, w = paper_problem
-    cert = certify_variable_gains(aug, ell, w, np.array(d["K0"]), np.array(d["K"]),
-                                  np.linalg.inv(np.array(d["P"])))
+    np.testing.assert_array_equal(design.aug.A0, aug.A0)
+    np.testing.assert_array_equal(design.aug.Bw0, aug.Bw0)
+    cert = certify_variable_gains(aug, ell, w, design.K0, design.K, np.linalg.inv(design.P))
     assert cert.passed
-    assert cert.gamma_certified == pytest.approx(d["gamma"], rel=1e-6)
-    assert d["published"]["gamma"] == pytest.approx(2.535, abs=5e-4)
-    assert d["gamma"] <= d["published"]["gamma"]
+    assert cert.gamma_certified == pytest.approx(design.gamma, rel=1e-6)
+    published = d["notes"]["published"]
+    assert published["gamma"] == pytest.approx(2.535, abs=5e-4)
+    assert design.gamma <= published["gamma"]
 
 
 def test_csv_time_series_consistent(reproduced):

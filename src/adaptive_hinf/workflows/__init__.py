@@ -13,6 +13,7 @@ from .saturation_study import PAPER_ANTI_WINDUP as PAPER_ANTI_WINDUP
 from .saturation_study import PAPER_HALF_WIDTHS as PAPER_HALF_WIDTHS
 from .saturation_study import SaturationCase as SaturationCase
 from .saturation_study import SaturationStudy as SaturationStudy
+from .saturation_study import certified_step_amplitude as certified_step_amplitude
 from .saturation_study import paper_saturation_study as paper_saturation_study
 from .saturation_study import saturation_study as saturation_study
 
@@ -24,6 +25,7 @@ __all__ = [
     "SaturationCase",
     "SaturationStudy",
     "ScenarioRun",
+    "certified_step_amplitude",
     "paper_design",
     "paper_saturation_study",
     "paper_scenario",
