@@ -549,7 +549,7 @@ def batch_section(b: dict[str, Any]) -> str:
 
 # ---------------------------------------------------------------------------- 6 OBE
 def bench_obe(ns: list[int], n_samples: int) -> list[dict[str, Any]]:
-    from adaptive_hinf.identification import FogelHuangIdentifier
+    from adaptive_hinf.identification import FogelHuangIdentifier, OBEOptions
     from benchmarks.baselines.obe_numpy_loop import fogel_huang_loop
 
     rows = []
@@ -569,11 +569,17 @@ def bench_obe(ns: list[int], n_samples: int) -> list[dict[str, Any]]:
             return FogelHuangIdentifier(np.zeros(P0.shape[0]), P0,
                                         backend="numpy").fit(Phi, y, 0.1)
 
+        def no_history(P0: np.ndarray = P0, Phi: np.ndarray = Phi,
+                       y: np.ndarray = y) -> Any:
+            # as the plain loop: no per-sample history (O(n m²) memory) kept
+            return FogelHuangIdentifier(np.zeros(P0.shape[0]), P0, options=OBEOptions(
+                keep_history=False)).fit(Phi, y, 0.1)
+
         default()  # compile / load
         res = interleaved({
             "loop": lambda P0=P0, Phi=Phi, y=y: fogel_huang_loop(np.zeros(P0.shape[0]), P0,
                                                                  Phi, y, 0.1),
-            "numpy": numpy_backend, "default": default}, 5)
+            "numpy": numpy_backend, "default": default, "no_history": no_history}, 5)
         c_loop = res["loop"][1][0]
         c_np = np.asarray(res["numpy"][1].center)
         s_np = np.asarray(res["numpy"][1].shape)
@@ -581,6 +587,7 @@ def bench_obe(ns: list[int], n_samples: int) -> list[dict[str, Any]]:
         rows.append({"N": N, "sps_loop": n_samples / res["loop"][0],
                      "sps_numpy": n_samples / res["numpy"][0],
                      "sps_default": n_samples / res["default"][0],
+                     "sps_no_history": n_samples / res["no_history"][0],
                      "backend": FogelHuangIdentifier(np.zeros(N), P0).backend,
                      "center_diff": float(np.max(np.abs(c_loop - c_np))),
                      "default_diff": float(max(np.max(np.abs(d.center - c_np)),
@@ -592,7 +599,8 @@ def bench_obe(ns: list[int], n_samples: int) -> list[dict[str, Any]]:
 def obe_section(rows: list[dict[str, Any]]) -> str:
     out = [[r["N"], fmt(r["sps_loop"]), fmt(r["sps_numpy"]),
             fmt(r["sps_numpy"] / r["sps_loop"]), f"{fmt(r['sps_default'])} ({r['backend']})",
-            f"**{r['sps_default'] / r['sps_loop']:.0f}**",
+            f"**{r['sps_default'] / r['sps_loop']:.0f}**", fmt(r["sps_no_history"]),
+            f"{r['sps_no_history'] / r['sps_loop']:.0f}",
             f"{r['center_diff']:.1e}", f"{r['default_diff']:.1e}"] for r in rows]
     worst = min(r["sps_default"] / r["sps_loop"] for r in rows)
     return "\n".join([
@@ -605,6 +613,7 @@ def obe_section(rows: list[dict[str, Any]]) -> str:
         "",
         table(["N", "plain NumPy loop samples/s", "`backend=\"numpy\"` samples/s",
                "numpy / loop", "**default call** samples/s (backend)", "default / loop",
+               "default, `keep_history=False` samples/s", "no history / loop",
                "loop vs numpy: max |Δ centre|",
                "default vs numpy: max |Δ| (centre, rel. shape)"], out),
         "",
