@@ -12,6 +12,7 @@ from ._exceptions import NotStabilizableError as NotStabilizableError
 from ._exceptions import NumericalError as NumericalError
 from ._exceptions import ParameterError as ParameterError
 from ._exceptions import SolverError as SolverError
+from .codegen import export_c as export_c
 from .control import AdaptiveLaw as AdaptiveLaw
 from .control import FixedGainLaw as FixedGainLaw
 from .control import SampledController as SampledController
@@ -90,6 +91,7 @@ __all__ = [
     "certify_nominal",
     "certify_variable_gains",
     "evaluate_variable_gains",
+    "export_c",
     "hinf_norm",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",

@@ -166,6 +166,21 @@ class SampledController:
         return self._ts
 
     @property
+    def C1(self) -> FloatArray:
+        """The tracked-output matrix ``C1`` (a copy), shape ``(p, n)``."""
+        return self._C1.copy()
+
+    @property
+    def x_trim(self) -> FloatArray:
+        """The trim state the law's ``x - x_trim`` is taken about (a copy), shape ``(n,)``."""
+        return self._x_trim.copy()
+
+    @property
+    def u_trim(self) -> FloatArray:
+        """The trim input added to the law's output (a copy), shape ``(m,)``."""
+        return self._u_trim.copy()
+
+    @property
     def integration(self) -> IntegralRule:
         """The quadrature rule of the error integral."""
         return self._rule

@@ -1,0 +1,713 @@
+r"""The C99 text of a sampled controller: ``<name>.h`` and ``<name>.c``.
+
+The renderer turns a :class:`~adaptive_hinf.codegen._spec.ControllerSpec` into source
+text and decides nothing numerical. The generated step follows
+:meth:`SampledController._step_impl` statement by statement, in the same order of
+operations (left-to-right sums, the same products and the same comparisons), so that the
+``double`` build agrees with the Python step up to the summation order of NumPy's BLAS.
+Code is emitted only for what is configured (no unused helper, which ``-Wall -Wextra
+-Werror`` would reject).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from .._exceptions import ParameterError
+from ._spec import SAFE_RANGE_DOUBLE, SAFE_RANGE_FLOAT, ControllerSpec
+
+__all__ = ["HeaderFacts", "Precision", "c_literal", "render_header", "render_source"]
+
+#: Floating-point type of the generated code.
+Precision = Literal["double", "float"]
+
+
+@dataclass(frozen=True)
+class HeaderFacts:
+    """What the header comment states besides the controller itself.
+
+    Attributes
+    ----------
+    version : str
+        adaptive-hinf version that generated the code.
+    source : str
+        Where the design came from (a file name or a description).
+    gamma : float or None
+        The design's certified level γ (Theorem 1), if known.
+    certificate_line : str
+        The sampled-data statement (certified, NOT CERTIFIED, or not checked).
+    """
+
+    version: str
+    source: str
+    gamma: float | None
+    certificate_line: str
+
+
+def c_literal(value: float, precision: Precision) -> str:
+    """A C floating literal that reads back as exactly ``value`` in ``precision``.
+
+    ``double``: Python's ``repr`` (the shortest decimal that round-trips, so a correctly
+    rounding C compiler reads the same bits). ``float``: the shortest decimal of the
+    nearest ``float`` (NumPy's ``float32``), with the ``f`` suffix.
+
+    Raises
+    ------
+    ParameterError
+        For NaN/inf, or a value that overflows ``float``.
+    """
+    v = float(value)
+    if v != v or v in (float("inf"), float("-inf")):
+        raise ParameterError(f"cannot write the non-finite constant {v!r} into C")
+    if precision == "double":
+        text = repr(v)
+    else:
+        with np.errstate(over="ignore"):
+            f32 = np.float32(v)
+        if not np.isfinite(f32):
+            raise ParameterError(
+                f"the constant {v!r} overflows float (largest ≈ 3.4e38); export with "
+                "precision='double'")
+        text = str(f32)
+    if "e" not in text and "." not in text and "inf" not in text:
+        text += ".0"
+    return text + ("f" if precision == "float" else "")
+
+
+# ---------------------------------------------------------------------- small writers
+class _Writer:
+    """Helpers bound to one name prefix and one precision."""
+
+    def __init__(self, spec: ControllerSpec, name: str, precision: Precision) -> None:
+        self.spec, self.name, self.precision = spec, name, precision
+        self.up = name.upper()
+        self.real = f"{name}_real"
+
+    def lit(self, v: float) -> str:
+        return c_literal(v, self.precision)
+
+    def vector(self, cname: str, values: Sequence[float] | np.ndarray, comment: str) -> list[str]:
+        vals = [self.lit(v) for v in np.asarray(values, dtype=np.float64).ravel()]
+        return [f"/* {comment} */",
+                f"static const {self.real} {cname}[{len(vals)}] = {{{', '.join(vals)}}};"]
+
+    def matrix(self, cname: str, mat: np.ndarray, comment: str,
+               row_notes: Sequence[str] | None = None) -> list[str]:
+        arr = np.asarray(mat, dtype=np.float64)
+        rows, cols = arr.shape
+        out = [f"/* {comment} */", f"static const {self.real} {cname}[{rows}][{cols}] = {{"]
+        for i in range(rows):
+            sep = "," if i + 1 < rows else ""
+            note = f"  /* {row_notes[i]} */" if row_notes is not None else ""
+            out.append("    {" + ", ".join(self.lit(v) for v in arr[i]) + "}" + sep + note)
+        out.append("};")
+        return out
+
+
+def _fmt(v: float) -> str:
+    return repr(float(v))
+
+
+def _options_lines(spec: ControllerSpec) -> list[str]:
+    if spec.law == "adaptive":
+        law = ("adaptive variable gain, law (17) with its hold rule, "
+               "K(theta_hat) = K0 + sum_i theta_hat_i K_i (eqs 12-13)")
+        if spec.boundary_layer > 0:
+            law += f"; boundary layer beta = {_fmt(spec.boundary_layer)}"
+    else:
+        law = "fixed gain u = K0 xbar (the nominal H-infinity controller, Step 1)"
+    rule = ("forward Euler: xi_k = T_s * sum_{j<k} e_j"
+            if spec.integration == "forward_euler"
+            else "trapezoid: xi_k = xi_{k-1} + T_s (e_{k-1} + e_k) / 2")
+    if not spec.has_actuator:
+        act = "none (the command is applied as it is)"
+    else:
+        parts = []
+        if spec.lower is not None or spec.upper is not None:
+            lo = "-inf" if spec.lower is None else ", ".join(_fmt(v) for v in spec.lower)
+            hi = "+inf" if spec.upper is None else ", ".join(_fmt(v) for v in spec.upper)
+            parts.append(f"position [{lo}] .. [{hi}] about u_trim")
+        if spec.max_move is not None:
+            parts.append(f"rate limit: at most {_fmt(spec.max_move)} per sample")
+        act = "; ".join(parts) if parts else "modelled, but unlimited"
+    if spec.anti_windup is None:
+        aw = "none"
+    elif spec.anti_windup == "back_calculation":
+        aw = f"back-calculation, k_aw = {_fmt(spec.anti_windup_gain)} 1/s, M = pinv(K_I)"
+    else:
+        aw = "conditional integration (clamping)"
+    return [f" * Law:         {law}", f" * Integral:    {rule}", f" * Actuator:    {act}",
+            f" * Anti-windup: {aw}"]
+
+
+def _header_comment(w: _Writer, facts: HeaderFacts, role: str) -> list[str]:
+    spec = w.spec
+    gamma = ("not given" if facts.gamma is None
+             else f"{_fmt(facts.gamma)} (the continuous-time certificate of Theorem 1)")
+    lines = [
+        f"/* {w.name}{role} - sampled adaptive robust H-infinity tracking controller.",
+        " *",
+        f" * GENERATED by adaptive-hinf {facts.version} (adaptive_hinf.export_c); do not edit,",
+        " * regenerate. Zhao & Han, \"Yaw Control of RUAVs: an Adaptive Robust H-infinity",
+        " * Control Method\"; equation numbers below are the paper's.",
+        " *",
+        f" * Design:      {facts.source}",
+        f" * gamma:       {gamma}",
+        f" * Sample time: T_s = {_fmt(spec.sample_time)} s",
+        f" * {facts.certificate_line}",
+        *_options_lines(spec),
+        f" * Precision:   {w.precision}",
+        f" * Sizes:       n = {spec.n} states, p = {spec.p} tracked outputs, m = {spec.m} "
+        f"inputs, N = {spec.n_params} parameters",
+        " */",
+    ]
+    return lines
+
+
+# ---------------------------------------------------------------------- header file
+def render_header(spec: ControllerSpec, name: str, precision: Precision,
+                  facts: HeaderFacts) -> str:
+    """The text of ``<name>.h``."""
+    w = _Writer(spec, name, precision)
+    up, real = w.up, w.real
+    guard = f"{up}_H"
+    out = _header_comment(w, facts, ".h")
+    out += [
+        "",
+        f"#ifndef {guard}",
+        f"#define {guard}",
+        "",
+        "#ifdef __cplusplus",
+        'extern "C" {',
+        "#endif",
+        "",
+        f"#define {up}_N_STATES {spec.n}   /* n: plant states x (absolute coordinates) */",
+        f"#define {up}_N_OUTPUTS {spec.p}  /* p: tracked outputs y = C1 x, one integrator "
+        "each */",
+        f"#define {up}_N_INPUTS {spec.m}   /* m: plant inputs u (absolute, u_trim included) */",
+        f"#define {up}_N_PARAMS {spec.n_params}   /* N: size of theta_hat (0: fixed gain) */",
+        f"#define {up}_SAMPLE_TIME {c_literal(spec.sample_time, 'double')}  "
+        "/* T_s in seconds: call the step exactly this often */",
+        "",
+        f"#define {up}_OK 0             /* the step succeeded */",
+        f"#define {up}_ERR_NONFINITE 1  /* x or r holds NaN/inf: nothing changed, u not "
+        "written */",
+        "",
+        f"typedef {precision} {real};",
+        "",
+        "/* The controller's memory. Initialise with the init function, then only read it. */",
+        "typedef struct {",
+        f"    {real} integral[{spec.p}];       /* xi: the integral of e = r_d - C1 x, as "
+        "the next step starts from */",
+        f"    {real} last_integral[{spec.p}];  /* the integral the law saw at the last step */",
+        f"    {real} prev_error[{spec.p}];     /* e at the last step (trapezoid rule) */",
+    ]
+    if spec.law == "adaptive":
+        out.append(f"    {real} theta_hat[{spec.n_params}];      /* theta_hat(t^-) of law "
+                   "(17), held while g = 0 */")
+    out += [
+        f"    {real} prev_command[{spec.m}];   /* the law's command at the last step "
+        "(deviation from u_trim) */",
+        f"    {real} prev_applied[{spec.m}];   /* what the actuator model applied "
+        "(deviation from u_trim) */",
+        "    int started;                 /* 0 before the first step */",
+        "    unsigned long n_steps;       /* accepted steps since init */",
+        f"}} {name}_state;",
+        "",
+        "/* Reset to t = 0: zero integral, theta_hat = its initial boundary point. */",
+        f"void {name}_init({name}_state *state);",
+        "",
+        "/* One sample: x = measured plant state x(t_k), r = reference r_d(t_k); writes the",
+        " * input u_k = u_trim + u_law to hold until the next sample (the actuator's",
+        f" * command). Returns {up}_OK, or {up}_ERR_NONFINITE (state unchanged). */",
+        f"int {name}_step({name}_state *state, const {real} x[{up}_N_STATES],",
+        f"    const {real} r[{up}_N_OUTPUTS], {real} u[{up}_N_INPUTS]);",
+        "",
+        "/* The input the modelled actuator applies after the last step (absolute; u_trim",
+        " * before the first step). Without an actuator model: the last command. */",
+        f"void {name}_applied_input(const {name}_state *state, {real} u_applied[{up}_N_INPUTS]);",
+        "",
+        "#ifdef __cplusplus",
+        "}",
+        "#endif",
+        "",
+        f"#endif /* {guard} */",
+        "",
+    ]
+    return "\n".join(out)
+
+
+# ---------------------------------------------------------------------- source file
+def _constants(w: _Writer) -> list[str]:
+    spec = w.spec
+    out: list[str] = []
+    out += [f"#define TS {w.lit(spec.sample_time)}  /* T_s */"]
+    if spec.integration == "trapezoid":
+        out += [f"#define HALF_TS {w.lit(spec.half_sample_time)}  /* 0.5 * T_s */"]
+    out += [""]
+    out += w.matrix("C1", spec.C1, "C1: tracked output y = C1 x, e = r_d - C1 x (eq 10)")
+    out += w.vector("X_TRIM", spec.x_trim, "x_trim: the law sees x - x_trim")
+    out += w.vector("U_TRIM", spec.u_trim, "u_trim: added to the law's output")
+    nbar, m, big_n = spec.nbar, spec.m, spec.n_params
+    if spec.law == "adaptive":
+        rows = np.vstack([spec.G, spec.K0, spec.K.reshape(big_n * m, nbar)])
+        notes = [f"H_{i + 1}^T row {j}" for i in range(big_n) for j in range(nbar)]
+        notes += [f"K0 row {j}" for j in range(m)]
+        notes += [f"K_{i + 1} row {j}" for i in range(big_n) for j in range(m)]
+        out += [""]
+        out += w.matrix(
+            "W", rows,
+            "W = [H_1^T; ...; H_N^T; K0; K_1; ...; K_N], with H_i = P (A_i + B_i K0) the "
+            "columns of (E1 + E2)^T P (eq 14), so that g_i = (H_i^T xbar) . xbar (eq 17); "
+            "K0 from Step 1, K_i = Y_i X^-1 from Step 2 (Theorem 1)", notes)
+        if spec.sigma_diagonal:
+            out += w.vector("SIGMA_DIAG", np.diag(spec.sigma),
+                            "diagonal of Sigma: Delta = {theta : theta^T Sigma^-2 theta <= 1} "
+                            "(eq 8)")
+        else:
+            out += w.matrix("SIGMA", spec.sigma,
+                            "Sigma (symmetric positive definite): Delta = "
+                            "{theta : theta^T Sigma^-2 theta <= 1} (eq 8)")
+        out += w.vector("THETA_HAT0", spec.theta_hat0,
+                        "theta_hat(0): a point on the boundary of Delta (Theorem 1)")
+        lo, hi = SAFE_RANGE_DOUBLE if w.precision == "double" else SAFE_RANGE_FLOAT
+        out += [
+            f"#define HOLD_FACTOR {w.lit(spec.hold_factor)}  /* hold_tol * s, hold_tol = "
+            f"{_fmt(spec.hold_tol)}, s = |Sigma|_2 (sum_i |H_i|_2^2)^(1/2) */",
+        ]
+        if spec.boundary_layer > 0:
+            out += [f"#define LAYER_FACTOR {w.lit(spec.layer_factor)}  /* beta * s, "
+                    f"beta = {_fmt(spec.boundary_layer)} */"]
+        out += [f"#define SAFE_LOW {w.lit(lo)}   /* |xbar|^2 outside (SAFE_LOW, SAFE_HIGH): "
+                "rescale xbar first */",
+                f"#define SAFE_HIGH {w.lit(hi)}"]
+    else:
+        out += [""]
+        out += w.matrix("K0", spec.K0, "K0: the fixed gain u = K0 xbar (Step 1)")
+    if spec.lower is not None:
+        out += w.vector("U_LOWER", spec.lower, "lower position limit - u_trim")
+    if spec.upper is not None:
+        out += w.vector("U_UPPER", spec.upper, "upper position limit - u_trim")
+    if spec.max_move is not None:
+        out += [f"#define MAX_MOVE {w.lit(spec.max_move)}  /* rate * T_s: the slew-rate "
+                "limit per sample */"]
+    if spec.anti_windup == "back_calculation":
+        out += w.matrix("KAW_M", spec.back_calculation,
+                        "k_aw * M, M = pinv(K_I): back-calculation of the input excess")
+    elif spec.anti_windup == "conditional":
+        out += w.matrix("K_I", spec.integral_gain,
+                        "K_I = K0[:, :p], the integral block of the nominal gain")
+    return out
+
+
+def _dot(w: _Writer) -> list[str]:
+    r = w.real
+    return [
+        "/* a . b, summed left to right */",
+        f"static {r} dot(const {r} *a, const {r} *b, int len)",
+        "{",
+        f"    {r} acc = a[0] * b[0];",
+        "    int k;",
+        "    for (k = 1; k < len; ++k) {",
+        "        acc += a[k] * b[k];",
+        "    }",
+        "    return acc;",
+        "}",
+    ]
+
+
+def _law17(w: _Writer) -> list[str]:
+    spec = w.spec
+    r, sq = w.real, ("sqrt" if w.precision == "double" else "sqrtf")
+    big_n, nbar = spec.n_params, spec.nbar
+    rmax = "DBL_MAX" if w.precision == "double" else "FLT_MAX"
+    zero = w.lit(0.0)
+
+    def sigma_times(src: str, dst: str, indent: str) -> list[str]:
+        if spec.sigma_diagonal:
+            return [f"{indent}for (i = 0; i < {big_n}; ++i) {{",
+                    f"{indent}    {dst}[i] = SIGMA_DIAG[i] * {src}[i];",
+                    f"{indent}}}"]
+        return [f"{indent}for (i = 0; i < {big_n}; ++i) {{",
+                f"{indent}    {dst}[i] = dot(SIGMA[i], {src}, {big_n});",
+                f"{indent}}}"]
+
+    def denominator(norm: str, xx: str) -> list[str]:
+        if spec.boundary_layer > 0:
+            return [f"    denom = {norm};",
+                    "    /* boundary layer: theta_hat = Sigma^2 g / max(|Sigma g|, beta s "
+                    "|xbar|^2) */",
+                    f"    if (LAYER_FACTOR * {xx} > denom) {{",
+                    f"        denom = LAYER_FACTOR * {xx};",
+                    "    }"]
+        return [f"    denom = {norm};"]
+
+    def finish(src: str) -> list[str]:
+        if spec.sigma_diagonal:
+            return [f"    for (i = 0; i < {big_n}; ++i) {{",
+                    f"        theta[i] = (SIGMA_DIAG[i] * {src}[i]) / denom;",
+                    "    }"]
+        return [f"    for (i = 0; i < {big_n}; ++i) {{",
+                f"        theta[i] = dot(SIGMA[i], {src}, {big_n}) / denom;",
+                "    }"]
+
+    scaled = [
+        "/* Law (17) on xbar / max|xbar_j|: theta_hat depends on the direction of g only and",
+        " * g is quadratic in xbar, so a very small or very large state is rescaled before",
+        " * |Sigma g|^2 is formed (as AdaptiveLaw does). */",
+        f"static void law17_scaled(const {r} xbar[{nbar}], const {r} prev[{big_n}],",
+        f"    {r} theta[{big_n}])",
+        "{",
+        f"    {r} amax = {zero}, xs[{nbar}], gx[{big_n * nbar}], g[{big_n}], sg[{big_n}];",
+        f"    {r} norm, xx, denom;",
+        "    int i;",
+        f"    for (i = 0; i < {nbar}; ++i) {{",
+        f"        {r} a = xbar[i] < {zero} ? -xbar[i] : xbar[i];",
+        "        if (a > amax) {",
+        "            amax = a;",
+        "        }",
+        "    }",
+        f"    if (amax == {zero} || !(amax - amax == {zero})) {{  /* zero or not finite: hold */",
+        f"        for (i = 0; i < {big_n}; ++i) {{",
+        "            theta[i] = prev[i];",
+        "        }",
+        "        return;",
+        "    }",
+        f"    for (i = 0; i < {nbar}; ++i) {{",
+        "        xs[i] = xbar[i] / amax;",
+        "    }",
+        f"    for (i = 0; i < {big_n * nbar}; ++i) {{",
+        f"        gx[i] = dot(W[i], xs, {nbar});",
+        "    }",
+        f"    for (i = 0; i < {big_n}; ++i) {{",
+        f"        g[i] = dot(&gx[i * {nbar}], xs, {nbar});",
+        "    }",
+        *sigma_times("g", "sg", "    "),
+        f"    norm = {sq}(dot(sg, sg, {big_n}));",
+        f"    xx = dot(xs, xs, {nbar});",
+        "    if (norm <= HOLD_FACTOR * xx) {  /* hold rule */",
+        f"        for (i = 0; i < {big_n}; ++i) {{",
+        "            theta[i] = prev[i];",
+        "        }",
+        "        return;",
+        "    }",
+        *denominator("norm", "xx"),
+        *finish("sg"),
+        "}",
+        "",
+    ]
+    main = [
+        "/* Law (17): g = (E1 + E2)^T P xbar (eq 14), theta_hat = Sigma^2 g / |Sigma g| when",
+        " * g != 0 and theta_hat = theta_hat(t^-) when g = 0. The hold rule of AdaptiveLaw",
+        " * reads \"g = 0\" as |Sigma g| <= hold_tol * s * |xbar|^2, s bounding |Sigma g| over",
+        " * the states of that norm (below it the direction of g is rounding noise).",
+        " * theta_hat lies on the boundary of Delta (Remark 1). gx = [H_1^T xbar; ...]. */",
+        f"static void law17(const {r} gx[{big_n * nbar}], const {r} xbar[{nbar}],",
+        f"    const {r} prev[{big_n}], {r} theta[{big_n}])",
+        "{",
+        f"    {r} g[{big_n}], sg[{big_n}], xx, ss, threshold, denom;",
+        "    int i;",
+        f"    xx = dot(xbar, xbar, {nbar});",
+        "    if (!(SAFE_LOW < xx && xx < SAFE_HIGH)) {",
+        "        law17_scaled(xbar, prev, theta);",
+        "        return;",
+        "    }",
+        f"    for (i = 0; i < {big_n}; ++i) {{",
+        f"        g[i] = dot(&gx[i * {nbar}], xbar, {nbar});  /* g_i = xbar^T P M_i xbar */",
+        "    }",
+        *sigma_times("g", "sg", "    "),
+        f"    ss = dot(sg, sg, {big_n});",
+        f"    if (!(ss <= {rmax})) {{  /* |Sigma g|^2 overflowed */",
+        "        law17_scaled(xbar, prev, theta);",
+        "        return;",
+        "    }",
+        "    threshold = HOLD_FACTOR * xx;",
+        "    if (ss <= threshold * threshold) {  /* hold rule: g = 0 */",
+        f"        for (i = 0; i < {big_n}; ++i) {{",
+        "            theta[i] = prev[i];",
+        "        }",
+        "        return;",
+        "    }",
+        *denominator(f"{sq}(ss)", "xx"),
+        *finish("sg"),
+        "}",
+    ]
+    return scaled + main
+
+
+def _protection(w: _Writer) -> list[str]:
+    spec = w.spec
+    r, p, m = w.real, spec.p, spec.m
+    zero = w.lit(0.0)
+    head = [
+        "/* Anti-windup: the protected increment of xi given the unprotected one, the",
+        " * command and the applied input of the sample the update belongs to",
+        " * (IntegratorProtection.increment). */",
+        f"static void protect(const {r} delta[{p}], const {r} cmd[{m}], "
+        f"const {r} applied[{m}],",
+        f"    {r} out[{p}])",
+        "{",
+    ]
+    if spec.anti_windup == "back_calculation":
+        body = [
+            f"    {r} diff[{m}];",
+            "    int i;",
+            f"    for (i = 0; i < {m}; ++i) {{",
+            "        diff[i] = applied[i] - cmd[i];",
+            "    }",
+            "    /* xi += delta + T_s k_aw M (u_applied - u_cmd) */",
+            f"    for (i = 0; i < {p}; ++i) {{",
+            f"        out[i] = delta[i] + TS * dot(KAW_M[i], diff, {m});",
+            "    }",
+        ]
+    else:
+        body = [
+            f"    {r} excess[{m}];",
+            "    int i, j, limited = 0;",
+            f"    for (j = 0; j < {m}; ++j) {{",
+            "        excess[j] = cmd[j] - applied[j];",
+            f"        if (excess[j] != {zero}) {{",
+            "            limited = 1;",
+            "        }",
+            "    }",
+            "    /* freeze xi_i while some limited input j would be driven further into its",
+            "     * limit: K_I[j][i] delta_i (u_cmd,j - u_applied,j) > 0 */",
+            f"    for (i = 0; i < {p}; ++i) {{",
+            "        int freeze = 0;",
+            "        if (limited) {",
+            f"            for (j = 0; j < {m}; ++j) {{",
+            f"                if ((K_I[j][i] * delta[i]) * excess[j] > {zero}) {{",
+            "                    freeze = 1;",
+            "                }",
+            "            }",
+            "        }",
+            f"        out[i] = freeze ? {zero} : delta[i];",
+            "    }",
+        ]
+    return [*head, *body, "}"]
+
+
+def _step(w: _Writer) -> list[str]:
+    spec = w.spec
+    name, r = w.name, w.real
+    n, p, m, nbar, big_n = spec.n, spec.p, spec.m, spec.nbar, spec.n_params
+    zero = w.lit(0.0)
+    fe = spec.integration == "forward_euler"
+    prot = spec.anti_windup is not None
+    out = [
+        f"int {name}_step({name}_state *s, const {r} x[{w.up}_N_STATES],",
+        f"    const {r} r[{w.up}_N_OUTPUTS], {r} u[{w.up}_N_INPUTS])",
+        "{",
+        f"    {r} e[{p}], xi[{p}], next_integral[{p}], xbar[{nbar}], cmd[{m}], "
+        f"applied[{m}];",
+    ]
+    if spec.law == "adaptive":
+        n_w = big_n * nbar + m + big_n * m
+        out.append(f"    {r} wx[{n_w}], theta[{big_n}];")
+    if not fe or prot:
+        out.append(f"    {r} delta[{p}];")
+    out += [
+        "    int i;",
+        "",
+        "    /* reject a non-finite measurement or reference; the state is unchanged */",
+        f"    for (i = 0; i < {n}; ++i) {{",
+        f"        if (!(x[i] - x[i] == {zero})) {{",
+        f"            return {w.up}_ERR_NONFINITE;",
+        "        }",
+        "    }",
+        f"    for (i = 0; i < {p}; ++i) {{",
+        f"        if (!(r[i] - r[i] == {zero})) {{",
+        f"            return {w.up}_ERR_NONFINITE;",
+        "        }",
+        "    }",
+        "",
+        "    /* tracking error e_k = r_d(t_k) - C1 x(t_k) (eq 10) */",
+        f"    for (i = 0; i < {p}; ++i) {{",
+        f"        e[i] = r[i] - dot(C1[i], x, {n});",
+        "    }",
+        "",
+    ]
+    if fe:
+        out += ["    /* forward Euler: the law uses the integral up to the previous sample */",
+                f"    for (i = 0; i < {p}; ++i) {{",
+                "        xi[i] = s->integral[i];",
+                "    }"]
+    else:
+        out += ["    /* trapezoid: xi_k = xi_{k-1} + T_s (e_{k-1} + e_k) / 2, xi_0 = 0 */",
+                "    if (s->started) {",
+                f"        for (i = 0; i < {p}; ++i) {{",
+                "            delta[i] = HALF_TS * (s->prev_error[i] + e[i]);",
+                "        }"]
+        if prot:
+            out += ["        /* the excess of the previous sample is fed back */",
+                    "        protect(delta, s->prev_command, s->prev_applied, delta);"]
+        out += [f"        for (i = 0; i < {p}; ++i) {{",
+                "            xi[i] = s->integral[i] + delta[i];",
+                "        }",
+                "    } else {",
+                f"        for (i = 0; i < {p}; ++i) {{",
+                "            xi[i] = s->integral[i];",
+                "        }",
+                "    }"]
+    out += [
+        "",
+        "    /* augmented state xbar = [integral of e; x - x_trim] (eq 10) */",
+        f"    for (i = 0; i < {p}; ++i) {{",
+        "        xbar[i] = xi[i];",
+        "    }",
+        f"    for (i = 0; i < {n}; ++i) {{",
+        f"        xbar[{p} + i] = x[i] - X_TRIM[i];",
+        "    }",
+        "",
+    ]
+    if spec.law == "adaptive":
+        ng = big_n * nbar
+        out += [
+            "    /* one product: wx = W xbar = [H_1^T xbar; ...; H_N^T xbar; K0 xbar; K_1 xbar;"
+            " ...] */",
+            f"    for (i = 0; i < {n_w}; ++i) {{",
+            f"        wx[i] = dot(W[i], xbar, {nbar});",
+            "    }",
+            "    law17(wx, xbar, s->theta_hat, theta);  /* eq (17) */",
+            "    /* u = K(theta_hat) xbar = K0 xbar + sum_i theta_hat_i (K_i xbar) (eqs 12-13) */",
+            f"    for (i = 0; i < {m}; ++i) {{",
+            f"        {r} acc = theta[0] * wx[{ng + m} + i];",
+            "        int k;",
+            f"        for (k = 1; k < {big_n}; ++k) {{",
+            f"            acc += theta[k] * wx[{ng + m} + k * {m} + i];",
+            "        }",
+            f"        cmd[i] = wx[{ng} + i] + acc;",
+            "    }",
+        ]
+    else:
+        out += [
+            "    /* u = K0 xbar (Step 1) */",
+            f"    for (i = 0; i < {m}; ++i) {{",
+            f"        cmd[i] = dot(K0[i], xbar, {nbar});",
+            "    }",
+        ]
+    out += ["", "    /* the actuator model */", f"    for (i = 0; i < {m}; ++i) {{",
+            f"        {r} t = cmd[i];"]
+    if spec.lower is not None:
+        out += ["        if (t < U_LOWER[i]) {", "            t = U_LOWER[i];", "        }"]
+    if spec.upper is not None:
+        out += ["        if (t > U_UPPER[i]) {", "            t = U_UPPER[i];", "        }"]
+    if spec.max_move is not None:
+        out += [
+            "        /* slew: from the previous applied input by at most rate * T_s */",
+            "        if (s->started) {",
+            f"            {r} d = t - s->prev_applied[i];",
+            f"            {r} ad = d < {zero} ? -d : d;",
+            "            if (!(ad <= MAX_MOVE)) {",
+            "                t = s->prev_applied[i] + (d > MAX_MOVE ? MAX_MOVE : -MAX_MOVE);",
+            "            }",
+            "        }",
+        ]
+    out += ["        applied[i] = t;", "    }", ""]
+    if fe:
+        out += ["    /* forward Euler: xi_{k+1} = xi_k + T_s e_k"
+                + (" (protected against windup) */" if prot else " */")]
+        if prot:
+            out += [f"    for (i = 0; i < {p}; ++i) {{",
+                    "        delta[i] = TS * e[i];",
+                    "    }",
+                    "    protect(delta, cmd, applied, delta);",
+                    f"    for (i = 0; i < {p}; ++i) {{",
+                    "        next_integral[i] = xi[i] + delta[i];",
+                    "    }"]
+        else:
+            out += [f"    for (i = 0; i < {p}; ++i) {{",
+                    "        next_integral[i] = xi[i] + TS * e[i];",
+                    "    }"]
+    else:
+        out += [f"    for (i = 0; i < {p}; ++i) {{",
+                "        next_integral[i] = xi[i];",
+                "    }"]
+    out += ["", "    /* commit */", f"    for (i = 0; i < {p}; ++i) {{",
+            "        s->last_integral[i] = xi[i];",
+            "        s->integral[i] = next_integral[i];",
+            "        s->prev_error[i] = e[i];",
+            "    }"]
+    if spec.law == "adaptive":
+        out += [f"    for (i = 0; i < {big_n}; ++i) {{",
+                "        s->theta_hat[i] = theta[i];",
+                "    }"]
+    out += [f"    for (i = 0; i < {m}; ++i) {{",
+            "        s->prev_command[i] = cmd[i];",
+            "        s->prev_applied[i] = applied[i];",
+            "        u[i] = U_TRIM[i] + cmd[i];",
+            "    }",
+            "    s->started = 1;",
+            "    s->n_steps += 1;",
+            f"    return {w.up}_OK;",
+            "}"]
+    return out
+
+
+def render_source(spec: ControllerSpec, name: str, precision: Precision,
+                  facts: HeaderFacts) -> str:
+    """The text of ``<name>.c``."""
+    w = _Writer(spec, name, precision)
+    r = w.real
+    zero = w.lit(0.0)
+    adaptive = spec.law == "adaptive"
+    out = _header_comment(w, facts, ".c")
+    out += ["", f'#include "{name}.h"', ""]
+    if adaptive:
+        out += ["#include <float.h>  /* DBL_MAX, FLT_MAX */",
+                "#include <math.h>   /* sqrt only (the norm |Sigma g| of law 17) */", ""]
+    out += [
+        "/* The agreement with the Python step assumes no contraction of a * b + c into a",
+        " * fused multiply-add: GCC in ISO mode (-std=c99) does not contract; with clang,",
+        " * the pragma below says so; elsewhere compile with -ffp-contract=off. */",
+        "#if defined(__clang__)",
+        "#pragma STDC FP_CONTRACT OFF",
+        "#endif",
+        "",
+    ]
+    out += _constants(w)
+    out += ["", *_dot(w), ""]
+    if adaptive:
+        out += [*_law17(w), ""]
+    if spec.anti_windup is not None:
+        out += [*_protection(w), ""]
+    out += [
+        f"void {name}_init({name}_state *s)",
+        "{",
+        "    int i;",
+        f"    for (i = 0; i < {spec.p}; ++i) {{",
+        f"        s->integral[i] = {zero};",
+        f"        s->last_integral[i] = {zero};",
+        f"        s->prev_error[i] = {zero};",
+        "    }",
+    ]
+    if adaptive:
+        out += [f"    for (i = 0; i < {spec.n_params}; ++i) {{",
+                "        s->theta_hat[i] = THETA_HAT0[i];",
+                "    }"]
+    out += [
+        f"    for (i = 0; i < {spec.m}; ++i) {{",
+        f"        s->prev_command[i] = {zero};",
+        f"        s->prev_applied[i] = {zero};",
+        "    }",
+        "    s->started = 0;",
+        "    s->n_steps = 0;",
+        "}",
+        "",
+    ]
+    out += [*_step(w), ""]
+    out += [
+        f"void {name}_applied_input(const {name}_state *s, {r} u_applied[{w.up}_N_INPUTS])",
+        "{",
+        "    int i;",
+        f"    for (i = 0; i < {spec.m}; ++i) {{",
+        "        u_applied[i] = s->started ? U_TRIM[i] + s->prev_applied[i] : U_TRIM[i];",
+        "    }",
+        "}",
+        "",
+    ]
+    return "\n".join(out)
