@@ -159,6 +159,8 @@ def controller_spec(controller: SampledController) -> ControllerSpec:
         raise ParameterError(
             f"cannot export a SampledController whose law is {type(law).__name__}: the C "
             f"generator translates these law classes only: {_supported_names()}")
+    if not isinstance(law, AdaptiveLaw | FixedGainLaw):  # narrowing only: checked above
+        raise ParameterError(f"unsupported law {type(law).__name__}")
     ts = as_positive_scalar(controller.sample_time, "sample_time")
     c1, x_trim, u_trim = controller.C1, controller.x_trim, controller.u_trim
     p, n = c1.shape
@@ -199,7 +201,7 @@ def controller_spec(controller: SampledController) -> ControllerSpec:
         k_i = integral_gain_of(law, p)
         protection = IntegratorProtection(options, k_i)
         k_i = protection.integral_gain
-        kaw_m = options.gain * protection.M
+        kaw_m = np.asarray(options.gain * protection.M, dtype=np.float64)
         mode, aw_gain = options.mode, float(options.gain)
     return ControllerSpec(
         n=n, p=p, m=m, n_params=big_n, law=kind, sample_time=ts,
