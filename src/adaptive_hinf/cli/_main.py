@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from .. import __version__
 
 #: Subcommand modules, in the order ``--help`` lists them.
-SUBCOMMANDS = ("._reproduce", "._identify", "._campaign")
+SUBCOMMANDS = ("._reproduce", "._identify", "._campaign", "._export")
 
 
 def build_parser() -> argparse.ArgumentParser:

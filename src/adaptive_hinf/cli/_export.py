@@ -1,0 +1,161 @@
+"""``adaptive-hinf export design.json --out DIR``: the sampled controller as C99 code.
+
+A thin layer over :func:`adaptive_hinf.export_c`: load the design, build the
+:class:`~adaptive_hinf.control.SampledController` the options describe, write
+``<name>.h`` and ``<name>.c``. Exit status 0 on success, 2 on bad input (a file that is
+not a design, a bad option); a sample time beyond ``--certified-interval`` is written
+(the header says NOT CERTIFIED) with a warning on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .._exceptions import AdaptiveHinfError, ParameterError
+from ..codegen import export_c
+from ..control import AdaptiveLaw, AntiWindup, FixedGainLaw, SampledController
+from ..control.anti_windup import DEFAULT_ANTI_WINDUP_GAIN
+from ..plants import ActuatorLimits
+
+__all__ = ["add_parser", "run"]
+
+PROG = "adaptive-hinf export"
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers; got {text!r}"
+                                         ) from err
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``export`` subcommand to an ``argparse`` subparsers object."""
+    p: argparse.ArgumentParser = subparsers.add_parser(
+        "export",
+        help="write the sampled controller of a design.json as dependency-free C99 code",
+        description=(
+            "Write <name>.h and <name>.c: a C99 implementation of SampledController.step "
+            "for the design (law 17 with its hold rule or the fixed gain K0, the integral, "
+            "trims, actuator limits and anti-windup as given), agreeing with the Python "
+            "step to 1e-12 in double. See docs/c-export.md."),
+    )
+    p.add_argument("design", type=Path,
+                   help="design.json (as `adaptive-hinf reproduce` writes it)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="directory to write <name>.h and <name>.c into")
+    p.add_argument("--name", default="ahinf",
+                   help="C prefix of the symbols and the file names (default ahinf)")
+    p.add_argument("--float", dest="precision", action="store_const", const="float",
+                   default="double", help="generate float code (default double)")
+    p.add_argument("--sample-time", type=float, default=None, metavar="H",
+                   help="controller sample time T_s in seconds (required)")
+    p.add_argument("--integration", choices=("forward_euler", "trapezoid"),
+                   default="forward_euler", help="quadrature of the error integral")
+    p.add_argument("--law", choices=("adaptive", "fixed"), default="adaptive",
+                   help="the adaptive law (17) (default) or the fixed gain K0 of Step 1")
+    p.add_argument("--boundary-layer", type=float, default=0.0, metavar="BETA",
+                   help="relative boundary-layer width of law (17) (default 0: the paper's)")
+    p.add_argument("--x-trim", type=_floats, default=None, metavar="X1,..,Xn",
+                   help="trim state (default zero)")
+    p.add_argument("--u-trim", type=_floats, default=None, metavar="U1,..,Um",
+                   help="trim input (default zero)")
+    p.add_argument("--lower", type=float, default=None,
+                   help="lower position limit of the actuator (absolute input)")
+    p.add_argument("--upper", type=float, default=None,
+                   help="upper position limit of the actuator (absolute input)")
+    p.add_argument("--rate", type=float, default=None, help="actuator rate limit (units/s)")
+    p.add_argument("--anti-windup", choices=("back_calculation", "conditional"),
+                   default=None, help="protect the integral (needs an actuator limit)")
+    p.add_argument("--anti-windup-gain", type=float, default=DEFAULT_ANTI_WINDUP_GAIN,
+                   metavar="K_AW", help="back-calculation rate in 1/s (default "
+                                        f"{DEFAULT_ANTI_WINDUP_GAIN:g})")
+    p.add_argument("--certified-interval", type=float, default=None, metavar="H_MAX",
+                   help="the longest sample interval a sampled-data certificate covers; "
+                        "written into the header (NOT CERTIFIED if --sample-time exceeds it)")
+    p.set_defaults(func=run)
+    return p
+
+
+@dataclass(frozen=True)
+class _Loaded:
+    controller: SampledController
+    gamma: float | None
+    source: str
+    certified_interval: float | None
+
+
+def _controller_from_design_file(path: Path, args: argparse.Namespace) -> _Loaded:
+    """Load ``path`` and build the controller the options describe.
+
+    The one place that knows the design-file loader (today
+    :func:`adaptive_hinf.campaign.load_design_json`), so that a new loader is swapped in
+    here only.
+
+    Raises
+    ------
+    ParameterError
+        If the file is not a design of the expected layout, or an option is bad.
+    """
+    from ..campaign import load_design_json
+
+    try:
+        design = load_design_json(path)
+    except AdaptiveHinfError as err:
+        raise ParameterError(f"{path} is not a design file of the expected layout: {err}"
+                             ) from err
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError) as err:
+        raise ParameterError(
+            f"{path} is not a design file of the expected layout (K0, K, P, Sigma, C, D "
+            f"and the plant, as `adaptive-hinf reproduce` writes it): {err}") from err
+    if args.sample_time is None:
+        raise ParameterError("give the controller's sample time with --sample-time H "
+                             "(seconds); the design file does not state one")
+    if args.law == "adaptive":
+        law: AdaptiveLaw | FixedGainLaw = AdaptiveLaw.from_design(
+            design, boundary_layer=args.boundary_layer)
+    else:
+        law = FixedGainLaw.from_design(design)
+    limits = None
+    if any(v is not None for v in (args.lower, args.upper, args.rate)):
+        limits = ActuatorLimits(
+            lower=-float("inf") if args.lower is None else args.lower,
+            upper=float("inf") if args.upper is None else args.upper,
+            rate=float("inf") if args.rate is None else args.rate)
+    aw = (None if args.anti_windup is None
+          else AntiWindup(args.anti_windup, gain=args.anti_windup_gain))
+    ctrl = SampledController(law, args.sample_time, C1=design.system.C1, x_trim=args.x_trim,
+                             u_trim=args.u_trim, integration=args.integration,
+                             actuator=limits, anti_windup=aw)
+    gamma = float(design.gamma)
+    return _Loaded(controller=ctrl, gamma=gamma if gamma == gamma and gamma > 0 else None,
+                   source=str(path.name), certified_interval=args.certified_interval)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the ``export`` subcommand; returns the exit status."""
+    try:
+        if not args.design.is_file():
+            raise ParameterError(f"{args.design}: no such file (or not a regular file)")
+        loaded = _controller_from_design_file(args.design, args)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            res = export_c(loaded.controller, args.out, name=args.name,
+                           precision=args.precision,
+                           certified_sample_interval=loaded.certified_interval,
+                           gamma=loaded.gamma, design_source=loaded.source)
+    except (AdaptiveHinfError, OSError) as err:
+        print(f"{PROG}: error: {err}", file=sys.stderr)
+        return 2
+    for w in caught:
+        print(f"{PROG}: warning: {w.message}", file=sys.stderr)
+    print(f"wrote {res.header} and {res.source} ({res.law} law, {res.precision}, "
+          f"T_s = {res.sample_time:g} s)")
+    print(f"build: {res.build_command}" + (" (link with -lm)" if res.needs_libm else ""))
+    return 0

@@ -1,0 +1,131 @@
+"""``adaptive-hinf export``: end to end, and its refusals (exit 2, a message, no traceback).
+
+Oracle for the end-to-end case: the C code the CLI writes is compiled and run on a
+random sequence against ``SampledController.step`` of the controller built from the same
+design file in Python (``double``, ``1e-12 + 1e-12·|u|``).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from adaptive_hinf.campaign import load_design_json, paper_campaign_design, save_design_json
+from adaptive_hinf.cli._main import main
+from adaptive_hinf.control import AdaptiveLaw, AntiWindup, FixedGainLaw, SampledController
+from adaptive_hinf.plants import ActuatorLimits
+
+
+@pytest.fixture(scope="module")
+def design_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("design") / "design.json"
+    save_design_json(paper_campaign_design(gains="published"), path)
+    return path
+
+
+def test_export_writes_code_that_matches_the_design(design_file, tmp_path, capsys, build_c,
+                                                    python_trace):
+    out = tmp_path / "gen"
+    status = main(["export", str(design_file), "--out", str(out), "--name", "yaw",
+                   "--sample-time", "0.01", "--integration", "trapezoid", "--lower", "-3",
+                   "--upper", "4", "--rate", "150", "--anti-windup", "back_calculation",
+                   "--u-trim", "0.25"])
+    assert status == 0
+    printed = capsys.readouterr().out
+    assert "wrote" in printed and "yaw.h" in printed and "-lm" in printed
+    head = (out / "yaw.h").read_text()
+    design = load_design_json(design_file)
+    assert f"gamma:       {design.gamma!r}" in head
+    assert "Design:      design.json" in head
+    # the same controller, built in Python from the same file
+    ctrl = SampledController(AdaptiveLaw.from_design(design), 0.01, C1=design.system.C1,
+                             integration="trapezoid", u_trim=[0.25],
+                             actuator=ActuatorLimits(-3.0, 4.0, rate=150.0),
+                             anti_windup=AntiWindup("back_calculation"))
+    c = build_c(ctrl, name="yaw")  # rebuilt in its own folder, compared with the CLI text
+    assert c.result.source.read_text().split("*/", 1)[1] == \
+        (out / "yaw.c").read_text().split("*/", 1)[1]
+    rng = np.random.default_rng(4)
+    xs, rs = 0.3 * rng.standard_normal((2000, 2)), 0.3 * rng.standard_normal((2000, 1))
+    got, want = c.run(xs, rs), python_trace(ctrl, xs, rs)
+    assert np.all(np.abs(got.u - want.u) <= 1e-12 + 1e-12 * np.abs(want.u))
+
+
+def test_fixed_law_and_float(design_file, tmp_path):
+    out = tmp_path / "gen"
+    assert main(["export", str(design_file), "--out", str(out), "--sample-time", "0.02",
+                 "--law", "fixed", "--float"]) == 0
+    text = (out / "ahinf.c").read_text()
+    assert "typedef float ahinf_real;" in (out / "ahinf.h").read_text()
+    assert "fixed gain" in text and "<math.h>" not in text
+    k0 = FixedGainLaw.from_design(load_design_json(design_file)).K0
+    assert str(np.float32(k0[0, 0])) + "f" in text
+
+
+def test_uncertified_sample_time_warns_on_stderr(design_file, tmp_path, capsys):
+    assert main(["export", str(design_file), "--out", str(tmp_path), "--sample-time", "0.02",
+                 "--certified-interval", "0.0125"]) == 0
+    err = capsys.readouterr().err
+    assert "warning" in err and "NOT CERTIFIED for the sample time T_s = 0.02 s" in err
+    assert "the certified limit is 0.0125 s" in (tmp_path / "ahinf.h").read_text()
+
+
+def _refused(argv, capsys):
+    status = main(argv)
+    err = capsys.readouterr().err
+    assert status == 2
+    assert "Traceback" not in err
+    return err
+
+
+@pytest.mark.parametrize("content", [
+    {"kind": "campaign", "runs": 3},
+    [1, 2, 3],
+    {"K0": "abc", "K": [], "P": [], "Sigma": [], "C": [], "D": []},
+    {"K0": [[1, 2]], "K": [[1, 2]], "P": [[1]], "Sigma": [0.5], "C": [[1]], "D": [[1]]},
+])
+def test_a_design_file_of_another_layout(tmp_path, capsys, content):
+    path = tmp_path / "other.json"
+    path.write_text(json.dumps(content))
+    err = _refused(["export", str(path), "--out", str(tmp_path / "o"), "--sample-time",
+                    "0.01"], capsys)
+    assert "not a design file of the expected layout" in err or "expected a JSON object" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_not_json_or_missing(tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_bytes(b"\x89PNG\r\n")
+    assert "expected layout" in _refused(["export", str(bad), "--out", str(tmp_path),
+                                          "--sample-time", "0.01"], capsys)
+    assert "no such file" in _refused(["export", str(tmp_path / "nope.json"), "--out",
+                                       str(tmp_path), "--sample-time", "0.01"], capsys)
+
+
+@pytest.mark.parametrize("value", ["0", "-0.01", "nan", "inf"])
+def test_bad_sample_time(design_file, tmp_path, capsys, value):
+    err = _refused(["export", str(design_file), "--out", str(tmp_path), "--sample-time",
+                    value], capsys)
+    assert "sample_time" in err
+
+
+def test_missing_sample_time_and_bad_name(design_file, tmp_path, capsys):
+    assert "--sample-time" in _refused(["export", str(design_file), "--out", str(tmp_path)],
+                                       capsys)
+    assert "C identifier" in _refused(["export", str(design_file), "--out", str(tmp_path),
+                                       "--sample-time", "0.01", "--name", "9lives"], capsys)
+
+
+def test_out_is_a_file(design_file, tmp_path, capsys):
+    target = tmp_path / "taken"
+    target.write_text("")
+    assert "not a directory" in _refused(["export", str(design_file), "--out", str(target),
+                                          "--sample-time", "0.01"], capsys)
+
+
+def test_anti_windup_without_limits(design_file, tmp_path, capsys):
+    assert "actuator" in _refused(["export", str(design_file), "--out", str(tmp_path),
+                                   "--sample-time", "0.01", "--anti-windup", "conditional"],
+                                  capsys)
