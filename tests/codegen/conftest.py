@@ -224,3 +224,50 @@ def laws():
 def python_trace():
     """``python_trace(ctrl, xs, rs)`` → :class:`Trace` of ``SampledController.step``."""
     return run_python
+
+
+# ---------------------------------------------------------------------- measured figures
+_AGREEMENT: list[dict[str, float | str]] = []
+
+
+@pytest.fixture(scope="session")
+def agreement_log():
+    """``agreement_log(precision, c_trace, py_trace)``: keep the disagreement of a run.
+
+    The maxima over all runs are printed at the end of the session (the figures of
+    docs/c-export.md).
+    """
+
+    def log(precision: str, c: Trace, py: Trace) -> None:
+        ok = py.rc == 0
+        du = np.abs(c.u[ok] - py.u[ok])
+        au = np.abs(py.u[ok])
+        big = au > 1e-3
+        _AGREEMENT.append({
+            "precision": precision,
+            "steps": float(ok.sum()),
+            "u_abs": float(du.max()),
+            "u_mixed": float(np.max(du / (1.0 + au))),
+            "u_rel_big": float(np.max(du[big] / au[big])),
+            "u_rel_peak": float(du.max() / au.max()),
+            "theta_abs": float(np.max(np.abs(c.theta - py.theta), initial=0.0)),
+            "integral_abs": float(np.max(np.abs(c.integral - py.integral))),
+        })
+
+    return log
+
+
+def pytest_terminal_summary(terminalreporter):
+    if not _AGREEMENT:
+        return
+    terminalreporter.section("C/Python agreement (max over runs)")
+    for precision in ("double", "float"):
+        rows = [r for r in _AGREEMENT if r["precision"] == precision]
+        if not rows:
+            continue
+        keys = ("u_abs", "u_mixed", "u_rel_big", "u_rel_peak", "theta_abs", "integral_abs")
+        worst = {k: max(float(r[k]) for r in rows) for k in keys}
+        steps = int(sum(float(r["steps"]) for r in rows))
+        terminalreporter.write_line(
+            f"{precision}: {len(rows)} runs, {steps} steps; "
+            + ", ".join(f"{k} {v:.2e}" for k, v in worst.items()))

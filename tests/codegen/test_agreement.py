@@ -99,8 +99,9 @@ def _run_both(laws, build_c, python_trace, case, precision):
 
 
 @pytest.mark.parametrize("case", CASES, ids=["-".join(c) for c in CASES])
-def test_double_agrees_with_python_step(laws, build_c, python_trace, case):
+def test_double_agrees_with_python_step(laws, build_c, python_trace, agreement_log, case):
     ctrl, c, py = _run_both(laws, build_c, python_trace, case, "double")
+    agreement_log("double", c, py)
     np.testing.assert_array_equal(c.rc, py.rc)  # the same samples refused (NaN/inf)
     assert np.count_nonzero(py.rc) == 5
     ok = py.rc == 0
@@ -113,8 +114,9 @@ def test_double_agrees_with_python_step(laws, build_c, python_trace, case):
 
 
 @pytest.mark.parametrize("case", CASES, ids=["-".join(c) for c in CASES])
-def test_float_agrees_with_python_step(laws, build_c, python_trace, case):
+def test_float_agrees_with_python_step(laws, build_c, python_trace, agreement_log, case):
     _, c, py = _run_both(laws, build_c, python_trace, case, "float")
+    agreement_log("float", c, py)
     np.testing.assert_array_equal(c.rc, py.rc)
     ok = py.rc == 0
     peak = np.max(np.abs(py.u[ok]))
