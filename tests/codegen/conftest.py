@@ -261,10 +261,8 @@ def pytest_terminal_summary(terminalreporter):
     if not _AGREEMENT:
         return
     terminalreporter.section("C/Python agreement (max over runs)")
-    for precision in ("double", "float"):
+    for precision in dict.fromkeys(str(r["precision"]) for r in _AGREEMENT):
         rows = [r for r in _AGREEMENT if r["precision"] == precision]
-        if not rows:
-            continue
         keys = ("u_abs", "u_mixed", "u_rel_big", "u_rel_peak", "theta_abs", "integral_abs")
         worst = {k: max(float(r[k]) for r in rows) for k in keys}
         steps = int(sum(float(r["steps"]) for r in rows))

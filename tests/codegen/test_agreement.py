@@ -122,3 +122,14 @@ def test_float_agrees_with_python_step(laws, build_c, python_trace, agreement_lo
     peak = np.max(np.abs(py.u[ok]))
     err = np.max(np.abs(c.u[ok] - py.u[ok]))
     assert err <= FLOAT_PEAK_RTOL * peak, f"max |Δu| = {err:.3g}, peak |u| = {peak:.3g}"
+
+
+def test_float_over_a_long_run(laws, build_c, python_trace, agreement_log):
+    # The float integral accumulates rounding with the number of samples (about linearly
+    # here); after 50 000 samples (8 min at 100 Hz) u is still within 1e-5 of its peak.
+    ctrl = make_controller(laws, "paper", "adaptive", "forward_euler", "free")
+    xs, rs = random_sequence(5, 50_000, 2, 1, single=True)
+    c, py = build_c(ctrl, precision="float").run(xs, rs), python_trace(ctrl, xs, rs)
+    agreement_log("float, 50 000 samples", c, py)
+    ok = py.rc == 0
+    assert np.max(np.abs(c.u[ok] - py.u[ok])) <= FLOAT_PEAK_RTOL * np.max(np.abs(py.u[ok]))
