@@ -21,18 +21,11 @@ from ..codegen import export_c
 from ..control import AdaptiveLaw, AntiWindup, FixedGainLaw, SampledController
 from ..control.anti_windup import DEFAULT_ANTI_WINDUP_GAIN
 from ..plants import ActuatorLimits
+from ._argtypes import comma_floats
 
 __all__ = ["add_parser", "run"]
 
 PROG = "adaptive-hinf export"
-
-
-def _floats(text: str) -> list[float]:
-    try:
-        return [float(v) for v in text.split(",")]
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers; got {text!r}"
-                                         ) from err
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -62,9 +55,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="the adaptive law (17) (default) or the fixed gain K0 of Step 1")
     p.add_argument("--boundary-layer", type=float, default=0.0, metavar="BETA",
                    help="relative boundary-layer width of law (17) (default 0: the paper's)")
-    p.add_argument("--x-trim", type=_floats, default=None, metavar="X1,..,Xn",
+    p.add_argument("--x-trim", type=comma_floats, default=None, metavar="X1,..,Xn",
                    help="trim state (default zero)")
-    p.add_argument("--u-trim", type=_floats, default=None, metavar="U1,..,Um",
+    p.add_argument("--u-trim", type=comma_floats, default=None, metavar="U1,..,Um",
                    help="trim input (default zero)")
     p.add_argument("--lower", type=float, default=None,
                    help="lower position limit of the actuator (absolute input)")

@@ -327,6 +327,12 @@ def _law17(w: _Writer) -> list[str]:
     rmax = "DBL_MAX" if w.precision == "double" else "FLT_MAX"
     zero = w.lit(0.0)
 
+    hold = [f"        for (i = 0; i < {big_n}; ++i) {{",  # θ̂ = θ̂(t⁻), then return
+            "            theta[i] = prev[i];",
+            "        }",
+            "        return;",
+            "    }"]
+
     def sigma_times(src: str, dst: str, indent: str) -> list[str]:
         if spec.sigma_diagonal:
             return [f"{indent}for (i = 0; i < {big_n}; ++i) {{",
@@ -372,11 +378,7 @@ def _law17(w: _Writer) -> list[str]:
         "        }",
         "    }",
         f"    if (amax == {zero} || !(amax - amax == {zero})) {{  /* zero or not finite: hold */",
-        f"        for (i = 0; i < {big_n}; ++i) {{",
-        "            theta[i] = prev[i];",
-        "        }",
-        "        return;",
-        "    }",
+        *hold,
         f"    for (i = 0; i < {nbar}; ++i) {{",
         "        xs[i] = xbar[i] / amax;",
         "    }",
@@ -390,11 +392,7 @@ def _law17(w: _Writer) -> list[str]:
         f"    norm = {sq}(dot(sg, sg, {big_n}));",
         f"    xx = dot(xs, xs, {nbar});",
         "    if (norm <= HOLD_FACTOR * xx) {  /* hold rule */",
-        f"        for (i = 0; i < {big_n}; ++i) {{",
-        "            theta[i] = prev[i];",
-        "        }",
-        "        return;",
-        "    }",
+        *hold,
         *denominator("norm", "xx"),
         *finish("sg"),
         "}",
@@ -427,11 +425,7 @@ def _law17(w: _Writer) -> list[str]:
         "    }",
         "    threshold = HOLD_FACTOR * xx;",
         "    if (ss <= threshold * threshold) {  /* hold rule: g = 0 */",
-        f"        for (i = 0; i < {big_n}; ++i) {{",
-        "            theta[i] = prev[i];",
-        "        }",
-        "        return;",
-        "    }",
+        *hold,
         *denominator(f"{sq}(ss)", "xx"),
         *finish("sg"),
         "}",
