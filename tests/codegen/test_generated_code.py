@@ -154,3 +154,16 @@ def test_rewrite_is_atomic_and_leaves_no_temporary_files(laws, tmp_path):
     res = export_c(ctrl, tmp_path)
     assert "typedef double" in res.header.read_text()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ahinf.c", "ahinf.h"]
+
+
+def test_header_compiles_as_cpp(laws, tmp_path):
+    # Oracle: a C++ compiler (the header declares extern "C" for C++ callers).
+    cxx = shutil.which("g++") or shutil.which("clang++")
+    if cxx is None:
+        pytest.skip("no C++ compiler (g++ or clang++) on PATH")
+    export_c(_paper_controller(laws), tmp_path)
+    main = tmp_path / "use.cpp"
+    main.write_text('#include "ahinf.h"\nint main() { ahinf_state s; ahinf_init(&s); '
+                    "return 0; }\n")
+    subprocess.run([cxx, "-std=c++11", "-Wall", "-Wextra", "-Werror", "-pedantic",
+                    f"-I{tmp_path}", "-fsyntax-only", str(main)], check=True)
