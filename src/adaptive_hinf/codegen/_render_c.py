@@ -537,7 +537,7 @@ def _step(w: _Writer) -> list[str]:
                 "            delta[i] = HALF_TS * (s->prev_error[i] + e[i]);",
                 "        }"]
         if prot:
-            out += ["        /* anti-windup with the previous sample's command and applied input */",
+            out += ["        /* anti-windup on the previous sample's command and input */",
                     "        protect(delta, s->prev_command, s->prev_applied, delta);"]
         out += [f"        for (i = 0; i < {p}; ++i) {{",
                 "            xi[i] = s->integral[i] + delta[i];",
