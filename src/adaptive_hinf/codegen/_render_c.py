@@ -11,6 +11,8 @@ Code is emitted only for what is configured (no unused helper, which ``-Wall -We
 
 from __future__ import annotations
 
+import re
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -165,7 +167,17 @@ def _header_comment(w: _Writer, facts: HeaderFacts, role: str) -> list[str]:
         f"inputs, N = {spec.n_params} parameters",
         " */",
     ]
-    return lines
+    return [wrapped for line in lines for wrapped in _wrap_comment(line)]
+
+
+def _wrap_comment(line: str, width: int = 90) -> list[str]:
+    """Wrap a `` * ...`` comment line, continuing under its text after the label."""
+    if len(line) <= width or not line.startswith(" * "):
+        return [line]
+    label = re.match(r" \* (\w[\w -]*:\s+)?", line)
+    indent = " * " + " " * (len(label.group(1)) if label and label.group(1) else 0)
+    return textwrap.wrap(line, width=width, subsequent_indent=indent,
+                         break_long_words=False, break_on_hyphens=False)
 
 
 # ---------------------------------------------------------------------- header file
