@@ -12,16 +12,17 @@ import json
 import numpy as np
 import pytest
 
-from adaptive_hinf.campaign import load_design_json, paper_campaign_design, save_design_json
+from adaptive_hinf import load_design, save_design
 from adaptive_hinf.cli._main import main
 from adaptive_hinf.control import AdaptiveLaw, AntiWindup, FixedGainLaw, SampledController
 from adaptive_hinf.plants import ActuatorLimits
+from adaptive_hinf.workflows import paper_design
 
 
 @pytest.fixture(scope="module")
 def design_file(tmp_path_factory):
     path = tmp_path_factory.mktemp("design") / "design.json"
-    save_design_json(paper_campaign_design(gains="published"), path)
+    save_design(paper_design(gains="published"), path)
     return path
 
 
@@ -36,11 +37,11 @@ def test_export_writes_code_that_matches_the_design(design_file, tmp_path, capsy
     printed = capsys.readouterr().out
     assert "wrote" in printed and "yaw.h" in printed and "-lm" in printed
     head = (out / "yaw.h").read_text()
-    design = load_design_json(design_file)
+    design = load_design(design_file)
     assert f"gamma:       {design.gamma!r}" in head
     assert "Design:      design.json" in head
     # the same controller, built in Python from the same file
-    ctrl = SampledController(AdaptiveLaw.from_design(design), 0.01, C1=design.system.C1,
+    ctrl = SampledController(AdaptiveLaw.from_design(design), 0.01, C1=design.aug.plant.C1,
                              integration="trapezoid", u_trim=[0.25],
                              actuator=ActuatorLimits(-3.0, 4.0, rate=150.0),
                              anti_windup=AntiWindup("back_calculation"))
@@ -60,7 +61,7 @@ def test_fixed_law_and_float(design_file, tmp_path):
     text = (out / "ahinf.c").read_text()
     assert "typedef float ahinf_real;" in (out / "ahinf.h").read_text()
     assert "fixed gain" in text and "<math.h>" not in text
-    k0 = FixedGainLaw.from_design(load_design_json(design_file)).K0
+    k0 = FixedGainLaw.from_design(load_design(design_file)).K0
     assert str(np.float32(k0[0, 0])) + "f" in text
 
 
@@ -129,3 +130,24 @@ def test_anti_windup_without_limits(design_file, tmp_path, capsys):
     assert "actuator" in _refused(["export", str(design_file), "--out", str(tmp_path),
                                    "--sample-time", "0.01", "--anti-windup", "conditional"],
                                   capsys)
+
+
+def test_deployment_block_fills_the_options(tmp_path, capsys):
+    """The design file's deployment block is what is exported when the command line is
+    silent (oracle: the generated text equals that of the same options given as flags)."""
+    from adaptive_hinf.synthesis import DeploymentOptions
+
+    path = tmp_path / "design.json"
+    dep = DeploymentOptions(sample_time=0.02, integration="trapezoid", u_trim=(0.25,),
+                            actuator=ActuatorLimits(-3.0, 4.0, rate=150.0),
+                            anti_windup=AntiWindup("back_calculation"))
+    save_design(paper_design(gains="published"), path, deployment=dep)
+    assert main(["export", str(path), "--out", str(tmp_path / "a"), "--name", "yaw"]) == 0
+    assert main(["export", str(path), "--out", str(tmp_path / "b"), "--name", "yaw",
+                 "--sample-time", "0.02", "--integration", "trapezoid", "--u-trim", "0.25",
+                 "--lower", "-3", "--upper", "4", "--rate", "150",
+                 "--anti-windup", "back_calculation"]) == 0
+    a = (tmp_path / "a" / "yaw.c").read_text().split("*/", 1)[1]
+    b = (tmp_path / "b" / "yaw.c").read_text().split("*/", 1)[1]
+    assert a == b
+    assert "T_s = 0.02" in capsys.readouterr().out

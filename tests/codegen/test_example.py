@@ -18,9 +18,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from adaptive_hinf.campaign import load_design_json, paper_campaign_design, save_design_json
+from adaptive_hinf import load_design, save_design
 from adaptive_hinf.control import AdaptiveLaw, SampledController
 from adaptive_hinf.plants import paper_yaw_system
+from adaptive_hinf.workflows import paper_design
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "c"
 
@@ -28,7 +29,7 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "c"
 @pytest.fixture(scope="module")
 def design_file(tmp_path_factory):
     path = tmp_path_factory.mktemp("example") / "design.json"
-    save_design_json(paper_campaign_design(gains="published"), path)
+    save_design(paper_design(gains="published"), path)
     return path
 
 
@@ -42,7 +43,7 @@ def _env() -> dict[str, str]:
 def python_loop(design_path: Path) -> np.ndarray:
     plant = paper_yaw_system()
     a0, b0, bw0 = plant.A0, plant.B0[:, 0], plant.Bw0[:, 0]
-    design = load_design_json(design_path)
+    design = load_design(design_path)
     ctrl = SampledController(AdaptiveLaw.from_design(design), 0.01, C1=plant.C1)
     dt = 0.001
 

@@ -48,13 +48,17 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--float", dest="precision", action="store_const", const="float",
                    default="double", help="generate float code (default double)")
     p.add_argument("--sample-time", type=float, default=None, metavar="H",
-                   help="controller sample time T_s in seconds (required)")
+                   help="controller sample time T_s in seconds (default: the design "
+                        "file's deployment block; required if it has none)")
     p.add_argument("--integration", choices=("forward_euler", "trapezoid"),
-                   default="forward_euler", help="quadrature of the error integral")
-    p.add_argument("--law", choices=("adaptive", "fixed"), default="adaptive",
-                   help="the adaptive law (17) (default) or the fixed gain K0 of Step 1")
-    p.add_argument("--boundary-layer", type=float, default=0.0, metavar="BETA",
-                   help="relative boundary-layer width of law (17) (default 0: the paper's)")
+                   default=None, help="quadrature of the error integral (default: the "
+                                      "design file's deployment block, else forward_euler)")
+    p.add_argument("--law", choices=("adaptive", "fixed"), default=None,
+                   help="the adaptive law (17) or the fixed gain K0 of Step 1 (default: the "
+                        "design file's deployment block, else adaptive)")
+    p.add_argument("--boundary-layer", type=float, default=None, metavar="BETA",
+                   help="relative boundary-layer width of law (17) (default: the design "
+                        "file's deployment block, else 0: the paper's)")
     p.add_argument("--x-trim", type=comma_floats, default=None, metavar="X1,..,Xn",
                    help="trim state (default zero)")
     p.add_argument("--u-trim", type=comma_floats, default=None, metavar="U1,..,Um",
@@ -87,45 +91,48 @@ class _Loaded:
 def _controller_from_design_file(path: Path, args: argparse.Namespace) -> _Loaded:
     """Load ``path`` and build the controller the options describe.
 
-    The one place that knows the design-file loader (today
-    :func:`adaptive_hinf.campaign.load_design_json`), so that a new loader is swapped in
-    here only.
+    The one place that knows the design-file loader
+    (:func:`adaptive_hinf.load_design`). Options given on the command line win; the
+    file's ``deployment`` block (:class:`~adaptive_hinf.synthesis.DeploymentOptions`)
+    fills the rest; the built-in defaults come last.
 
     Raises
     ------
     ParameterError
         If the file is not a design of the expected layout, or an option is bad.
     """
-    from ..campaign import load_design_json
+    from ..synthesis.design_file import DeploymentOptions, load_design
 
     try:
-        design = load_design_json(path)
+        design = load_design(path)
     except AdaptiveHinfError as err:
         raise ParameterError(f"{path} is not a design file of the expected layout: {err}"
                              ) from err
-    except (ValueError, TypeError, KeyError, IndexError, AttributeError) as err:
-        raise ParameterError(
-            f"{path} is not a design file of the expected layout (K0, K, P, Sigma, C, D "
-            f"and the plant, as `adaptive-hinf reproduce` writes it): {err}") from err
-    if args.sample_time is None:
+    dep = design.info.get("deployment") or DeploymentOptions()
+    sample_time = args.sample_time if args.sample_time is not None else dep.sample_time
+    if sample_time is None:
         raise ParameterError("give the controller's sample time with --sample-time H "
-                             "(seconds); the design file does not state one")
-    if args.law == "adaptive":
+                             "(seconds); the design file's deployment block states none")
+    law_name = args.law or dep.law
+    beta = args.boundary_layer if args.boundary_layer is not None else dep.boundary_layer
+    if law_name == "adaptive":
         law: AdaptiveLaw | FixedGainLaw = AdaptiveLaw.from_design(
-            design, boundary_layer=args.boundary_layer)
+            design, boundary_layer=beta, hold_tol=dep.hold_tol, boundary_tol=dep.boundary_tol)
     else:
         law = FixedGainLaw.from_design(design)
-    limits = None
+    limits = dep.actuator
     if any(v is not None for v in (args.lower, args.upper, args.rate)):
         limits = ActuatorLimits(
             lower=-float("inf") if args.lower is None else args.lower,
             upper=float("inf") if args.upper is None else args.upper,
             rate=float("inf") if args.rate is None else args.rate)
-    aw = (None if args.anti_windup is None
+    aw = (dep.anti_windup if args.anti_windup is None
           else AntiWindup(args.anti_windup, gain=args.anti_windup_gain))
-    ctrl = SampledController(law, args.sample_time, C1=design.system.C1, x_trim=args.x_trim,
-                             u_trim=args.u_trim, integration=args.integration,
-                             actuator=limits, anti_windup=aw)
+    ctrl = SampledController(
+        law, sample_time, C1=design.aug.plant.C1,
+        x_trim=args.x_trim if args.x_trim is not None else dep.x_trim,
+        u_trim=args.u_trim if args.u_trim is not None else dep.u_trim,
+        integration=args.integration or dep.integration, actuator=limits, anti_windup=aw)
     gamma = float(design.gamma)
     return _Loaded(controller=ctrl, gamma=gamma if gamma == gamma and gamma > 0 else None,
                    source=str(path.name), certified_interval=args.certified_interval)
