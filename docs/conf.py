@@ -25,7 +25,7 @@ import adaptive_hinf  # noqa: E402
 
 project = "adaptive-hinf"
 author = "adaptive-hinf contributors"
-copyright = "adaptive-hinf contributors"  # noqa: A001
+copyright = "adaptive-hinf contributors"
 release = adaptive_hinf.__version__
 version = release
 
@@ -37,6 +37,7 @@ extensions = [
     "sphinx_gallery.gen_gallery",
     "api_reference",
     "plain_math",
+    "offline_check",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
@@ -83,7 +84,6 @@ sphinx_gallery_conf = {
     "matplotlib_animations": False,
     "image_scrapers": ("matplotlib",),
     "reset_modules": ("matplotlib",),
-    "plot_gallery": "True",
     "write_computation_times": False,  # its table page loads jQuery/DataTables from CDNs
 }
 
