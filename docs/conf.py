@@ -69,6 +69,10 @@ numpydoc_xref_param_type = False
 numpydoc_validation_checks: set[str] = set()
 
 # --- gallery: every examples/gallery/*.py is executed at build time -----------------------
+# To add an example, drop a file examples/gallery/<name>.py (any name not starting with "_")
+# whose module docstring opens with a reST title; "# %%" comment blocks become text. Use
+# public names only, write files to a temporary directory, and keep it to well under a
+# minute (the whole build runs in CI).
 sphinx_gallery_conf = {
     "examples_dirs": [str(HERE.parent / "examples" / "gallery")],
     "gallery_dirs": ["gallery"],

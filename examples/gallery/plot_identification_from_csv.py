@@ -24,6 +24,7 @@ import numpy as np
 
 import adaptive_hinf as ah
 from adaptive_hinf import identification as ident
+from adaptive_hinf.plants import paper_yaw_weights
 
 experiment = ident.yaw_identification_experiment(duration=30.0, dt=0.01)
 workdir = Path(tempfile.mkdtemp(prefix="ahinf-ident-"))
@@ -68,8 +69,6 @@ for name, (lo, hi) in zip(res.parameter_names, res.running_intervals, strict=Tru
 # The identified model and its ellipsoid go straight into Step 1 and Step 2.
 plant = found.system()
 aug = ah.augment_with_integrator(plant)
-from adaptive_hinf.plants import paper_yaw_weights  # noqa: E402
-
 weights = paper_yaw_weights().checked_for(aug)
 step1 = ah.nominal_hinf_lmi(aug, weights, options=ah.NominalHinfOptions(suboptimality=0.05))
 step2 = ah.variable_gain_synthesis(aug, found.ellipsoid, weights, step1.K)
