@@ -77,7 +77,7 @@ sphinx_gallery_conf = {
     "examples_dirs": [str(HERE.parent / "examples" / "gallery")],
     "gallery_dirs": ["gallery"],
     "filename_pattern": r".*\.py$",    # run all of them, whatever their name
-    "ignore_pattern": r"(^|/)_",       # helper modules start with an underscore
+    "ignore_pattern": r"^_",           # (file names) helper modules start with "_"
     "within_subsection_order": "FileNameSortKey",
     "download_all_examples": False,
     "remove_config_comments": True,
