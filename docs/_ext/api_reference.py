@@ -108,7 +108,8 @@ def _directive(entry: ApiEntry, obj: Any) -> list[str]:
         return lines
     if entry.kind == "function":
         return [f".. autofunction:: {entry.target}"]
-    lines = [f".. py:data:: {entry.target}"]
+    # py:data (unlike the autodoc directives) prefixes the current module to its argument
+    lines = [f".. py:data:: {entry.name}", f"   :module: {entry.home}"]
     value = repr(obj)
     if len(value) <= 70 and "\n" not in value:
         lines.append(f"   :value: {value}")

@@ -61,7 +61,9 @@ def pages(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
 
 
 def _documented_targets(text: str) -> list[str]:
-    return re.findall(r"^\.\. (?:autoclass|autofunction|py:data):: (\S+)$", text, re.M)
+    auto = re.findall(r"^\.\. (?:autoclass|autofunction):: (\S+)$", text, re.M)
+    data = re.findall(r"^\.\. py:data:: (\S+)\n   :module: (\S+)$", text, re.M)
+    return auto + [f"{module}.{name}" for name, module in data]
 
 
 def test_the_generator_sees_exactly_the_public_exports() -> None:
@@ -134,5 +136,9 @@ def test_sphinx_build_without_warnings(tmp_path: Path) -> None:
            str(tmp_path / "html")]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-6000:]
-    assert (tmp_path / "html" / "api" / "adaptive_hinf.synthesis.html").is_file()
     assert (tmp_path / "html" / "gallery" / "index.html").is_file()
+    # every public name has its anchor in the built page of its home package
+    built = {p: (tmp_path / "html" / "api" / f"{p}.html").read_text(encoding="utf-8")
+             for p in EXPORTS}
+    missing = [e.target for e in ENTRIES if f'id="{e.target}"' not in built[e.home]]
+    assert missing == []
