@@ -23,12 +23,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import adaptive_hinf as ah
-from adaptive_hinf import identification as ident
+from adaptive_hinf import plants
 from adaptive_hinf.plants import paper_yaw_weights
 
-experiment = ident.yaw_identification_experiment(duration=30.0, dt=0.01)
+experiment = plants.yaw_identification_experiment(duration=30.0, dt=0.01)
 workdir = Path(tempfile.mkdtemp(prefix="ahinf-ident-"))
-csv_path = ident.save_yaw_csv(workdir / "yaw_log.csv", experiment.data)
+csv_path = plants.save_yaw_csv(workdir / "yaw_log.csv", experiment.data)
 print(csv_path.name, "-", len(csv_path.read_text().splitlines()), "lines")
 print(csv_path.read_text().splitlines()[0])
 
@@ -38,8 +38,8 @@ print(csv_path.read_text().splitlines()[0])
 # The noise bounds are what the sensor data sheet guarantees; the identifier (Fogel–Huang,
 # minimum volume) returns an ellipsoid over the regression parameters of eq (22), mapped to
 # relative deviations of ``(k5, k1, a)`` — the ``Σ`` of the paper's model.
-data = ident.load_yaw_csv(csv_path)
-found = ident.identify_yaw_uncertainty(
+data = plants.load_yaw_csv(csv_path)
+found = plants.identify_yaw_uncertainty(
     data, noise_phi=experiment.noise_phi, noise_r=experiment.noise_r)
 print("status:", found.result.status.value, "-", found.result.message)
 print("nominal (k5, k1, a):", np.round(found.nominal, 4))
