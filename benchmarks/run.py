@@ -103,8 +103,11 @@ def bench_design(repeat: int) -> dict[str, Any]:
         paper_yaw_system,
         paper_yaw_weights,
     )
-    from adaptive_hinf.synthesis import nominal_hinf_riccati, variable_gain_synthesis
-    from adaptive_hinf.synthesis.fast_variable_gain import VariableGainProblem
+    from adaptive_hinf.synthesis import (
+        VariableGainProblem,
+        nominal_hinf_riccati,
+        variable_gain_synthesis,
+    )
     from benchmarks.baselines.cvxpy_theorem1 import certificate_loop, theorem1_cvxpy
 
     aug = augment_with_integrator(paper_yaw_system())
@@ -211,7 +214,7 @@ import numpy as np
 from benchmarks._family import random_plant, weights_for
 from adaptive_hinf import augment_with_integrator
 from adaptive_hinf.synthesis import nominal_hinf_riccati, relevant_coordinates
-from adaptive_hinf.synthesis.fast_variable_gain import FastVariableGainOptions, VariableGainProblem
+from adaptive_hinf.synthesis import VariableGainOptions, variable_gain_synthesis
 N, n, method, limit = {N}, {n}, {method!r}, {limit}
 plant, ell = random_plant(N, n, N)
 aug = augment_with_integrator(plant)
@@ -220,8 +223,8 @@ t0 = time.perf_counter()
 k0 = nominal_hinf_riccati(aug, w, suboptimality=0.3).K
 out = {{"N": N, "n": n, "method": method}}
 if method == "vertex":
-    opts = FastVariableGainOptions(clarabel_settings={{"time_limit": limit}}, fallback=False)
-    d = VariableGainProblem(aug, options=opts).solve(ell, w, k0)
+    opts = VariableGainOptions(solver_options={{"time_limit": limit}}, diagnose=False)
+    d = variable_gain_synthesis(aug, ell, w, k0, options=opts)
     t_c, h_c = relevant_coordinates(aug, True)
     out.update(pairs_total=4**N, pairs_pruned=2**(len(t_c) + len(h_c)))
 elif method == "cvxpy":
@@ -230,8 +233,7 @@ elif method == "cvxpy":
     d = None
     out.update(gamma=r["gamma"], status=str(r["status"]))
 else:
-    from adaptive_hinf.synthesis.scaled_variable_gain import scaled_variable_gain_synthesis
-    d = scaled_variable_gain_synthesis(aug, ell, w, k0)
+    d = variable_gain_synthesis(aug, ell, w, k0, method="scaled")
 if d is not None:
     out.update(gamma=d.gamma, status=d.status.value, n_lmis=d.n_lmis,
                lmi_size=d.info.get("lmi_size"), solver_status=d.info.get("solver_status"),

@@ -12,7 +12,7 @@ import numpy as np
 
 from adaptive_hinf.models import AugmentedSystem, Ellipsoid, PerformanceWeights
 from adaptive_hinf.synthesis import hinf_norm
-from adaptive_hinf.synthesis._conic import CLARABEL_DEFAULTS
+from adaptive_hinf.synthesis._cvxpy_backend import CLARABEL_DEFAULTS
 from adaptive_hinf.synthesis.certificate import _delta_min, _full_lmi
 
 

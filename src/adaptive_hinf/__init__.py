@@ -47,6 +47,7 @@ from .synthesis import evaluate_variable_gains as evaluate_variable_gains
 from .synthesis import hinf_norm as hinf_norm
 from .synthesis import nominal_hinf_lmi as nominal_hinf_lmi
 from .synthesis import nominal_hinf_riccati as nominal_hinf_riccati
+from .synthesis import robust_state_feedback as robust_state_feedback
 from .synthesis import variable_gain_synthesis as variable_gain_synthesis
 
 __version__ = "0.1.0"
@@ -94,6 +95,7 @@ __all__ = [
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "paper_scenario",
+    "robust_state_feedback",
     "simulate",
     "variable_gain_synthesis",
 ]

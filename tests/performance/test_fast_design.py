@@ -1,5 +1,6 @@
-"""The direct Clarabel path of Theorem 1 and the batched certificate against the
-straightforward ones (cvxpy formulation; per-pair NumPy loops)."""
+"""The Clarabel back-end of Theorem 1 (the default of ``variable_gain_synthesis``) and the
+batched certificate against the straightforward ones (the cvxpy back-end; per-pair NumPy
+loops)."""
 
 from __future__ import annotations
 
@@ -9,13 +10,15 @@ import pytest
 from adaptive_hinf import Ellipsoid, augment_with_integrator
 from adaptive_hinf.synthesis import (
     DesignStatus,
+    VariableGainOptions,
+    VariableGainProblem,
     certify_variable_gains,
     evaluate_variable_gains,
     hinf_norm,
     nominal_hinf_riccati,
     variable_gain_synthesis,
 )
-from adaptive_hinf.synthesis._clarabel_direct import build_lmi_family, svec, svec_index
+from adaptive_hinf.synthesis._clarabel_backend import build_lmi_family, svec, svec_index
 from adaptive_hinf.synthesis._norms import hinf_norm_batch
 from adaptive_hinf.synthesis.certificate import (
     _delta_min,
@@ -23,13 +26,17 @@ from adaptive_hinf.synthesis.certificate import (
     corner_closed_loops,
     corner_pairs,
 )
-from adaptive_hinf.synthesis.fast_variable_gain import (
-    FastVariableGainOptions,
-    VariableGainProblem,
-    fast_variable_gain_synthesis,
-)
 
-GAMMA_RTOL = 1e-6  # the issue's tolerance on γ between the fast and the cvxpy path
+GAMMA_RTOL = 1e-6  # the issue's tolerance on γ between the Clarabel and the cvxpy back-end
+
+
+def default_synthesis(aug, ell, w, K0, *, options=None):
+    """The default call (Clarabel back-end), as the tests below name it."""
+    return variable_gain_synthesis(aug, ell, w, K0, options=options)
+
+
+def cvxpy_synthesis(aug, ell, w, K0, *, options=None):
+    return variable_gain_synthesis(aug, ell, w, K0, backend="cvxpy", options=options)
 
 
 def test_svec_convention_against_explicit_lmi(rng):
@@ -44,7 +51,9 @@ def test_svec_convention_against_explicit_lmi(rng):
     D = rng.standard_normal((q, m))
     Gamma = rng.standard_normal((q, la))
     eps = 1e-3
-    fam = build_lmi_family(A_p, B_p, coef, W_p, C_p, D, Gamma, strictness=eps)
+    B_v = coef[:, :, None, None] * B_p[:, None]
+    D_v = coef[:, :, None, None] * D
+    fam = build_lmi_family(A_p, W_p, C_p, Gamma, B_v, D_v, strictness=eps)
     x = rng.standard_normal(fam.n_var)
     X, Y, delta = fam.unpack(x)
     s = fam.b - fam.A @ x
@@ -68,11 +77,11 @@ def test_svec_convention_against_explicit_lmi(rng):
 
 
 def test_paper_design_same_gamma_as_cvxpy(paper_problem, published_gains):
-    # Oracle: the cvxpy formulation (variable_gain_synthesis), γ to 1e-6 relative.
+    # Oracle: the cvxpy back-end, γ to 1e-6 relative.
     aug, ell, w = paper_problem
     K0 = published_gains[0]
-    ref = variable_gain_synthesis(aug, ell, w, K0)
-    fast = fast_variable_gain_synthesis(aug, ell, w, K0)
+    ref = cvxpy_synthesis(aug, ell, w, K0)
+    fast = default_synthesis(aug, ell, w, K0)
     assert fast.success and ref.success, (fast.message, ref.message)
     assert fast.info["fallback"] is None  # the direct path answered by itself
     assert fast.n_lmis == ref.n_lmis == 16
@@ -84,17 +93,17 @@ def test_paper_gains_from_fast_path_certify_same_level(paper_problem, published_
     # The minimum-γ problem has many optimal (X, Y): the gains are compared by what they
     # certify. Oracle: the cvxpy path evaluating the fast path's gains finds the same γ.
     aug, ell, w = paper_problem
-    fast = fast_variable_gain_synthesis(aug, ell, w, published_gains[0])
-    ev = evaluate_variable_gains(aug, ell, w, fast.K0, fast.K)
+    fast = default_synthesis(aug, ell, w, published_gains[0])
+    ev = evaluate_variable_gains(aug, ell, w, fast.K0, fast.K, backend="cvxpy")
     assert ev.success
     assert ev.gamma == pytest.approx(fast.gamma, rel=1e-5)
 
 
 def test_fixed_gains_same_gamma_as_cvxpy(paper_problem, published_gains):
-    # Oracle: evaluate_variable_gains (cvxpy); NOTES.md gives γ ≈ 2.535 for the published
-    # gains.
+    # Oracle: evaluate_variable_gains on the cvxpy back-end; NOTES.md gives γ ≈ 2.535 for
+    # the published gains.
     aug, ell, w = paper_problem
-    ref = evaluate_variable_gains(aug, ell, w, *published_gains)
+    ref = evaluate_variable_gains(aug, ell, w, *published_gains, backend="cvxpy")
     fast = VariableGainProblem(aug).solve(ell, w, published_gains[0], K=published_gains[1])
     assert fast.success
     assert fast.gamma == pytest.approx(ref.gamma, rel=GAMMA_RTOL)
@@ -104,9 +113,9 @@ def test_fixed_gains_same_gamma_as_cvxpy(paper_problem, published_gains):
 def test_pruning_does_not_change_gamma(paper_problem, published_gains):
     # Oracle: the unpruned 64-LMI problem solved on the same path.
     aug, ell, w = paper_problem
-    pruned = fast_variable_gain_synthesis(aug, ell, w, published_gains[0])
-    full = fast_variable_gain_synthesis(aug, ell, w, published_gains[0],
-                                        options=FastVariableGainOptions(prune=False))
+    pruned = default_synthesis(aug, ell, w, published_gains[0])
+    full = default_synthesis(aug, ell, w, published_gains[0],
+                                        options=VariableGainOptions(prune=False))
     assert full.n_lmis == 64 and pruned.n_lmis == 16
     assert full.gamma == pytest.approx(pruned.gamma, rel=GAMMA_RTOL)
 
@@ -121,7 +130,7 @@ def test_random_plants_same_gamma_as_cvxpy(seed, make_random_plant, make_weights
     w = make_weights(aug.n_states, aug.n_inputs).checked_for(aug)
     ell = Ellipsoid(rng.uniform(0.1, 0.4, 2))
     k0 = nominal_hinf_riccati(aug, w, suboptimality=0.3).K
-    ref = variable_gain_synthesis(aug, ell, w, k0)
+    ref = cvxpy_synthesis(aug, ell, w, k0)
     problem = VariableGainProblem(aug)
     fast = problem.solve(ell, w, k0)
     assert ref.status is fast.status
@@ -129,18 +138,18 @@ def test_random_plants_same_gamma_as_cvxpy(seed, make_random_plant, make_weights
         assert fast.gamma == pytest.approx(ref.gamma, rel=GAMMA_RTOL)
     # a redesign with a new Σ on the same problem object
     ell2 = Ellipsoid(0.5 * ell.sigma)
-    ref2 = variable_gain_synthesis(aug, ell2, w, k0)
+    ref2 = cvxpy_synthesis(aug, ell2, w, k0)
     fast2 = problem.solve(ell2, w, k0)
     if ref2.success:
         assert fast2.gamma == pytest.approx(ref2.gamma, rel=GAMMA_RTOL)
 
 
 def test_infeasible_problem_falls_back_to_the_diagnosis(paper_problem, published_gains):
-    # Oracle: the cvxpy path's status and message (phase-1 diagnosis) for a Σ far too large.
+    # Oracle: the cvxpy back-end's status (phase-1 diagnosis) for a Σ far too large.
     aug, _, w = paper_problem
     big = Ellipsoid([5.0, 3.0, 2.0])
-    ref = variable_gain_synthesis(aug, big, w, published_gains[0])
-    fast = fast_variable_gain_synthesis(aug, big, w, published_gains[0])
+    ref = cvxpy_synthesis(aug, big, w, published_gains[0])
+    fast = default_synthesis(aug, big, w, published_gains[0])
     assert not ref.success
     assert fast.status is ref.status
     assert fast.info["fallback"] is not None
@@ -185,8 +194,8 @@ def test_hinf_norm_batch_matches_scalar(seed):
 
 def test_certify_false_skips_the_certificate(paper_problem, published_gains):
     aug, ell, w = paper_problem
-    d = fast_variable_gain_synthesis(aug, ell, w, published_gains[0],
-                                     options=FastVariableGainOptions(certify=False))
+    d = default_synthesis(aug, ell, w, published_gains[0],
+                                     options=VariableGainOptions(certify=False))
     assert d.status is DesignStatus.OPTIMAL and d.certificate is None
 
 
@@ -194,12 +203,10 @@ def test_scaled_relaxation_bounds_the_vertex_method(paper_problem, published_gai
     # Oracle: the vertex method (64 pairs, certified). The relaxation implies LMI (16) at
     # every pair, so its γ can only be >= the vertex γ; on the paper's problem (each θ_j
     # enters through one rank-one direction) it is attained: equal to 1e-6.
-    from adaptive_hinf.synthesis.scaled_variable_gain import scaled_variable_gain_synthesis
-
     aug, ell, w = paper_problem
     K0 = published_gains[0]
-    vertex = fast_variable_gain_synthesis(aug, ell, w, K0)
-    scaled = scaled_variable_gain_synthesis(aug, ell, w, K0)
+    vertex = default_synthesis(aug, ell, w, K0)
+    scaled = variable_gain_synthesis(aug, ell, w, K0, method="scaled")
     assert scaled.success and scaled.n_lmis == 8
     assert scaled.certificate.n_pairs == 64
     assert scaled.gamma_solver >= vertex.gamma * (1 - GAMMA_RTOL)

@@ -6,9 +6,6 @@ from .certificate import certify_nominal as certify_nominal
 from .certificate import certify_variable_gains as certify_variable_gains
 from .certificate import corner_pairs as corner_pairs
 from .certificate import relevant_coordinates as relevant_coordinates
-from .fast_variable_gain import FastVariableGainOptions as FastVariableGainOptions
-from .fast_variable_gain import VariableGainProblem as VariableGainProblem
-from .fast_variable_gain import fast_variable_gain_synthesis as fast_variable_gain_synthesis
 from .nominal_lmi import NominalHinfOptions as NominalHinfOptions
 from .nominal_lmi import nominal_hinf_lmi as nominal_hinf_lmi
 from .nominal_riccati import hinf_riccati_solution as hinf_riccati_solution
@@ -22,9 +19,10 @@ from .result import NominalCertificate as NominalCertificate
 from .result import NominalDesign as NominalDesign
 from .result import VariableGainCertificate as VariableGainCertificate
 from .result import VariableGainDesign as VariableGainDesign
-from .scaled_variable_gain import scaled_variable_gain_synthesis as scaled_variable_gain_synthesis
 from .variable_gain import VariableGainOptions as VariableGainOptions
+from .variable_gain import VariableGainProblem as VariableGainProblem
 from .variable_gain import evaluate_variable_gains as evaluate_variable_gains
+from .variable_gain import robust_state_feedback as robust_state_feedback
 from .variable_gain import variable_gain_synthesis as variable_gain_synthesis
 
 __all__ = [
@@ -32,7 +30,6 @@ __all__ = [
     "DecayRate",
     "DesignStatus",
     "Disk",
-    "FastVariableGainOptions",
     "NominalCertificate",
     "NominalDesign",
     "NominalHinfOptions",
@@ -45,12 +42,11 @@ __all__ = [
     "certify_variable_gains",
     "corner_pairs",
     "evaluate_variable_gains",
-    "fast_variable_gain_synthesis",
     "hinf_norm",
     "hinf_riccati_solution",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "relevant_coordinates",
-    "scaled_variable_gain_synthesis",
+    "robust_state_feedback",
     "variable_gain_synthesis",
 ]

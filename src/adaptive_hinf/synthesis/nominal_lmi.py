@@ -12,7 +12,7 @@ import numpy as np
 from .._exceptions import ParameterError
 from .._validation import FloatArray, as_positive_scalar
 from ..models import AugmentedSystem, PerformanceWeights
-from ._conic import phase1_margin, solve_problem, value_of
+from ._cvxpy_backend import phase1_margin, solve_problem, value_of
 from ._stabilizability import check_stabilizable
 from .certificate import certify_nominal
 from .regions import PoleRegion

@@ -1,33 +1,53 @@
-"""Step 2 of the paper's algorithm: the variable gains of Theorem 1 (LMI 16)."""
+"""Step 2 of the paper's algorithm: the variable gains of Theorem 1 (LMI 16), one entry
+point with the method (corner pairs or the scaled relaxation) and the back-end (Clarabel
+called directly, or cvxpy) as arguments, and the prepared problem behind it."""
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
-import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .._exceptions import DimensionError, ParameterError
 from .._validation import FloatArray, as_matrix, as_matrix_stack, as_positive_scalar
 from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights
-from ._conic import phase1_margin, solve_problem, value_of
+from ._clarabel_backend import LMIFamily, build_lmi_family, solve_conic
+from ._cvxpy_backend import CvxpyLMIProblem, phase1_margin, solve_problem, theorem1_problem
 from ._norms import is_hurwitz
+from ._scaled_relaxation import scaled_relaxation_problem
 from .certificate import certify_variable_gains, corner_pairs, relevant_coordinates
 from .result import DesignStatus, VariableGainDesign
 
-__all__ = ["VariableGainOptions", "evaluate_variable_gains", "variable_gain_synthesis"]
+__all__ = [
+    "Backend",
+    "Method",
+    "VariableGainOptions",
+    "VariableGainProblem",
+    "evaluate_variable_gains",
+    "lmi16_family",
+    "robust_state_feedback",
+    "variable_gain_synthesis",
+]
+
+#: ``"vertex"``: LMI (16) at the corner pairs (Remark 2); ``"scaled"``: the ``2^N``-LMI
+#: D-scaling relaxation (sufficient, for large ``N``).
+Method = Literal["vertex", "scaled"]
+#: ``"clarabel"``: conic data built in NumPy, Clarabel called directly (default);
+#: ``"cvxpy"``: the same problem written in cvxpy.
+Backend = Literal["clarabel", "cvxpy"]
+_METHODS = ("vertex", "scaled")
+_BACKENDS = ("clarabel", "cvxpy")
 
 
 @dataclass(frozen=True)
 class VariableGainOptions:
-    """Options of :func:`variable_gain_synthesis`.
+    """Options of :func:`variable_gain_synthesis` and :class:`VariableGainProblem`.
 
     Attributes
     ----------
-    solver : str
-        A cvxpy SDP solver name (default ``"CLARABEL"``).
     prune : bool
         Drop corner pairs on which LMI (16) does not depend (default True). The certificate
         always checks all ``4^N`` pairs.
@@ -36,14 +56,30 @@ class VariableGainOptions:
         inequalities.
     certificate_rtol : float
         Relative slack between the certified γ and the level at which LMI (16) is checked.
+    certify : bool
+        Run the independent certificate (default True). Without it the status is
+        ``OPTIMAL`` on the solver's word only, which the certificate exists to avoid; it is
+        meant for inner loops that certify the final design themselves.
+    diagnose : bool
+        When the Clarabel back-end ends without a certified design, solve the cvxpy
+        formulation of the same problem, with its retry at Clarabel's own tolerances and
+        its phase-1 infeasibility diagnosis, and return that (default True);
+        ``info["fallback"]`` says why it ran.
+    solver : str
+        The cvxpy solver of the cvxpy back-end and of the diagnosis (default
+        ``"CLARABEL"``).
     solver_options : dict
-        Passed to ``cvxpy.Problem.solve``.
+        Clarabel settings for the Clarabel back-end (overriding the tight defaults, gap
+        and feasibility tolerances 1e-9), or keyword arguments of ``cvxpy.Problem.solve``
+        for the cvxpy back-end.
     """
 
-    solver: str = "CLARABEL"
     prune: bool = True
     strictness: float = 1e-9
     certificate_rtol: float = 1e-6
+    certify: bool = True
+    diagnose: bool = True
+    solver: str = "CLARABEL"
     solver_options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -51,159 +87,377 @@ class VariableGainOptions:
         as_positive_scalar(self.certificate_rtol, "certificate_rtol")
 
 
+def lmi16_family(
+    aug: AugmentedSystem, w: PerformanceWeights, K0: FloatArray | None, theta: FloatArray,
+    theta_hat: FloatArray, strictness: float, K_fixed: FloatArray | None = None,
+) -> LMIFamily:
+    """Clarabel data of LMI (16) at the corner pairs ``(theta[p], theta_hat[p])``.
+
+    The variables are ``X``, then ``Y0 = K0 X`` when ``K0`` is None (co-design), then
+    ``Y_1..Y_N`` unless ``K_fixed`` gives the gains (``Y_i = K_i X``, folded into the ``X``
+    coefficient), then ``δ``.
+    """
+    Ah = aug.A0 + np.einsum("pi,ijk->pjk", theta_hat, aug.A)
+    Bh = aug.B0 + np.einsum("pi,ijk->pjk", theta_hat, aug.B)
+    Bt = aug.B0 + np.einsum("pi,ijk->pjk", theta, aug.B)
+    Wt = aug.Bw0 + np.einsum("pi,ijk->pjk", theta, aug.Bw)
+    n_p = theta.shape[0]
+    A_p = Ah if K0 is None else Ah + Bh @ K0
+    C_p = np.broadcast_to(w.C if K0 is None else w.C + w.D @ K0, (n_p, *w.C.shape))
+    B_terms, D_terms = [], []
+    if K0 is None:
+        B_terms.append(Bh[:, None])
+        D_terms.append(np.broadcast_to(w.D, (n_p, 1, *w.D.shape)))
+    if K_fixed is None:
+        B_terms.append(theta_hat[:, :, None, None] * Bt[:, None])
+        D_terms.append(theta_hat[:, :, None, None] * w.D)
+    else:
+        dK = np.einsum("pi,ijk->pjk", theta_hat, K_fixed)
+        A_p = A_p + Bt @ dK
+        C_p = C_p + w.D @ dK
+    m = aug.n_inputs
+    B_v = (np.concatenate(B_terms, axis=1) if B_terms
+           else np.zeros((n_p, 0, aug.n_states, m)))
+    D_v = (np.concatenate(D_terms, axis=1) if D_terms
+           else np.zeros((n_p, 0, w.n_outputs, m)))
+    return build_lmi_family(A_p, Wt, np.ascontiguousarray(C_p), w.Gamma, B_v, D_v,
+                            strictness=strictness)
+
+
 def _check_inputs(
-    aug: AugmentedSystem, ellipsoid: Ellipsoid, weights: PerformanceWeights, K0: ArrayLike
-) -> tuple[PerformanceWeights, FloatArray]:
+    aug: AugmentedSystem, ellipsoid: Ellipsoid, weights: PerformanceWeights,
+    K0: ArrayLike | None,
+) -> tuple[PerformanceWeights, FloatArray | None]:
     if not isinstance(aug, AugmentedSystem):
         raise ParameterError("aug must be an AugmentedSystem (see augment_with_integrator)")
+    if not isinstance(ellipsoid, Ellipsoid):
+        raise ParameterError("ellipsoid must be an Ellipsoid")
     if ellipsoid.dim != aug.n_params:
         raise DimensionError(
             f"the ellipsoid has dimension {ellipsoid.dim} but the plant has "
             f"{aug.n_params} uncertain parameters"
         )
     w = weights.checked_for(aug)
-    k0 = as_matrix(K0, "K0", (aug.n_inputs, aug.n_states))
+    k0 = None if K0 is None else as_matrix(K0, "K0", (aug.n_inputs, aug.n_states))
     return w, k0
 
 
-def _lmi16(
-    aug: AugmentedSystem, w: PerformanceWeights, K0: FloatArray, X: cp.Variable,
-    Y: list[cp.Expression], delta: cp.Expression, theta: FloatArray, theta_hat: FloatArray,
-) -> cp.Expression:
-    """LMI (16) at one corner pair, as a symmetric cvxpy expression."""
-    Ah, Bh, _ = aug.at(theta_hat)
-    _, Bt, Bwt = aug.at(theta)
-    dY = sum((theta_hat[i] * Y[i] for i in range(aug.n_params) if theta_hat[i] != 0),
-             start=cp.Constant(np.zeros((aug.n_inputs, aug.n_states))))
-    M = (Ah + Bh @ K0) @ X + Bt @ dY
-    Z = (w.C + w.D @ K0) @ X + w.D @ dY
-    la, q = aug.n_exogenous, w.n_outputs
-    F = cp.bmat([
-        [M + M.T, Bwt, Z.T],
-        [Bwt.T, -delta * np.eye(la), w.Gamma.T],
-        [Z, w.Gamma, -np.eye(q)],
-    ])
-    return (F + F.T) / 2
+@dataclass(frozen=True)
+class _Raw:
+    """A solver's answer before certification."""
+
+    X: FloatArray
+    Y0: FloatArray | None
+    Y: FloatArray | None
+    delta: float
 
 
-def _solve_theorem1(
-    aug: AugmentedSystem, ellipsoid: Ellipsoid, weights: PerformanceWeights, K0: ArrayLike,
-    K_fixed: FloatArray | None, options: VariableGainOptions,
-) -> VariableGainDesign:
-    w, k0 = _check_inputs(aug, ellipsoid, weights, K0)
-    nbar, m, n_par = aug.n_states, aug.n_inputs, aug.n_params
-    nan_k = np.full((n_par, m, nbar), np.nan)
-    nan_x = np.full((nbar, nbar), np.nan)
+class VariableGainProblem:
+    r"""Theorem 1 for one augmented plant, prepared once and solved for many ``Σ``, weights
+    and ``K0``.
 
-    def fail(status: DesignStatus, message: str, info: dict[str, Any] | None = None,
-             n_lmis: int = 0) -> VariableGainDesign:
-        return VariableGainDesign(
-            status=status, message=message, aug=aug, ellipsoid=ellipsoid, weights=w, K0=k0,
-            K=nan_k if K_fixed is None else K_fixed, X=nan_x, P=nan_x, gamma=float("nan"),
-            gamma_solver=float("nan"), n_lmis=n_lmis, n_pairs_total=4**n_par,
-            certificate=None, info=info or {})
+    With the default Clarabel back-end the pruned corner pattern is computed once per
+    plant; each :meth:`solve` rebuilds the sparse conic data by vectorised index arithmetic
+    (about a millisecond on the paper's problem) and calls Clarabel's Python API, so that
+    the solver's own time dominates a redesign.
 
-    if not is_hurwitz(aug.A0 + aug.B0 @ k0):
-        return fail(DesignStatus.INFEASIBLE,
-                    "K0 does not stabilise the nominal augmented plant, so LMI (16) cannot "
-                    "hold at θ = θ̂ = 0; design K0 first (nominal_hinf_lmi) and pass its K")
+    Parameters
+    ----------
+    aug : AugmentedSystem
+    method : {"vertex", "scaled"}
+        ``"vertex"`` (default): LMI (16) at the corner pairs of the box (Remark 2).
+        ``"scaled"``: the ``2^N``-LMI relaxation of ``_scaled_relaxation`` (a sufficient
+        condition; its γ is an upper bound on the vertex γ), for large ``N``.
+    backend : {"clarabel", "cvxpy"}
+        ``"clarabel"`` (default) builds the conic data in NumPy and calls Clarabel;
+        ``"cvxpy"`` writes the same problem in cvxpy. The scaled method is written in
+        cvxpy for both (its build is small: ``2^N`` LMIs).
+    options : VariableGainOptions, optional
 
-    box = ellipsoid.bounding_box()
-    if options.prune:
-        t_coords, h_coords = relevant_coordinates(aug, K_fixed is None, K_fixed)
-        theta, theta_hat = corner_pairs(box, t_coords, h_coords)
-    else:
-        theta, theta_hat = corner_pairs(box)
+    Notes
+    -----
+    Clarabel is an interior-point solver and takes no warm start; a redesign therefore
+    reuses the structure (pruning, index patterns), not the previous iterate. Both
+    back-ends solve the same problem (same variables, strictness and tolerances) and
+    return the same ``γ`` (the tests compare them to ``1e-6`` relative).
 
-    X = cp.Variable((nbar, nbar), symmetric=True, name="X")
-    delta = cp.Variable(name="delta")
-    if K_fixed is None:
-        Y: list[cp.Expression] = [cp.Variable((m, nbar), name=f"Y{i + 1}") for i in range(n_par)]
-    else:
-        Y = [K_fixed[i] @ X for i in range(n_par)]
-    eps = options.strictness
-    size = nbar + aug.n_exogenous + w.n_outputs
-    lmis = [_lmi16(aug, w, k0, X, Y, delta, theta[p], theta_hat[p])
-            for p in range(theta.shape[0])]
-    cons = [X >> eps * np.eye(nbar), *[F << -eps * np.eye(size) for F in lmis]]
-    problem = cp.Problem(cp.Minimize(delta), cons)
-    status, message, info = solve_problem(problem, options.solver, options.solver_options)
-    n_lmis = int(theta.shape[0])
-    info["n_lmis"] = n_lmis
-    if status is not None:
-        variables: dict[str, cp.Expression] = {"X": X, "delta": delta}
-        if K_fixed is None:
-            variables.update({f"Y{i + 1}": Y[i] for i in range(n_par)})
-        margin = phase1_margin(lmis, variables, options.solver)
+    Examples
+    --------
+    >>> from adaptive_hinf.models import augment_with_integrator
+    >>> from adaptive_hinf.plants import (PAPER_GAINS, paper_yaw_ellipsoid,
+    ...     paper_yaw_system, paper_yaw_weights)
+    >>> problem = VariableGainProblem(augment_with_integrator(paper_yaw_system()))
+    >>> d = problem.solve(paper_yaw_ellipsoid(), paper_yaw_weights(), [PAPER_GAINS["K0"]])
+    >>> d.success, d.n_lmis, round(d.gamma, 4)
+    (True, 16, 2.5319)
+    """
+
+    def __init__(self, aug: AugmentedSystem, *, method: Method = "vertex",
+                 backend: Backend = "clarabel", options: VariableGainOptions | None = None
+                 ) -> None:
+        if not isinstance(aug, AugmentedSystem):
+            raise ParameterError("aug must be an AugmentedSystem (see augment_with_integrator)")
+        if method not in _METHODS:
+            raise ParameterError(f"method must be one of {_METHODS}; got {method!r}")
+        if backend not in _BACKENDS:
+            raise ParameterError(f"backend must be one of {_BACKENDS}; got {backend!r}")
+        self._aug = aug
+        self._method: Method = method
+        self._backend: Backend = backend
+        self._opts = options or VariableGainOptions()
+        self._coords = (relevant_coordinates(aug, True) if self._opts.prune
+                        else (tuple(range(aug.n_params)), tuple(range(aug.n_params))))
+
+    @property
+    def aug(self) -> AugmentedSystem:
+        """The augmented plant."""
+        return self._aug
+
+    @property
+    def method(self) -> Method:
+        """The method, ``"vertex"`` or ``"scaled"``."""
+        return self._method
+
+    @property
+    def backend(self) -> Backend:
+        """The back-end, ``"clarabel"`` or ``"cvxpy"``."""
+        return self._backend
+
+    @property
+    def options(self) -> VariableGainOptions:
+        """The options."""
+        return self._opts
+
+    def corner_pairs(self, ellipsoid: Ellipsoid, K_fixed: FloatArray | None = None
+                     ) -> tuple[FloatArray, FloatArray]:
+        """The corner pairs of the vertex method (pruned unless ``prune=False``)."""
+        box = ellipsoid.bounding_box()
+        if not self._opts.prune:
+            return corner_pairs(box)
+        coords = self._coords if K_fixed is None else relevant_coordinates(
+            self._aug, False, K_fixed)
+        return corner_pairs(box, *coords)
+
+    def solve(self, ellipsoid: Ellipsoid, weights: PerformanceWeights,
+              K0: ArrayLike | None, *, K: ArrayLike | None = None) -> VariableGainDesign:
+        """Design (or, with ``K``, evaluate) the variable gains for ``Σ``, weights and ``K0``.
+
+        Parameters
+        ----------
+        ellipsoid : Ellipsoid
+        weights : PerformanceWeights
+        K0 : array_like, shape (m, n̄), or None
+            The nominal gain from Step 1, or None to co-design it (``Y0 = K0 X`` becomes a
+            decision variable, ``K0 = Y0 X⁻¹``).
+        K : array_like, shape (N, m, n̄), optional
+            Given variable gains: find the ``X`` (and, with ``K0=None``, the ``K0``) of
+            least ``γ`` for them (:func:`evaluate_variable_gains`; zeros give
+            :func:`robust_state_feedback`).
+
+        Returns
+        -------
+        VariableGainDesign
+            ``info`` holds ``method``, ``backend``, ``n_lmis``, ``lmi_size``,
+            ``solver_status``, ``iterations``, the times (``time_build``,
+            ``time_solver``, ``time_certificate``, ``time_total``) and ``fallback``.
+        """
+        aug = self._aug
+        t_start = time.perf_counter()
+        w, k0 = _check_inputs(aug, ellipsoid, weights, K0)
+        kk = None if K is None else as_matrix_stack(
+            K, "K", aug.n_params, (aug.n_inputs, aug.n_states))
+        if self._method == "scaled" and kk is not None:
+            raise ParameterError("the scaled method designs the variable gains; evaluate "
+                                 "given gains with method='vertex'")
+        if k0 is not None and not is_hurwitz(aug.A0 + aug.B0 @ k0):
+            return self._failed(
+                ellipsoid, w, k0, kk, DesignStatus.INFEASIBLE,
+                "K0 does not stabilise the nominal augmented plant, so LMI (16) cannot "
+                "hold at θ = θ̂ = 0; design K0 first (nominal_hinf_lmi) and pass its K, or "
+                "pass K0=None to co-design it", {}, 0)
+        if self._backend == "cvxpy":
+            d = self._solve_cvxpy(ellipsoid, w, k0, kk, {})
+        else:
+            d = self._solve_clarabel(ellipsoid, w, k0, kk)
+        d.info["time_total"] = time.perf_counter() - t_start
+        return d
+
+    # ------------------------------------------------------------------ back-ends
+    def _solve_clarabel(self, ellipsoid: Ellipsoid, w: PerformanceWeights,
+                        k0: FloatArray | None, kk: FloatArray | None) -> VariableGainDesign:
+        if self._method == "scaled":
+            # the relaxation's build is small (2^N LMIs); it is written in cvxpy only
+            return self._solve_cvxpy(ellipsoid, w, k0, kk, {"backend": "clarabel"})
+        t0 = time.perf_counter()
+        theta, theta_hat = self.corner_pairs(ellipsoid, kk)
+        family = lmi16_family(self._aug, w, k0, theta, theta_hat, self._opts.strictness, kk)
+        t_built = time.perf_counter()
+        sol = solve_conic(family, settings=self._opts.solver_options)
+        info: dict[str, Any] = {
+            "method": self._method, "backend": "clarabel", "solver": "CLARABEL (direct)",
+            "solver_status": sol.status, "iterations": sol.iterations,
+            "time_solver": sol.solve_time, "time_setup": sol.setup_time,
+            "time_build": t_built - t0, "n_lmis": family.n_lmis,
+            "lmi_size": family.lmi_size, "fallback": None,
+        }
+        if not sol.solved:
+            return self._fallback(ellipsoid, w, k0, kk, info, f"Clarabel ended {sol.status}")
+        X, Yall, delta = family.unpack(sol.x)
+        y0 = Yall[0] if k0 is None else None
+        y = None if kk is not None else Yall[(1 if k0 is None else 0):]
+        d = self._finish(ellipsoid, w, k0, kk, _Raw(0.5 * (X + X.T), y0, y, delta), info)
+        if not d.success and self._opts.certify:
+            return self._fallback(ellipsoid, w, k0, kk, info,
+                                  "singular X" if d.certificate is None
+                                  else "certificate failed")
+        return d
+
+    def _fallback(self, ellipsoid: Ellipsoid, w: PerformanceWeights, k0: FloatArray | None,
+                  kk: FloatArray | None, info: dict[str, Any], why: str
+                  ) -> VariableGainDesign:
+        """The cvxpy formulation, for its diagnosis, when Clarabel has no certified answer."""
+        info = {**info, "fallback": why}
+        if not self._opts.diagnose:
+            return self._failed(
+                ellipsoid, w, k0, kk, DesignStatus.SOLVER_FAILED,
+                f"the Clarabel back-end gave no certified design ({why}); rerun with "
+                "VariableGainOptions(diagnose=True) for a diagnosis, or backend='cvxpy'",
+                info, int(info.get("n_lmis", 0)))
+        d = self._solve_cvxpy(ellipsoid, w, k0, kk, {"direct": info, "fallback": why})
+        return d
+
+    def _solve_cvxpy(self, ellipsoid: Ellipsoid, w: PerformanceWeights,
+                     k0: FloatArray | None, kk: FloatArray | None, extra: dict[str, Any]
+                     ) -> VariableGainDesign:
+        aug, opts = self._aug, self._opts
+        t0 = time.perf_counter()
+        if self._method == "scaled":
+            built = scaled_relaxation_problem(aug, ellipsoid, w, k0,
+                                              strictness=opts.strictness)
+        else:
+            theta, theta_hat = self.corner_pairs(ellipsoid, kk)
+            built = theorem1_problem(aug, w, k0, kk, theta, theta_hat,
+                                     strictness=opts.strictness)
+        t_built = time.perf_counter()
+        status, message, info = solve_problem(built.problem, opts.solver, opts.solver_options)
+        n_lmis = len(built.lmis)
+        info = {"method": self._method, "backend": "cvxpy", "fallback": None, **info,
+                "n_lmis": n_lmis, "lmi_size": built.lmi_size, "time_build": t_built - t0,
+                **extra}
+        if status is not None:
+            infeasible = self._diagnosed(ellipsoid, w, k0, kk, built, status, info)
+            return infeasible or self._failed(ellipsoid, w, k0, kk, status, message, info,
+                                              n_lmis)
+        X, y0, y, delta = built.solution(aug.n_params)
+        d = self._finish(ellipsoid, w, k0, kk, _Raw(X, y0, y, delta), info)
+        if not d.success and d.certificate is not None:
+            return self._diagnosed(ellipsoid, w, k0, kk, built, d.status, info) or d
+        return d
+
+    def _diagnosed(self, ellipsoid: Ellipsoid, w: PerformanceWeights, k0: FloatArray | None,
+                   kk: FloatArray | None, built: CvxpyLMIProblem, status: DesignStatus,
+                   info: dict[str, Any]) -> VariableGainDesign | None:
+        """The INFEASIBLE design if the phase-1 margin proves it (or the solver said so);
+        None when a failed solve was numerical (a strictly feasible point exists)."""
+        n_lmis = len(built.lmis)
+        margin = phase1_margin(built.lmis, built.variables, self._opts.solver)
         info["phase1_margin"] = margin
+        what = ("the relaxed LMIs" if self._method == "scaled"
+                else f"LMI (16) at the {n_lmis} corner pairs")
         if status is DesignStatus.INFEASIBLE or (margin is not None and margin > 0):
-            return fail(DesignStatus.INFEASIBLE,
-                        f"LMI (16) is infeasible at the {n_lmis} corner pairs"
-                        + ("" if margin is None else
-                           f" (phase 1: no X, Y with trace X ≤ 1e6, γ² ≤ 1e8, ||Y_i|| ≤ 1e6 "
-                           f"satisfies it with a margin better than {margin:.2g})")
-                        + ": the uncertainty may be too large for this K0. Try a smaller Σ, "
-                        "a K0 with more stability margin (a suboptimal γ or a pole region in "
-                        "Step 1), or other weights C, D", info, n_lmis)
-        return fail(status, message, info, n_lmis)
-    xv = np.asarray(X.value, dtype=np.float64)
-    xv = 0.5 * (xv + xv.T)
-    if K_fixed is None:
+            hint = ("" if self._method == "vertex"
+                    else " The vertex method (method='vertex') is less conservative.")
+            return self._failed(
+                ellipsoid, w, k0, kk, DesignStatus.INFEASIBLE,
+                f"{what} {'is' if self._method == 'vertex' else 'are'} infeasible"
+                + ("" if margin is None else
+                   f" (phase 1: no X, Y with trace X ≤ 1e6, γ² ≤ 1e8, ||Y_i|| ≤ 1e6 "
+                   f"satisfies it with a margin better than {margin:.2g})")
+                + ": the uncertainty may be too large"
+                + ("" if k0 is None else " for this K0")
+                + ". Try a smaller Σ, a K0 with more stability margin (a suboptimal γ or a "
+                "pole region in Step 1) or K0=None to co-design it, or other weights C, D."
+                + hint, info, n_lmis)
+        return None
+
+    # ------------------------------------------------------------------ results
+    def _finish(self, ellipsoid: Ellipsoid, w: PerformanceWeights, k0: FloatArray | None,
+                kk: FloatArray | None, raw: _Raw, info: dict[str, Any]) -> VariableGainDesign:
+        """Gains from ``(X, Y0, Y)``, the certificate, and the design."""
+        aug, opts = self._aug, self._opts
+        n_lmis = int(info.get("n_lmis", 0))
         try:
-            kk = np.stack([np.linalg.solve(xv.T, np.asarray(Y[i].value).T).T
-                           for i in range(n_par)])  # K_i = Y_i X⁻¹
+            k0v = k0 if raw.Y0 is None else np.asarray(np.linalg.solve(raw.X, raw.Y0.T).T,
+                                                         dtype=np.float64)
+            kv = kk if raw.Y is None else np.asarray(
+                np.linalg.solve(raw.X[None], raw.Y.transpose(0, 2, 1)).transpose(0, 2, 1),
+                dtype=np.float64)  # K_i = Y_i X⁻¹ (X symmetric)
+            pv = np.linalg.inv(raw.X)
         except np.linalg.LinAlgError:
-            return fail(DesignStatus.CERTIFICATE_FAILED,
-                        "the solver returned a singular X; try a larger strictness", info,
-                        n_lmis)
-    else:
-        kk = K_fixed
-    g_solver = float(np.sqrt(max(value_of(delta), 0.0)))
-    cert = certify_variable_gains(aug, ellipsoid, w, k0, kk, xv,
-                                  rtol=options.certificate_rtol, gamma_claimed=g_solver)
-    pv = np.linalg.inv(xv)
-    pv = 0.5 * (pv + pv.T)
-    if not cert.passed:
-        variables = {"X": X, "delta": delta}
-        if K_fixed is None:
-            variables.update({f"Y{i + 1}": Y[i] for i in range(n_par)})
-        margin = phase1_margin(lmis, variables, options.solver)
-        info["phase1_margin"] = margin
-        if margin is not None and margin > 0:
-            return fail(DesignStatus.INFEASIBLE,
-                        f"LMI (16) is infeasible at the {n_lmis} corner pairs (the solver "
-                        f"claimed a solution that failed the certificate; phase-1 margin "
-                        f"{margin:.3g} > 0 with trace X ≤ 1e6, γ² ≤ 1e8, ||Y_i|| ≤ 1e6): the "
-                        "uncertainty may be too large for this K0. Try a smaller Σ, a K0 with "
-                        "more stability margin, or other weights C, D", info, n_lmis)
-        st, msg = (DesignStatus.CERTIFICATE_FAILED,
-                   "the solver's answer failed the independent certificate: "
-                   + "; ".join(cert.messages)
-                   + ". Try tighter solver tolerances, another solver, or rescale the plant")
-    else:
-        st, msg = DesignStatus.OPTIMAL, (
-            f"certified γ = {cert.gamma_certified:.6g} at all {cert.n_pairs} corner pairs "
-            f"({n_lmis} LMIs solved)")
-    return VariableGainDesign(
-        status=st, message=msg, aug=aug, ellipsoid=ellipsoid, weights=w, K0=k0, K=kk, X=xv,
-        P=pv, gamma=cert.gamma_certified if cert.passed else float("nan"),
-        gamma_solver=g_solver, n_lmis=n_lmis, n_pairs_total=4**n_par, certificate=cert,
-        info=info)
+            return self._failed(ellipsoid, w, k0, kk, DesignStatus.CERTIFICATE_FAILED,
+                                "the solver returned a singular X; try a larger strictness",
+                                info, n_lmis)
+        assert k0v is not None and kv is not None
+        pv = 0.5 * (pv + pv.T)
+        g_solver = float(np.sqrt(max(raw.delta, 0.0)))
+        common = {"aug": aug, "ellipsoid": ellipsoid, "weights": w, "K0": k0v, "K": kv,
+                  "X": raw.X, "P": pv, "gamma_solver": g_solver, "n_lmis": n_lmis,
+                  "n_pairs_total": 4**aug.n_params, "info": info}
+        if not opts.certify:
+            return VariableGainDesign(
+                status=DesignStatus.OPTIMAL, gamma=g_solver, certificate=None,
+                message=f"γ = {g_solver:.6g} on the solver's word ({n_lmis} LMIs; "
+                        "not certified)", **common)
+        t_cert = time.perf_counter()
+        cert = certify_variable_gains(aug, ellipsoid, w, k0v, kv, raw.X,
+                                      rtol=opts.certificate_rtol, gamma_claimed=g_solver)
+        info["time_certificate"] = time.perf_counter() - t_cert
+        if self._method == "scaled":
+            info["gamma_relaxation"] = g_solver
+        if not cert.passed:
+            return VariableGainDesign(
+                status=DesignStatus.CERTIFICATE_FAILED, gamma=float("nan"), certificate=cert,
+                message="the solver's answer failed the independent certificate: "
+                + "; ".join(cert.messages)
+                + ". Try tighter solver tolerances, another solver, or rescale the plant",
+                **common)
+        what = ("relaxed LMIs solved, relaxation bound " + f"{g_solver:.6g}"
+                if self._method == "scaled" else "LMIs solved")
+        return VariableGainDesign(
+            status=DesignStatus.OPTIMAL, gamma=cert.gamma_certified, certificate=cert,
+            message=(f"certified γ = {cert.gamma_certified:.6g} at all {cert.n_pairs} corner "
+                     f"pairs ({n_lmis} {what})"), **common)
+
+    def _failed(self, ellipsoid: Ellipsoid, w: PerformanceWeights, k0: FloatArray | None,
+                kk: FloatArray | None, status: DesignStatus, message: str,
+                info: dict[str, Any], n_lmis: int) -> VariableGainDesign:
+        aug = self._aug
+        nan_x = np.full((aug.n_states, aug.n_states), np.nan)
+        return VariableGainDesign(
+            status=status, message=message, aug=aug, ellipsoid=ellipsoid, weights=w,
+            K0=np.full((aug.n_inputs, aug.n_states), np.nan) if k0 is None else k0,
+            K=np.full((aug.n_params, aug.n_inputs, aug.n_states), np.nan) if kk is None
+            else kk, X=nan_x, P=nan_x, gamma=float("nan"), gamma_solver=float("nan"),
+            n_lmis=n_lmis, n_pairs_total=4**aug.n_params, certificate=None, info=info)
 
 
 def variable_gain_synthesis(
     aug: AugmentedSystem,
     ellipsoid: Ellipsoid,
     weights: PerformanceWeights,
-    K0: ArrayLike,
+    K0: ArrayLike | None,
     *,
+    method: Method = "vertex",
+    backend: Backend = "clarabel",
     options: VariableGainOptions | None = None,
 ) -> VariableGainDesign:
-    r"""Variable gains ``K1..KN`` of Theorem 1 for a fixed ``K0`` (Step 2).
+    r"""Variable gains ``K1..KN`` of Theorem 1 (Step 2), for a fixed or a co-designed ``K0``.
 
-    Minimises ``δ = γ²`` over ``X ≻ 0`` and ``Y_1..Y_N`` subject to LMI (16) at every corner
-    pair ``(θ, θ̂)`` of the bounding box of ``ellipsoid`` (Remark 2), and returns
-    ``K_i = Y_i X⁻¹`` with ``P = X⁻¹`` for the adaptive law (17).
+    Minimises ``δ = γ²`` over ``X ≻ 0`` and ``Y_1..Y_N`` (and ``Y_0 = K0 X`` when ``K0``
+    is None) subject to LMI (16) at every corner pair ``(θ, θ̂)`` of the bounding box of
+    ``ellipsoid`` (Remark 2), and returns ``K_i = Y_i X⁻¹`` with ``P = X⁻¹`` for the
+    adaptive law (17). The design is certified independently of the solver at all
+    ``4^N`` corner pairs.
 
     Parameters
     ----------
@@ -213,8 +467,15 @@ def variable_gain_synthesis(
         The uncertainty set ``Δ`` (eq 8).
     weights : PerformanceWeights
         ``C, D, Γ`` of eq (11).
-    K0 : array_like, shape (m, n̄)
-        The nominal gain from Step 1.
+    K0 : array_like, shape (m, n̄), or None
+        The nominal gain from Step 1; None co-designs it with the variable gains (every
+        feasible point for a fixed ``K0`` stays feasible, so its ``γ`` is no larger).
+    method : {"vertex", "scaled"}
+        ``"vertex"`` (default): ``4^N`` corner pairs (pruned). ``"scaled"``: the ``2^N``
+        D-scaling relaxation, sufficient only; for large ``N``.
+    backend : {"clarabel", "cvxpy"}
+        ``"clarabel"`` (default): conic data built in NumPy, Clarabel called directly.
+        ``"cvxpy"``: the same problem in cvxpy (any cvxpy SDP solver, ``options.solver``).
     options : VariableGainOptions, optional
 
     Returns
@@ -228,7 +489,8 @@ def variable_gain_synthesis(
     coordinate separately, so the ``2^N × 2^N`` corner pairs of the box suffice. Corners
     in coordinates the LMI does not depend on are pruned (in the paper ``B_1 = B_2 = 0`` and
     ``B_ω`` is certain, so 16 of the 64 pairs remain). The paper's "M > 0" constraint is read
-    as ``X ≻ 0`` and its ``K_i = Y_i X`` as ``K_i = Y_i X⁻¹`` (docs/paper-errata.md).
+    as ``X ≻ 0`` and its ``K_i = Y_i X`` as ``K_i = Y_i X⁻¹`` (docs/paper-errata.md). With
+    ``K0`` co-designed, ``B̄(θ̂) K0 X = B̄(θ̂) Y_0`` keeps LMI (16) linear.
 
     Examples
     --------
@@ -241,7 +503,8 @@ def variable_gain_synthesis(
     >>> d.success, d.n_lmis, d.n_pairs_total
     (True, 16, 64)
     """
-    return _solve_theorem1(aug, ellipsoid, weights, K0, None, options or VariableGainOptions())
+    return VariableGainProblem(aug, method=method, backend=backend,
+                               options=options).solve(ellipsoid, weights, K0)
 
 
 def evaluate_variable_gains(
@@ -251,6 +514,7 @@ def evaluate_variable_gains(
     K0: ArrayLike,
     K: ArrayLike,
     *,
+    backend: Backend = "clarabel",
     options: VariableGainOptions | None = None,
 ) -> VariableGainDesign:
     """Best ``γ`` that LMI (16) certifies for *given* gains ``K0, K1..KN``.
@@ -260,8 +524,69 @@ def evaluate_variable_gains(
 
     Parameters
     ----------
+    aug, ellipsoid, weights
+        As :func:`variable_gain_synthesis`.
+    K0 : array_like, shape (m, n̄)
     K : array_like, shape (N, m, n̄)
+    backend : {"clarabel", "cvxpy"}
+    options : VariableGainOptions, optional
+
+    Returns
+    -------
+    VariableGainDesign
     """
-    w, _ = _check_inputs(aug, ellipsoid, weights, K0)
-    kk = as_matrix_stack(K, "K", aug.n_params, (aug.n_inputs, aug.n_states))
-    return _solve_theorem1(aug, ellipsoid, w, K0, kk, options or VariableGainOptions())
+    if K0 is None:
+        raise ParameterError("evaluate_variable_gains needs K0; robust_state_feedback "
+                             "designs K0 with K_i = 0")
+    return VariableGainProblem(aug, backend=backend, options=options).solve(
+        ellipsoid, weights, K0, K=K)
+
+
+def robust_state_feedback(
+    aug: AugmentedSystem,
+    ellipsoid: Ellipsoid,
+    weights: PerformanceWeights,
+    *,
+    backend: Backend = "clarabel",
+    options: VariableGainOptions | None = None,
+) -> VariableGainDesign:
+    r"""The best single fixed gain over the whole of ``Δ``: quadratic H∞ state feedback.
+
+    Minimises ``γ`` over ``X ≻ 0`` and ``Y_0 = K0 X`` subject to LMI (16) with
+    ``K_1 = … = K_N = 0`` at the corner pairs: the bounded-real LMI of
+    ``Ā(θ) + B̄(θ) K0`` with one Lyapunov matrix for every ``θ`` of the box. It is the fair
+    fixed baseline of the adaptive design: the same LMI, the same certificate, and every
+    feasible point of it is feasible for the co-design ``variable_gain_synthesis(...,
+    K0=None)``, whose ``γ`` is therefore no larger.
+
+    Parameters
+    ----------
+    aug, ellipsoid, weights
+        As :func:`variable_gain_synthesis`.
+    backend : {"clarabel", "cvxpy"}
+    options : VariableGainOptions, optional
+
+    Returns
+    -------
+    VariableGainDesign
+        With ``K`` all zeros, so that :class:`~adaptive_hinf.control.FixedGainLaw`-style
+        use and the certificate (all ``4^N`` pairs) apply unchanged.
+
+    Notes
+    -----
+    LMI (16) evaluates ``Ā, B̄`` at ``θ̂`` and ``B̄ω`` at ``θ``; with ``K_i = 0`` it
+    depends on ``θ`` through ``B̄ω(θ)`` only, so the pairs reduce to the corners of the
+    coordinates that enter ``Ā, B̄`` (times those that enter ``B̄ω``).
+
+    Examples
+    --------
+    >>> from adaptive_hinf.models import augment_with_integrator
+    >>> from adaptive_hinf.plants import paper_yaw_ellipsoid, paper_yaw_system, paper_yaw_weights
+    >>> aug = augment_with_integrator(paper_yaw_system())
+    >>> d = robust_state_feedback(aug, paper_yaw_ellipsoid(), paper_yaw_weights())
+    >>> d.success, bool((d.K == 0).all())
+    (True, True)
+    """
+    zeros = np.zeros((aug.n_params, aug.n_inputs, aug.n_states))
+    return VariableGainProblem(aug, backend=backend, options=options).solve(
+        ellipsoid, weights, None, K=zeros)

@@ -23,14 +23,16 @@ special case):
 
 .. math::
 
-    F_p = \begin{bmatrix} \mathrm{He}(A_p X + B_p Δ_p) & W_p & (C_p X + D Δ_p)^T \\
-          W_p^T & -δ I & Γ^T \\ C_p X + D Δ_p & Γ & -I \end{bmatrix} \prec 0,
-    \qquad Δ_p = \sum_i c_{p,i} Y_i,
+    F_p = \begin{bmatrix} \mathrm{He}(A_p X + Σ_v B_{p,v} Y_v) & W_p &
+          (C_p X + Σ_v D_{p,v} Y_v)^T \\
+          W_p^T & -δ I & Γ^T \\ C_p X + Σ_v D_{p,v} Y_v & Γ & -I \end{bmatrix} \prec 0,
 
-in the variables ``X = Xᵀ`` (``n̄ × n̄``), ``Y_1..Y_N`` (``m × n̄``) and ``δ = γ²``.
-``A_p, B_p, W_p, C_p`` vary with ``p`` (the corner pair), ``D`` and ``Γ`` do not. The
-variable vector is ``x = [upper triangle of X (column-major); vec_r(Y_1); …; vec_r(Y_N); δ]``
-with ``vec_r`` row-major.
+in the variables ``X = Xᵀ`` (``n̄ × n̄``), ``Y_1..Y_V`` (``m × n̄``) and ``δ = γ²``.
+For Theorem 1 the ``Y_v`` are ``Y_i = K_i X`` with ``B_{p,i} = θ̂_{p,i} B̄(θ_p)``,
+``D_{p,i} = θ̂_{p,i} D``, and, when ``K0`` is co-designed, ``Y_0 = K0 X`` with
+``B_{p,0} = B̄(θ̂_p)``, ``D_{p,0} = D``. The variable vector is
+``x = [upper triangle of X (column-major); vec_r(Y_1); …; vec_r(Y_V); δ]`` with ``vec_r``
+row-major.
 """
 
 from __future__ import annotations
@@ -58,7 +60,7 @@ __all__ = [
 _SQRT2 = float(np.sqrt(2.0))
 
 #: Tolerances used by default: the certificate is checked afterwards, so accuracy matters
-#: (the same values as the cvxpy path, ``_conic.CLARABEL_DEFAULTS``).
+#: (the same values as the cvxpy backend, ``_cvxpy_backend.CLARABEL_DEFAULTS``).
 DEFAULT_SETTINGS: dict[str, Any] = {
     "tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9, "max_iter": 500,
 }
@@ -158,21 +160,21 @@ def _x_terms(nbar: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def build_lmi_family(
-    A_p: FloatArray, B_p: FloatArray, coef: FloatArray, W_p: FloatArray, C_p: FloatArray,
-    D: FloatArray, Gamma: FloatArray, *, strictness: float, delta: float | None = None,
+    A_p: FloatArray, W_p: FloatArray, C_p: FloatArray, Gamma: FloatArray, B_v: FloatArray,
+    D_v: FloatArray, *, strictness: float, delta: float | None = None,
 ) -> LMIFamily:
     r"""Assemble the constraints ``F_p ≼ -strictness·I`` and ``X ≽ strictness·I``.
 
     Parameters
     ----------
     A_p : ndarray, shape (P, n̄, n̄)
-    B_p : ndarray, shape (P, n̄, m)
-    coef : ndarray, shape (P, N)
-        ``c_{p,i}`` of ``Δ_p = Σ_i c_{p,i} Y_i``.
     W_p : ndarray, shape (P, n̄, l_a)
     C_p : ndarray, shape (P, q, n̄)
-    D : ndarray, shape (q, m)
     Gamma : ndarray, shape (q, l_a)
+    B_v : ndarray, shape (P, V, n̄, m)
+        ``B_{p,v}``, the coefficient of ``Y_v`` in the first block.
+    D_v : ndarray, shape (P, V, q, m)
+        ``D_{p,v}``, its coefficient in the last block row.
     strictness : float
     delta : float, optional
         A fixed level ``δ = γ²``: the variable ``δ`` is then pinned by an equality.
@@ -186,13 +188,12 @@ def build_lmi_family(
     -----
     Each variable changes one or two columns of the first block column of ``F_p``: for
     ``X_ab`` the term ``A_p E`` puts ``A_p[:, a]`` in column ``b`` (and ``A_p[:, b]`` in
-    column ``a``), likewise ``C_p E`` in the last block row; for ``Y_i[r, c]`` the term
-    ``c_{p,i} B_p e_r e_cᵀ`` puts ``c_{p,i} B_p[:, r]`` in column ``c``. A term ``w e_cᵀ``
+    column ``a``), likewise ``C_p E`` in the last block row; for ``Y_v[r, c]`` the term
+    ``B_{p,v} e_r e_cᵀ`` puts ``B_{p,v}[:, r]`` in column ``c``. A term ``w e_cᵀ``
     contributes ``w e_cᵀ + e_c wᵀ`` to ``F_p``, whose svec entries are ``√2 w_i`` at
     ``(i, c)``, ``i ≠ c``, and ``2 w_c`` at ``(c, c)``.
     """
-    n_lmi, nbar, m = B_p.shape
-    big_n = coef.shape[1]
+    n_lmi, big_n, nbar, m = B_v.shape
     la = W_p.shape[2]
     q = C_p.shape[1]
     s = nbar + la + q
@@ -214,14 +215,13 @@ def build_lmi_family(
     rx = np.broadcast_to(pos[:, tgt].T[None], vx.shape)
     cx = np.broadcast_to(xvar[None, :, None], vx.shape)
 
-    # ---- Y terms: w = c_{p,i} [B col r; 0; D col r] in column c
-    Wb = np.zeros((n_lmi, s, m))
-    Wb[:, :nbar] = B_p
-    Wb[:, nbar + la:] = D
-    # (P, N, m, nbar(c), s)
-    vy = (coef[:, :, None, None, None] * Wb.transpose(0, 2, 1)[:, None, :, None, :]
+    # ---- Y terms: w = [B_{p,v} col r; 0; D_{p,v} col r] in column c
+    Wb = np.zeros((n_lmi, big_n, s, m))
+    Wb[:, :, :nbar] = B_v
+    Wb[:, :, nbar + la:] = D_v
+    # (P, V, m, nbar(c), s)
+    vy = (Wb.transpose(0, 1, 3, 2)[:, :, :, None, :]
           * term_scale.T[None, None, None, :nbar, :])
-    vy = np.broadcast_to(vy, (n_lmi, big_n, m, nbar, s))
     ry = np.broadcast_to(pos[:, :nbar].T[None, None, None], vy.shape)
     yvar = nx + np.arange(ny).reshape(big_n, m, nbar)
     cy = np.broadcast_to(yvar[None, :, :, :, None], vy.shape)

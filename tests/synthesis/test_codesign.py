@@ -1,0 +1,107 @@
+"""Step 2 with K0 co-designed, and the fixed robust gain (issue 12 item 3).
+
+Oracles: the solver-independent certificate (LMI 16 at all 4^N corner pairs, frozen H∞
+norms, poles), python-control's H∞ norm of the frozen closed loops, and the ordering that
+follows from feasibility: every feasible point of Step 2 with a fixed K0 (``Y0 = K0 X``)
+and of the robust gain (``Y_i = 0``) is feasible for the co-design, so
+γ(co-design) ≤ γ(fixed K0) and γ(co-design) ≤ γ(robust). The certified γ of each is the
+level its solver's X proves; with the solvers' gap and feasibility tolerances at 1e-9 the
+ordering is asserted to ``ORDER_RTOL = 1e-6`` relative.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from adaptive_hinf import Ellipsoid, augment_with_integrator
+from adaptive_hinf.synthesis import (
+    DesignStatus,
+    certify_variable_gains,
+    nominal_hinf_riccati,
+    robust_state_feedback,
+    variable_gain_synthesis,
+)
+
+ORDER_RTOL = 1e-6
+
+
+def _assert_certified(d):
+    assert d.success, d.message
+    cert = d.certificate
+    assert cert.passed and cert.n_pairs == d.n_pairs_total
+    assert np.all(cert.lmi_max_eig < 0)
+    assert np.all(cert.frozen_max_real_pole < 0)
+    # re-certify from the returned matrices alone
+    again = certify_variable_gains(d.aug, d.ellipsoid, d.weights, d.K0, d.K, d.X)
+    assert again.passed
+    assert again.gamma_certified == pytest.approx(d.gamma, rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def paper_designs(paper_problem, published_gains):
+    aug, ell, w = paper_problem
+    return {
+        "co": variable_gain_synthesis(aug, ell, w, None),
+        "fixed": variable_gain_synthesis(aug, ell, w, published_gains[0]),
+        "robust": robust_state_feedback(aug, ell, w),
+    }
+
+
+def test_paper_codesign_certified_and_ordered(paper_designs):
+    co, fixed, robust = paper_designs["co"], paper_designs["fixed"], paper_designs["robust"]
+    for d in (co, fixed, robust):
+        _assert_certified(d)
+    assert co.gamma <= fixed.gamma * (1 + ORDER_RTOL)
+    assert co.gamma <= robust.gamma * (1 + ORDER_RTOL)
+
+
+def test_paper_robust_gain_is_a_fixed_gain(paper_designs, paper_problem, pc_hinf):
+    # Oracle: python-control's H∞ norm of A(θ) + B(θ)K0 at every corner of the box is at
+    # most the certified γ (one common Lyapunov function proves them all).
+    aug, ell, w = paper_problem
+    d = paper_designs["robust"]
+    _assert_certified(d)
+    assert np.all(d.K == 0)
+    for v in ell.bounding_box().vertices():
+        a, b, bw = aug.at(v)
+        assert pc_hinf(a + b @ d.K0, bw, w.C + w.D @ d.K0, w.Gamma) <= d.gamma * (1 + 1e-6)
+
+
+def test_codesign_through_the_cvxpy_backend_is_certified(paper_problem, paper_designs):
+    aug, ell, w = paper_problem
+    d = variable_gain_synthesis(aug, ell, w, None, backend="cvxpy")
+    _assert_certified(d)
+    assert d.info["backend"] == "cvxpy"
+    assert d.gamma <= paper_designs["fixed"].gamma * (1 + ORDER_RTOL)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_random_plants_ordering(seed, make_random_plant, make_weights):
+    # z = [x̄; u] penalises the input, so the gains stay bounded and the three designs are
+    # genuinely different problems.
+    rng = np.random.default_rng(100 + seed)
+    plant = make_random_plant(rng, n=int(rng.integers(2, 4)), m=1, n_par=2)
+    aug = augment_with_integrator(plant)
+    w = make_weights(aug.n_states, aug.n_inputs).checked_for(aug)
+    ell = Ellipsoid(rng.uniform(0.2, 0.5, 2))
+    k0 = nominal_hinf_riccati(aug, w, suboptimality=0.3).K
+    co = variable_gain_synthesis(aug, ell, w, None)
+    fixed = variable_gain_synthesis(aug, ell, w, k0)
+    robust = robust_state_feedback(aug, ell, w)
+    _assert_certified(co)
+    if fixed.success:
+        _assert_certified(fixed)
+        assert co.gamma <= fixed.gamma * (1 + ORDER_RTOL)
+    else:  # not a test that cannot fail: then it must be proven infeasible
+        assert fixed.status is DesignStatus.INFEASIBLE
+    _assert_certified(robust)
+    assert co.gamma <= robust.gamma * (1 + ORDER_RTOL)
+
+
+def test_codesign_with_the_scaled_method(paper_problem, paper_designs):
+    # The relaxation is sufficient: its certified γ is no better than the vertex co-design's.
+    aug, ell, w = paper_problem
+    d = variable_gain_synthesis(aug, ell, w, None, method="scaled")
+    _assert_certified(d)
+    assert d.gamma >= paper_designs["co"].gamma * (1 - ORDER_RTOL)
