@@ -33,5 +33,5 @@ def weights_for(nbar: int, m: int) -> PerformanceWeights:
 
 
 def family_sizes() -> list[tuple[int, int]]:
-    """``(N, n)`` for N = 1..6, n = 2..6."""
-    return [(N, min(N + 1, 6)) for N in range(1, 7)]
+    """``(N, n)`` for N = 1..8, n = min(N + 1, 6)."""
+    return [(N, min(N + 1, 6)) for N in range(1, 9)]

@@ -121,11 +121,11 @@ def bench_design(repeat: int) -> dict[str, Any]:
 
     problem = VariableGainProblem(aug)
 
-    def fast() -> Any:
-        return problem.solve(ell, w, K0)
+    def fast() -> Any:  # the default call a user makes (README): Clarabel back-end
+        return variable_gain_synthesis(aug, ell, w, K0)
 
     def library_cvxpy() -> Any:
-        return variable_gain_synthesis(aug, ell, w, K0)
+        return variable_gain_synthesis(aug, ell, w, K0, backend="cvxpy")
 
     # the full pipeline with Step 1 (Riccati γ-iteration at 1.1 γ_min)
     def pipeline_baseline() -> Any:
@@ -136,7 +136,7 @@ def bench_design(repeat: int) -> dict[str, Any]:
 
     def pipeline_fast() -> Any:
         k0 = nominal_hinf_riccati(aug, w, suboptimality=0.1).K
-        return problem.solve(ell, w, k0).gamma
+        return variable_gain_synthesis(aug, ell, w, k0).gamma
 
     fast()  # warm-up (imports, caches)
     res = interleaved({"baseline": baseline, "fast": fast, "library_cvxpy": library_cvxpy,
@@ -172,30 +172,32 @@ def design_section(d: dict[str, Any]) -> str:
     rows = [
         ["cvxpy baseline (64 bmat LMIs) + looped certificate", fmt(d["t_baseline"]), "1",
          f"{d['baseline_lmis']}", d["baseline_iters"], f"{d['gamma_baseline']:.9f}"],
-        ["library cvxpy path (`variable_gain_synthesis`, pruned)", fmt(d["t_library_cvxpy"]),
-         fmt(d["t_baseline"] / d["t_library_cvxpy"]), "16", "—",
+        ["`variable_gain_synthesis(..., backend=\"cvxpy\")` (pruned, incl. certificate)",
+         fmt(d["t_library_cvxpy"]), fmt(d["t_baseline"] / d["t_library_cvxpy"]), "16", "—",
          f"{d['gamma_library_cvxpy']:.9f}"],
-        ["**fast path** (`VariableGainProblem.solve`, incl. certificate)", fmt(d["t_fast"]),
-         f"**{ratio:.1f}**", f"{d['fast_lmis']}", d["fast_iters"], f"{d['gamma_fast']:.9f}"],
+        ["**default call** `variable_gain_synthesis(aug, ell, w, K0)` (Clarabel back-end, "
+         "incl. certificate)", fmt(d["t_fast"]), f"**{ratio:.1f}**", f"{d['fast_lmis']}",
+         d["fast_iters"], f"{d['gamma_fast']:.9f}"],
     ]
     parts = [
         "### Design (issue item 2): Step 2 + certificate on the paper's problem",
         "",
         table(["path", "median s", "speed-up vs baseline", "LMIs", "IPM iters", "γ"], rows),
         "",
-        f"- Goal ≥ 20× faster than the cvxpy baseline: **{ratio:.1f}×** — "
+        f"- Goal: the default call ≥ 20× faster than the cvxpy baseline: **{ratio:.1f}×** — "
         f"{'met' if ratio >= 20 else 'NOT met'}.",
         f"- Goal ≤ 2× Clarabel's own solve time of the baseline problem "
         f"({fmt(d['baseline_solve'])} s, {d['baseline_iters']} iterations): the whole fast "
         f"design takes **{vs_solve:.2f}×** that — {'met' if vs_solve <= 2 else 'NOT met'}.",
         f"- γ: fast {d['gamma_fast']:.10g} vs baseline {d['gamma_baseline']:.10g}, relative "
         f"difference {rel:.1e} (goal 1e-6: {'met' if rel <= 1e-6 else 'NOT met'}).",
-        f"- Fast path breakdown (last run): build {fmt(d['fast_build'] * 1e3)} ms, Clarabel "
+        f"- Default call breakdown (last run): build {fmt(d['fast_build'] * 1e3)} ms, Clarabel "
         f"setup {fmt(d['fast_setup'] * 1e3)} ms, Clarabel solve "
         f"{fmt(d['fast_solve'] * 1e3)} ms, certificate (64 pairs, incl. 64 frozen H∞ norms) "
         f"{fmt(d['fast_cert'] * 1e3)} ms.",
         f"- Full pipeline with Step 1 (Riccati γ-iteration at 1.1 γ_min) + Step 2 + "
-        f"certificate: baseline {fmt(d['t_pipe_base'])} s, fast {fmt(d['t_pipe_fast'])} s, "
+        f"certificate: baseline {fmt(d['t_pipe_base'])} s, default call "
+        f"{fmt(d['t_pipe_fast'])} s, "
         f"**{d['t_pipe_base'] / d['t_pipe_fast']:.1f}×**; γ {d['gamma_pipe_fast']:.9f} vs "
         f"{d['gamma_pipe_base']:.9f}.",
         f"- Redesign loop (7 new Σ on the same `VariableGainProblem`): "
@@ -213,33 +215,34 @@ sys.path.insert(0, {root!r})
 import numpy as np
 from benchmarks._family import random_plant, weights_for
 from adaptive_hinf import augment_with_integrator
-from adaptive_hinf.synthesis import nominal_hinf_riccati, relevant_coordinates
+from adaptive_hinf.synthesis import nominal_hinf_riccati
 from adaptive_hinf.synthesis import VariableGainOptions, variable_gain_synthesis
 N, n, method, limit = {N}, {n}, {method!r}, {limit}
 plant, ell = random_plant(N, n, N)
 aug = augment_with_integrator(plant)
 w = weights_for(aug.n_states, 1).checked_for(aug)
-t0 = time.perf_counter()
+t0, c0 = time.perf_counter(), time.process_time()
 k0 = nominal_hinf_riccati(aug, w, suboptimality=0.3).K
 out = {{"N": N, "n": n, "method": method}}
 if method == "vertex":
     opts = VariableGainOptions(solver_options={{"time_limit": limit}}, diagnose=False)
     d = variable_gain_synthesis(aug, ell, w, k0, options=opts)
-    t_c, h_c = relevant_coordinates(aug, True)
-    out.update(pairs_total=4**N, pairs_pruned=2**(len(t_c) + len(h_c)))
+    out.update(pairs_total=4**N, pairs_pruned=d.n_lmis)
 elif method == "cvxpy":
     from benchmarks.baselines.cvxpy_theorem1 import theorem1_cvxpy
     r = theorem1_cvxpy(aug, ell, w, k0)
     d = None
     out.update(gamma=r["gamma"], status=str(r["status"]))
-else:
+else:  # the scaled relaxation through the same entry point, default options
     d = variable_gain_synthesis(aug, ell, w, k0, method="scaled")
 if d is not None:
     out.update(gamma=d.gamma, status=d.status.value, n_lmis=d.n_lmis,
                lmi_size=d.info.get("lmi_size"), solver_status=d.info.get("solver_status"),
                fallback=str(d.info.get("fallback")), time_build=d.info.get("time_build"),
-               time_certificate=d.info.get("time_certificate"))
+               time_certificate=d.info.get("time_certificate"),
+               time_solver=d.info.get("time_solver"), iterations=d.info.get("iterations"))
 out["time"] = time.perf_counter() - t0
+out["cpu"] = time.process_time() - c0
 out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 print("RESULT" + json.dumps(out))
 """
@@ -290,36 +293,48 @@ def scaling_section(rows: list[dict[str, Any]]) -> str:
         vstat = v.get("status", "—")
         if v.get("solver_status"):
             vstat += f", Clarabel {v['solver_status']}"
+        xstat = x.get("status", "—")
+        if x.get("solver_status"):
+            xstat += f", Clarabel {x['solver_status']}"
         out.append([N, v.get("n", "—"), v.get("pairs_total", "—"), v.get("pairs_pruned", "—"),
                     f"{fmt(v.get('time', float('nan')))} ({vstat})",
                     fmt(v.get("peak_rss_mb", float("nan"))),
                     fmt(c.get("time", float("nan"))) if c else "not run",
-                    f"{fmt(x.get('time', float('nan')))} ({x.get('n_lmis', '—')} LMIs)",
+                    f"{fmt(x.get('time', float('nan')))} / {fmt(x.get('cpu', float('nan')))} "
+                    f"({x.get('n_lmis', '—')} LMIs, {xstat})",
+                    _t(x, "time_certificate"),
                     f"{gv:.6g}", f"{gx:.6g}",
                     f"{(gx / gv - 1) * 100:+.2f} %" if gv == gv and gx == gx else "—"])
     ok_v = [N for N in ns if by.get((N, "vertex"), {}).get("status") == "optimal"
             and by[(N, "vertex")]["time"] < 60]
     fail_v = [N for N in ns if N not in ok_v]
     x_ok = [N for N in ns if by.get((N, "relaxed"), {}).get("status") == "optimal"]
+    x_fast = [N for N in x_ok if by[(N, "relaxed")]["time"] < 60]
     gaps = [abs(by[(N, "relaxed")]["gamma"] / by[(N, "vertex")]["gamma"] - 1) for N in x_ok
             if N in ok_v]
+    big = [N for N in (7, 8) if N in ns]
     notes = [
         "",
+        "- Goal: the scaled method designs and certifies N = 7 and 8 in under 60 s each: "
+        + ", ".join(f"N = {N}: {fmt(by.get((N, 'relaxed'), {}).get('time', float('nan')))} s "
+                    f"({by.get((N, 'relaxed'), {}).get('status', 'not run')})" for N in big)
+        + (" — met." if big and all(N in x_fast for N in big) else " — NOT met.")
+        + " Times are wall clock on the shared machine; the CPU time of the process "
+        "(second figure) is the less load-sensitive one.",
         f"- The vertex method designs within a minute up to N = {max(ok_v) if ok_v else '—'}"
-        + (f"; at N = {', '.join(map(str, fail_v))} it does not (4^N LMIs of size "
-           "n̄ + l_a + q: Clarabel's KKT system holds one dense svec×svec block per cone, so "
-           "time and memory grow like 4^N; at N = 6 that is 4,096 cones of size 17)."
-           if fail_v else "."),
-        "- The exponential growth bites in the solver, not in the build or the check: "
-        + "; ".join(f"N = {N}: build {_t(by[(N, 'vertex')], 'time_build')} s, certificate "
-                    f"{_t(by[(N, 'vertex')], 'time_certificate')} s"
-                    for N in ns[-2:] if (N, "vertex") in by) + ".",
-        f"- The scaled relaxation (`scaled_variable_gain_synthesis`, 2^N LMIs) designs every "
-        f"N here, N = 6 included, and is certified at all 4^N pairs; where both finish its γ "
-        f"is within {max(gaps) if gaps else float('nan'):.1g} (relative) of the vertex γ (each "
-        "θ_j enters through a single rank-one input direction here, where the scaled bound "
-        "loses nothing). It is a sufficient condition, so in general its γ is an upper bound "
-        "on the vertex γ.",
+        + (f"; at N = {', '.join(map(str, fail_v))} it does not (2^N·2^G LMIs, G the number "
+           "of groups of proportional θ directions, of size n̄ + l_a + q: Clarabel's KKT "
+           "system holds one dense svec×svec block per cone)." if fail_v else "."),
+        "- Corner pruning is exact: coordinates LMI (16) does not depend on are held at 0, "
+        "and θ coordinates with proportional directions (B̄_j, B̄ωj) — here every θ_j scales "
+        "the one input column — are merged to their two extreme corners "
+        "(`certificate.collinear_groups`); the certificate still checks all 4^N pairs.",
+        f"- The scaled relaxation (`variable_gain_synthesis(..., method=\"scaled\")`, 2^N "
+        f"LMIs of size n̄ + l_a + q + G) is certified at all 4^N pairs; where both finish its "
+        f"γ is within {max(gaps) if gaps else float('nan'):.1g} (relative) of the vertex γ. "
+        "It is a sufficient condition, so in general its γ is an upper bound on the vertex "
+        "γ. Clarabel may end it `AlmostSolved` (the reduced tolerances); the design is "
+        "accepted only if the independent certificate passes.",
         "- The cvxpy baseline is run up to N = 3 only (its build alone grows with 4^N bmat "
         "expressions).",
     ]
@@ -327,15 +342,15 @@ def scaling_section(rows: list[dict[str, Any]]) -> str:
         "### Scaling with N (issue item 3)",
         "",
         "Seeded random companion-form plants (`benchmarks/_family.py`: uncertainty in the "
-        "last row of A and in the input gain, so every coordinate enters LMI (16) and "
-        "pruning removes nothing), n = min(N + 1, 6), K0 from the Riccati γ-iteration at "
-        "1.3 γ_min. Each cell is one design in a fresh process (time includes Step 1, the "
-        "build, the solve and the certificate at all 4^N pairs; peak memory is the "
+        "last row of A and in the input gain, so every coordinate enters LMI (16)), "
+        "n = min(N + 1, 6), K0 from the Riccati γ-iteration at 1.3 γ_min. Each cell is one "
+        "design in a fresh process through `variable_gain_synthesis` (time includes Step 1, "
+        "the build, the solve and the certificate at all 4^N pairs; peak memory is the "
         "process's peak RSS).",
         "",
-        table(["N", "n", "pairs 4^N", "after pruning", "vertex: s (status)",
-               "vertex peak MB", "cvxpy baseline s", "relaxed: s (LMIs)", "γ vertex",
-               "γ relaxed", "relaxed vs vertex"], out),
+        table(["N", "n", "pairs 4^N", "vertex LMIs", "vertex: s (status)",
+               "vertex peak MB", "cvxpy baseline s", "scaled: wall s / CPU s (LMIs, status)",
+               "scaled: certificate s", "γ vertex", "γ scaled", "scaled vs vertex"], out),
         "",
         *notes,
         "",
@@ -353,7 +368,7 @@ def scaling_plot(rows: list[dict[str, Any]]) -> None:
     fig, ax = plt.subplots(figsize=(6, 4))
     for method, label in (("vertex", "vertex method, direct Clarabel"),
                           ("cvxpy", "vertex method, cvxpy baseline"),
-                          ("relaxed", "D-scaling relaxation (2^N LMIs)")):
+                          ("relaxed", "scaled relaxation (2^N LMIs)")):
         pts = sorted((r["N"], r["time"]) for r in rows
                      if r["method"] == method and r.get("time", float("nan")) == r.get("time"))
         good = [(n_, t_) for n_, t_ in pts if any(
@@ -673,7 +688,7 @@ def main(argv: list[str] | None = None) -> int:
     print("design ...", flush=True)
     design = bench_design(repeat=3 if quick else 7)
     print("scaling ...", flush=True)
-    scaling = bench_scaling(max_n=3 if quick else 6, vertex_limit=30 if quick else 240,
+    scaling = bench_scaling(max_n=3 if quick else 8, vertex_limit=30 if quick else 240,
                             cvxpy_max=2 if quick else 3)
     scaling_plot(scaling)
     print("single run ...", flush=True)

@@ -211,3 +211,36 @@ def test_scaled_relaxation_bounds_the_vertex_method(paper_problem, published_gai
     assert scaled.certificate.n_pairs == 64
     assert scaled.gamma_solver >= vertex.gamma * (1 - GAMMA_RTOL)
     assert scaled.gamma == pytest.approx(vertex.gamma, rel=GAMMA_RTOL)
+
+
+def _proportional_plant(make_random_plant, make_weights, seed, n_par):
+    """Companion plant with m = 1: every θ_j scales the one input column (and moves A)."""
+    plant = make_random_plant(np.random.default_rng(seed), n=3, m=1, n_par=n_par)
+    aug = augment_with_integrator(plant)
+    ell = Ellipsoid(np.full(n_par, 0.3))
+    return aug, ell, make_weights(aug.n_states, 1).checked_for(aug)
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_scaled_method_same_gamma_on_both_backends(seed, make_random_plant, make_weights):
+    # Oracle: the cvxpy formulation of the relaxation (cvxpy's own canonicalisation of the
+    # same LMIs), γ to 1e-6 relative; both certified at all 4^N pairs.
+    aug, ell, w = _proportional_plant(make_random_plant, make_weights, seed, 3)
+    k0 = nominal_hinf_riccati(aug, w, suboptimality=0.3).K
+    direct = variable_gain_synthesis(aug, ell, w, k0, method="scaled")
+    ref = variable_gain_synthesis(aug, ell, w, k0, method="scaled", backend="cvxpy")
+    assert direct.success and ref.success, (direct.message, ref.message)
+    assert direct.info["fallback"] is None and direct.certificate.n_pairs == 64
+    assert direct.gamma == pytest.approx(ref.gamma, rel=GAMMA_RTOL)
+
+
+def test_merged_proportional_corners_are_exact(make_random_plant, make_weights):
+    # Oracle: the unpruned 4^N-pair problem on the same plant. Every θ_j scales the same
+    # input column, so the θ side reduces to 2 corners (16 LMIs instead of 64).
+    aug, ell, w = _proportional_plant(make_random_plant, make_weights, 5, 3)
+    k0 = nominal_hinf_riccati(aug, w, suboptimality=0.3).K
+    merged = variable_gain_synthesis(aug, ell, w, k0)
+    full = variable_gain_synthesis(aug, ell, w, k0, options=VariableGainOptions(prune=False))
+    assert merged.success and full.success, (merged.message, full.message)
+    assert merged.n_lmis == 16 and full.n_lmis == 64
+    assert merged.gamma == pytest.approx(full.gamma, rel=GAMMA_RTOL)

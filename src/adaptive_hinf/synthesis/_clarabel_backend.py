@@ -51,10 +51,12 @@ from .._validation import FloatArray
 __all__ = [
     "ConicSolution",
     "LMIFamily",
+    "build_affine_family",
     "build_lmi_family",
     "solve_conic",
     "svec",
     "svec_index",
+    "unit_symmetric",
 ]
 
 _SQRT2 = float(np.sqrt(2.0))
@@ -135,8 +137,9 @@ class LMIFamily:
         nx = nbar * (nbar + 1) // 2
         pos, _ = svec_index(nbar)
         X = np.asarray(x[:nx][pos], dtype=np.float64)
-        Y = np.asarray(x[nx:nx + big_n * m * nbar], dtype=np.float64).reshape(big_n, m, nbar)
-        return X, Y, float(x[-1])
+        ny = big_n * m * nbar
+        Y = np.asarray(x[nx:nx + ny], dtype=np.float64).reshape(big_n, m, nbar)
+        return X, Y, float(x[nx + ny])
 
 
 def _x_terms(nbar: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -279,6 +282,81 @@ def build_lmi_family(
     qv[-1] = 1.0
     return LMIFamily(A=A, b=np.concatenate(b_parts), q=qv, cones=cones, n_states=nbar,
                      n_inputs=m, n_params=big_n, n_lmis=n_lmi, lmi_size=s)
+
+
+def unit_symmetric(n: int) -> FloatArray:
+    """The matrices of the ``X`` variables: ``E_ab + E_ba`` (``E_aa`` on the diagonal) for
+    the upper entries ``(a, b)`` in svec order, shape ``(n(n+1)/2, n, n)``."""
+    pos, _ = svec_index(n)
+    out = np.zeros((n * (n + 1) // 2, n, n))
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    out[pos.ravel(), i.ravel(), j.ravel()] = 1.0
+    return out
+
+
+def build_affine_family(
+    F0: FloatArray, F_shared: FloatArray, F_local: FloatArray, *, n_states: int,
+    n_inputs: int, n_params: int, strictness: float,
+) -> LMIFamily:
+    r"""Clarabel data of ``F_p(x) = F0_p + Σ_k x_k F_{p,k} ≼ -strictness·I`` and
+    ``X ≽ strictness·I`` from the coefficient matrices.
+
+    Parameters
+    ----------
+    F0 : ndarray, shape (P, S, S)
+    F_shared : ndarray, shape (P, K, S, S)
+        Coefficients of the shared variables, in the order of :class:`LMIFamily`: the
+        upper entries of ``X`` (svec order, :func:`unit_symmetric`), ``Y_1..Y_V``
+        (row-major), then ``δ``.
+    F_local : ndarray, shape (K_l, S, S)
+        Coefficients of variables local to each LMI (one copy per ``p``, placed after
+        ``δ``), the same for every ``p`` (the scalings of ``_scaled_relaxation``).
+    n_states, n_inputs, n_params : int
+        ``n̄``, ``m`` and the number ``V`` of ``Y`` variables.
+    strictness : float
+
+    Returns
+    -------
+    LMIFamily
+        With ``q = e_δ``.
+    """
+    n_lmi, n_sh, size = F_shared.shape[:3]
+    n_loc = F_local.shape[0]
+    tri = size * (size + 1) // 2
+    nbar = n_states
+    nx = nbar * (nbar + 1) // 2
+    n_var = n_sh + n_lmi * n_loc
+    # A[:, k] = svec(F_k) so that b - A x = svec(-F(x) - εI)
+    sv_sh = svec(F_shared)  # (P, K, tri)
+    p_i, k_i, r_i = np.nonzero(sv_sh)
+    rows = [p_i * tri + r_i]
+    cols = [k_i]
+    vals = [sv_sh[p_i, k_i, r_i]]
+    sv_loc = svec(F_local)  # (K_l, tri)
+    k_l, r_l = np.nonzero(sv_loc)
+    for p in range(n_lmi):
+        rows.append(p * tri + r_l)
+        cols.append(n_sh + p * n_loc + k_l)
+        vals.append(sv_loc[k_l, r_l])
+    b_lmi = svec(-F0 - strictness * np.eye(size)).ravel()
+    diag_pos = np.array([k * (k + 1) // 2 + k for k in range(nbar)])
+    b_x = np.zeros(nx)
+    b_x[diag_pos] = -strictness
+    xscale = np.full(nx, _SQRT2)
+    xscale[diag_pos] = 1.0
+    rows.append(n_lmi * tri + np.arange(nx))
+    cols.append(np.arange(nx))
+    vals.append(-xscale)
+    A = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(n_lmi * tri + nx, n_var))
+    A.sum_duplicates()
+    qv = np.zeros(n_var)
+    qv[n_sh - 1] = 1.0
+    cones: list[Any] = [clarabel.PSDTriangleConeT(size)] * n_lmi + [
+        clarabel.PSDTriangleConeT(nbar)]
+    return LMIFamily(A=A, b=np.concatenate([b_lmi, b_x]), q=qv, cones=cones,
+                     n_states=nbar, n_inputs=n_inputs, n_params=n_params, n_lmis=n_lmi,
+                     lmi_size=size)
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,14 @@ from ..models import AugmentedSystem, Box, Ellipsoid, PerformanceWeights
 from ._norms import hinf_norm, hinf_norm_batch
 from .regions import PoleRegion
 
-__all__ = ["certify_nominal", "certify_variable_gains", "corner_pairs"]
+__all__ = [
+    "certify_nominal",
+    "certify_variable_gains",
+    "collinear_groups",
+    "corner_pairs",
+    "group_corners",
+    "relevant_coordinates",
+]
 
 
 def _delta_min(
@@ -187,6 +194,50 @@ def relevant_coordinates(
     any_gain = any(k_nonzero)
     theta = tuple(j for j in range(n_par) if (nz(aug.B[j]) and any_gain) or nz(aug.Bw[j]))
     return theta, theta_hat
+
+
+def collinear_groups(
+    aug: AugmentedSystem, coords: Sequence[int], *, rtol: float = 1e-12
+) -> list[tuple[tuple[int, ...], FloatArray]]:
+    """Coordinates of ``θ`` whose directions ``(B̄_j, B̄ω_j)`` are proportional.
+
+    LMI (16) depends on ``θ`` only through ``B̄(θ)`` and ``B̄ω(θ)``; within a group
+    ``(B̄_j, B̄ω_j) = c_j U``, so it depends on the group's coordinates only through the
+    scalar ``Σ_j c_j θ_j``, whose range over the box, ``±Σ_j c_j h_j``, is attained at the
+    two corners ``θ_j = ±h_j sign(c_j)``: the other corners are redundant (exactly).
+
+    Returns
+    -------
+    list of (coordinates, c)
+        ``c`` has one entry per coordinate (the first is 1).
+    """
+    groups: list[tuple[list[int], FloatArray, list[float]]] = []
+    for j in coords:
+        v = np.concatenate([aug.B[j].ravel(), aug.Bw[j].ravel()])
+        for members, u, c in groups:
+            k = int(np.argmax(np.abs(u)))
+            ratio = v[k] / u[k]
+            if ratio != 0 and np.allclose(v, ratio * u, rtol=0.0,
+                                          atol=rtol * float(np.max(np.abs(v)))):
+                members.append(j)
+                c.append(float(ratio))
+                break
+        else:
+            groups.append(([j], v, [1.0]))
+    return [(tuple(mem), np.array(c)) for mem, _, c in groups]
+
+
+def group_corners(box: Box, groups: Sequence[tuple[tuple[int, ...], FloatArray]]
+                  ) -> FloatArray:
+    """The ``2^G`` corners ``θ_j = ±h_j sign(c_j)`` (one sign per group), shape (2^G, N)."""
+    n_g = len(groups)
+    out = np.zeros((2**n_g, box.dim))
+    for row in range(2**n_g):
+        for g, (members, c) in enumerate(groups):
+            sgn = -1.0 if (row >> (n_g - 1 - g)) & 1 == 0 else 1.0  # itertools order
+            for j, cj in zip(members, c, strict=True):
+                out[row, j] = sgn * np.sign(cj) * box.half_widths[j]
+    return out
 
 
 def corner_pairs(

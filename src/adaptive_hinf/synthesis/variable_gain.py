@@ -17,8 +17,14 @@ from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights
 from ._clarabel_backend import LMIFamily, build_lmi_family, solve_conic
 from ._cvxpy_backend import CvxpyLMIProblem, phase1_margin, solve_problem, theorem1_problem
 from ._norms import is_hurwitz
-from ._scaled_relaxation import scaled_relaxation_problem
-from .certificate import certify_variable_gains, corner_pairs, relevant_coordinates
+from ._scaled_relaxation import scaled_relaxation_family, scaled_relaxation_problem
+from .certificate import (
+    certify_variable_gains,
+    collinear_groups,
+    corner_pairs,
+    group_corners,
+    relevant_coordinates,
+)
 from .result import DesignStatus, VariableGainDesign
 
 __all__ = [
@@ -170,8 +176,7 @@ class VariableGainProblem:
         condition; its γ is an upper bound on the vertex γ), for large ``N``.
     backend : {"clarabel", "cvxpy"}
         ``"clarabel"`` (default) builds the conic data in NumPy and calls Clarabel;
-        ``"cvxpy"`` writes the same problem in cvxpy. The scaled method is written in
-        cvxpy for both (its build is small: ``2^N`` LMIs).
+        ``"cvxpy"`` writes the same problem in cvxpy.
     options : VariableGainOptions, optional
 
     Notes
@@ -230,13 +235,21 @@ class VariableGainProblem:
 
     def corner_pairs(self, ellipsoid: Ellipsoid, K_fixed: FloatArray | None = None
                      ) -> tuple[FloatArray, FloatArray]:
-        """The corner pairs of the vertex method (pruned unless ``prune=False``)."""
+        """The corner pairs of the vertex method.
+
+        Unless ``prune=False``: the coordinates LMI (16) does not depend on are held at 0
+        (:func:`~adaptive_hinf.synthesis.relevant_coordinates`), and coordinates of ``θ``
+        with proportional directions are merged to their two extreme corners
+        (:func:`~adaptive_hinf.synthesis.certificate.collinear_groups`); both are exact.
+        """
         box = ellipsoid.bounding_box()
         if not self._opts.prune:
             return corner_pairs(box)
-        coords = self._coords if K_fixed is None else relevant_coordinates(
+        t_coords, h_coords = self._coords if K_fixed is None else relevant_coordinates(
             self._aug, False, K_fixed)
-        return corner_pairs(box, *coords)
+        vt = group_corners(box, collinear_groups(self._aug, t_coords))
+        vh = box.vertices(h_coords)
+        return np.repeat(vt, vh.shape[0], axis=0), np.tile(vh, (vt.shape[0], 1))
 
     def solve(self, ellipsoid: Ellipsoid, weights: PerformanceWeights,
               K0: ArrayLike | None, *, K: ArrayLike | None = None) -> VariableGainDesign:
@@ -285,12 +298,14 @@ class VariableGainProblem:
     # ------------------------------------------------------------------ back-ends
     def _solve_clarabel(self, ellipsoid: Ellipsoid, w: PerformanceWeights,
                         k0: FloatArray | None, kk: FloatArray | None) -> VariableGainDesign:
-        if self._method == "scaled":
-            # the relaxation's build is small (2^N LMIs); it is written in cvxpy only
-            return self._solve_cvxpy(ellipsoid, w, k0, kk, {"backend": "clarabel"})
         t0 = time.perf_counter()
-        theta, theta_hat = self.corner_pairs(ellipsoid, kk)
-        family = lmi16_family(self._aug, w, k0, theta, theta_hat, self._opts.strictness, kk)
+        if self._method == "scaled":
+            family = scaled_relaxation_family(self._aug, ellipsoid, w, k0,
+                                              strictness=self._opts.strictness)
+        else:
+            theta, theta_hat = self.corner_pairs(ellipsoid, kk)
+            family = lmi16_family(self._aug, w, k0, theta, theta_hat, self._opts.strictness,
+                                  kk)
         t_built = time.perf_counter()
         sol = solve_conic(family, settings=self._opts.solver_options)
         info: dict[str, Any] = {
