@@ -13,7 +13,27 @@ import numpy as np
 from adaptive_hinf.models import AugmentedSystem, Ellipsoid, PerformanceWeights
 from adaptive_hinf.synthesis import hinf_norm
 from adaptive_hinf.synthesis._cvxpy_backend import CLARABEL_DEFAULTS
-from adaptive_hinf.synthesis.certificate import _delta_min, _full_lmi
+
+
+def _delta_min(A: np.ndarray, Bw: np.ndarray, C: np.ndarray, Gamma: np.ndarray,
+               X: np.ndarray) -> float:
+    """Smallest δ for which the X-form bounded-real LMI holds (two Schur complements)."""
+    Z = C @ X
+    L = A @ X + X @ A.T + Z.T @ Z
+    if np.linalg.eigvalsh(0.5 * (L + L.T))[-1] >= 0:
+        return float("inf")
+    W = Bw + Z.T @ Gamma
+    S = Gamma.T @ Gamma + W.T @ np.linalg.solve(-L, W)
+    return float(np.linalg.eigvalsh(0.5 * (S + S.T))[-1])
+
+
+def _full_lmi(A: np.ndarray, Bw: np.ndarray, C: np.ndarray, Gamma: np.ndarray,
+              X: np.ndarray, delta: float) -> np.ndarray:
+    """LMI (16) assembled numerically."""
+    M, Z = A @ X, C @ X
+    F = np.block([[M + M.T, Bw, Z.T], [Bw.T, -delta * np.eye(Bw.shape[1]), Gamma.T],
+                  [Z, Gamma, -np.eye(Z.shape[0])]])
+    return 0.5 * (F + F.T)
 
 
 def theorem1_cvxpy(aug: AugmentedSystem, ellipsoid: Ellipsoid, weights: PerformanceWeights,
@@ -65,7 +85,7 @@ def certificate_loop(aug: AugmentedSystem, ellipsoid: Ellipsoid, weights: Perfor
         A_M = Ah + Bh @ K0 + Bt @ dK
         C_cl = w.C + w.D @ (K0 + dK)
         mats.append((A_M, Bwt, C_cl))
-        deltas.append(_delta_min(A_M, Bwt, C_cl, w.Gamma, X)[0])
+        deltas.append(_delta_min(A_M, Bwt, C_cl, w.Gamma, X))
     g = float(np.sqrt(max(deltas)))
     for A_M, Bwt, C_cl in mats:
         lmis.append(np.linalg.eigvalsh(_full_lmi(A_M, Bwt, C_cl, w.Gamma, X,

@@ -24,6 +24,7 @@ __all__ = [
     "phase1_margin",
     "solve_problem",
     "theorem1_problem",
+    "theorem1_variables",
     "value_of",
 ]
 
@@ -159,7 +160,7 @@ class CvxpyLMIProblem:
 
 
 def lmi16_expression(
-    aug: AugmentedSystem, w: PerformanceWeights, K0: FloatArray | None, X: cp.Variable,
+    aug: AugmentedSystem, w: PerformanceWeights, K0: FloatArray | None, X: cp.Expression,
     Y0: cp.Expression | None, Y: list[cp.Expression], delta: cp.Expression,
     theta: FloatArray, theta_hat: FloatArray,
 ) -> cp.Expression:
@@ -183,6 +184,22 @@ def lmi16_expression(
     return (F + F.T) / 2
 
 
+def theorem1_variables(aug: AugmentedSystem, *, k0_free: bool, gains_free: bool
+                       ) -> dict[str, cp.Expression]:
+    """The decision variables of Theorem 1: ``X``, ``delta``, ``Y0`` (``K0 X``, when
+    ``k0_free``) and ``Y1..YN`` (``K_i X``, when ``gains_free``), by name."""
+    nbar, m = aug.n_states, aug.n_inputs
+    variables: dict[str, cp.Expression] = {
+        "X": cp.Variable((nbar, nbar), symmetric=True, name="X"),
+        "delta": cp.Variable(name="delta")}
+    if k0_free:
+        variables["Y0"] = cp.Variable((m, nbar), name="Y0")
+    if gains_free:
+        variables.update({f"Y{i + 1}": cp.Variable((m, nbar), name=f"Y{i + 1}")
+                          for i in range(aug.n_params)})
+    return variables
+
+
 def theorem1_problem(
     aug: AugmentedSystem, w: PerformanceWeights, K0: FloatArray | None,
     K: FloatArray | None, theta: FloatArray, theta_hat: FloatArray, *, strictness: float,
@@ -200,20 +217,11 @@ def theorem1_problem(
     theta, theta_hat : ndarray, shape (P, N)
     strictness : float
     """
-    nbar, m, n_par = aug.n_states, aug.n_inputs, aug.n_params
-    X = cp.Variable((nbar, nbar), symmetric=True, name="X")
-    delta = cp.Variable(name="delta")
-    variables: dict[str, cp.Expression] = {"X": X, "delta": delta}
-    Y0 = None
-    if K0 is None:
-        Y0 = cp.Variable((m, nbar), name="Y0")
-        variables["Y0"] = Y0
-    if K is None:
-        Y: list[cp.Expression] = [cp.Variable((m, nbar), name=f"Y{i + 1}")
-                                  for i in range(n_par)]
-        variables.update({f"Y{i + 1}": Y[i] for i in range(n_par)})
-    else:
-        Y = [K[i] @ X for i in range(n_par)]
+    nbar, n_par = aug.n_states, aug.n_params
+    variables = theorem1_variables(aug, k0_free=K0 is None, gains_free=K is None)
+    X, delta, Y0 = variables["X"], variables["delta"], variables.get("Y0")
+    Y = ([variables[f"Y{i + 1}"] for i in range(n_par)] if K is None
+         else [K[i] @ X for i in range(n_par)])
     size = nbar + aug.n_exogenous + w.n_outputs
     lmis = [lmi16_expression(aug, w, K0, X, Y0, Y, delta, theta[p], theta_hat[p])
             for p in range(theta.shape[0])]

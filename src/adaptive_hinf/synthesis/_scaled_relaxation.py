@@ -33,7 +33,7 @@ import numpy as np
 from .._validation import FloatArray
 from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights
 from ._clarabel_backend import LMIFamily, build_affine_family, unit_symmetric
-from ._cvxpy_backend import CvxpyLMIProblem
+from ._cvxpy_backend import CvxpyLMIProblem, theorem1_variables
 from .certificate import collinear_groups, relevant_coordinates
 
 __all__ = ["scaled_relaxation_family", "scaled_relaxation_problem"]
@@ -72,24 +72,15 @@ def scaled_relaxation_problem(
     """
     nbar, m, n_par = aug.n_states, aug.n_inputs, aug.n_params
     la, q = aug.n_exogenous, w.n_outputs
-    s = nbar + la + q
-    t_coords, h_coords = relevant_coordinates(aug, True)
-    box = ellipsoid.bounding_box()
-    groups = _groups_blocks(aug, box.half_widths, collinear_groups(aug, t_coords))
+    s, corners, groups = _relaxation_layout(aug, ellipsoid, w)
     E1 = np.vstack([np.eye(nbar), np.zeros((s - nbar, nbar))])
-    X = cp.Variable((nbar, nbar), symmetric=True, name="X")
-    Y = [cp.Variable((m, nbar), name=f"Y{i + 1}") for i in range(n_par)]
-    delta = cp.Variable(name="delta")
-    variables: dict[str, cp.Expression] = {"X": X, "delta": delta}
-    Y0 = None
-    if K0 is None:
-        Y0 = cp.Variable((m, nbar), name="Y0")
-        variables["Y0"] = Y0
-    variables.update({f"Y{i + 1}": Y[i] for i in range(n_par)})
+    variables = theorem1_variables(aug, k0_free=K0 is None, gains_free=True)
+    X, delta, Y0 = variables["X"], variables["delta"], variables.get("Y0")
+    Y = [variables[f"Y{i + 1}"] for i in range(n_par)]
     cons: list[cp.Constraint] = [X >> strictness * np.eye(nbar)]
     lmis: list[cp.Expression] = []
     size = s
-    for thh in box.vertices(h_coords):
+    for thh in corners:
         Ah, Bh, _ = aug.at(thh)
         dY = sum((thh[i] * Y[i] for i in range(n_par) if thh[i] != 0),
                  start=cp.Constant(np.zeros((m, nbar))))
@@ -121,6 +112,16 @@ def scaled_relaxation_problem(
                            variables=variables, lmi_size=size)
 
 
+def _relaxation_layout(aug: AugmentedSystem, ellipsoid: Ellipsoid, w: PerformanceWeights
+                       ) -> tuple[int, FloatArray,
+                                  list[tuple[float, FloatArray, list[int], list[int]]]]:
+    """``n̄ + l_a + q``, the ``2^k`` corners ``θ̂`` and the blocks of the groups of ``θ``."""
+    t_coords, h_coords = relevant_coordinates(aug, True)
+    box = ellipsoid.bounding_box()
+    blocks = _groups_blocks(aug, box.half_widths, collinear_groups(aug, t_coords))
+    return (aug.n_states + aug.n_exogenous + w.n_outputs, box.vertices(h_coords), blocks)
+
+
 def _groups_blocks(aug: AugmentedSystem, box_hw: FloatArray,
                    groups: list[tuple[tuple[int, ...], FloatArray]]
                    ) -> list[tuple[float, FloatArray, list[int], list[int]]]:
@@ -150,14 +151,10 @@ def scaled_relaxation_family(
     """
     nbar, m, n_par = aug.n_states, aug.n_inputs, aug.n_params
     la, q = aug.n_exogenous, w.n_outputs
-    s = nbar + la + q
-    t_coords, h_coords = relevant_coordinates(aug, True)
-    box = ellipsoid.bounding_box()
-    blocks = _groups_blocks(aug, box.half_widths, collinear_groups(aug, t_coords))
+    s, corners, blocks = _relaxation_layout(aug, ellipsoid, w)
     rs = [L.shape[1] for _, L, _, _ in blocks]
     offs = s + np.concatenate([[0], np.cumsum(rs)]).astype(int)
     size = int(offs[-1])
-    corners = box.vertices(h_coords)
     n_p = corners.shape[0]
     n_y = (1 if K0 is None else 0) + n_par
     # directions of the shared variables: G (first block column, rows of x̄ and z) and the
