@@ -313,14 +313,13 @@ def scaling_section(rows: list[dict[str, Any]]) -> str:
     gaps = [abs(by[(N, "relaxed")]["gamma"] / by[(N, "vertex")]["gamma"] - 1) for N in x_ok
             if N in ok_v]
     big = [N for N in (7, 8) if N in ns]
-    notes = [
-        "",
+    notes = [""] + ([] if not big else [
         "- Goal: the scaled method designs and certifies N = 7 and 8 in under 60 s each: "
         + ", ".join(f"N = {N}: {fmt(by.get((N, 'relaxed'), {}).get('time', float('nan')))} s "
                     f"({by.get((N, 'relaxed'), {}).get('status', 'not run')})" for N in big)
         + (" — met." if big and all(N in x_fast for N in big) else " — NOT met.")
         + " Times are wall clock on the shared machine; the CPU time of the process "
-        "(second figure) is the less load-sensitive one.",
+        "(second figure) is the less load-sensitive one."]) + [
         f"- The vertex method designs within a minute up to N = {max(ok_v) if ok_v else '—'}"
         + (f"; at N = {', '.join(map(str, fail_v))} it does not (2^N·2^G LMIs, G the number "
            "of groups of proportional θ directions, of size n̄ + l_a + q: Clarabel's KKT "

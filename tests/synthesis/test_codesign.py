@@ -14,9 +14,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from adaptive_hinf import Ellipsoid, augment_with_integrator
+from adaptive_hinf import Ellipsoid, ParameterError, augment_with_integrator
 from adaptive_hinf.synthesis import (
     DesignStatus,
+    VariableGainOptions,
     certify_variable_gains,
     nominal_hinf_riccati,
     robust_state_feedback,
@@ -105,3 +106,32 @@ def test_codesign_with_the_scaled_method(paper_problem, paper_designs):
     d = variable_gain_synthesis(aug, ell, w, None, method="scaled")
     _assert_certified(d)
     assert d.gamma >= paper_designs["co"].gamma * (1 - ORDER_RTOL)
+
+
+@pytest.fixture(scope="module")
+def bounded_designs(paper_problem):
+    aug, ell, w = paper_problem
+    opts = VariableGainOptions(gain_bound=100.0)
+    return (variable_gain_synthesis(aug, ell, w, None, options=opts),
+            robust_state_feedback(aug, ell, w, options=opts))
+
+
+def test_gain_bound_is_met_and_ordering_holds(bounded_designs, paper_designs):
+    # Oracle: ||K0||₂ computed from the returned gain; the certificate; the ordering (a
+    # feasible (X, Y0) of the robust problem at a grid μ is feasible for the co-design at
+    # the same μ, with Y_i = 0); and the bounded problems are restrictions of the unbounded
+    # ones, so their γ is no smaller.
+    co, robust = bounded_designs
+    for d in (co, robust):
+        _assert_certified(d)
+        assert np.linalg.norm(d.K0, 2) <= 100.0 * (1 + 1e-6)
+    assert co.gamma <= robust.gamma * (1 + ORDER_RTOL)
+    assert co.gamma >= paper_designs["co"].gamma * (1 - ORDER_RTOL)
+    assert robust.gamma >= paper_designs["robust"].gamma * (1 - ORDER_RTOL)
+
+
+def test_gain_bound_needs_a_codesigned_k0(paper_problem, published_gains):
+    aug, ell, w = paper_problem
+    with pytest.raises(ParameterError, match="co-designed"):
+        variable_gain_synthesis(aug, ell, w, published_gains[0],
+                                options=VariableGainOptions(gain_bound=10.0))

@@ -57,6 +57,7 @@ __all__ = [
     "svec",
     "svec_index",
     "unit_symmetric",
+    "with_gain_bound",
 ]
 
 _SQRT2 = float(np.sqrt(2.0))
@@ -357,6 +358,32 @@ def build_affine_family(
     return LMIFamily(A=A, b=np.concatenate([b_lmi, b_x]), q=qv, cones=cones,
                      n_states=nbar, n_inputs=n_inputs, n_params=n_params, n_lmis=n_lmi,
                      lmi_size=size)
+
+
+def with_gain_bound(family: LMIFamily, *, x_floor: float, bound: float) -> LMIFamily:
+    """Add ``X ≽ x_floor·I`` (instead of the strictness) and ``||Y_0||₂ <= bound``.
+
+    ``Y_0`` is the first ``Y`` variable (``K0 X`` of a co-design); the norm bound is the
+    PSD cone ``[[bound·I_m, Y_0], [Y_0ᵀ, bound·I_n̄]] ≽ 0``. The ``X`` block must be the
+    last rows of ``family`` (as both builders here place it).
+    """
+    nbar, m = family.n_states, family.n_inputs
+    nx = nbar * (nbar + 1) // 2
+    b = family.b.copy()
+    diag_pos = np.array([k * (k + 1) // 2 + k for k in range(nbar)])
+    b[b.shape[0] - nx + diag_pos] = -x_floor
+    size = m + nbar
+    pos, _ = svec_index(size)
+    r, c = np.meshgrid(np.arange(m), np.arange(nbar), indexing="ij")
+    rows = pos[r, m + c].ravel()
+    cols = nx + (r * nbar + c).ravel()
+    extra = sp.csc_matrix((np.full(rows.size, -_SQRT2), (rows, cols)),
+                          shape=(size * (size + 1) // 2, family.n_var))
+    A = sp.vstack([family.A, extra], format="csc")
+    return LMIFamily(A=A, b=np.concatenate([b, svec(bound * np.eye(size))]), q=family.q,
+                     cones=[*family.cones, clarabel.PSDTriangleConeT(size)],
+                     n_states=nbar, n_inputs=m, n_params=family.n_params,
+                     n_lmis=family.n_lmis, lmi_size=family.lmi_size)
 
 
 @dataclass(frozen=True)

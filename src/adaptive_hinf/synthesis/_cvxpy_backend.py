@@ -148,6 +148,18 @@ class CvxpyLMIProblem:
     variables: dict[str, cp.Expression]
     lmi_size: int
 
+    def with_gain_bound(self, *, x_floor: float, bound: float) -> CvxpyLMIProblem:
+        """The problem with ``X ≽ x_floor·I`` (replacing the strictness floor, the first
+        constraint) and ``||Y0||₂ <= bound``."""
+        X, Y0 = self.variables["X"], self.variables["Y0"]
+        m, nbar = Y0.shape
+        cons = [X >> x_floor * np.eye(nbar),
+                cp.bmat([[bound * np.eye(m), Y0], [Y0.T, bound * np.eye(nbar)]]) >> 0,
+                *self.problem.constraints[1:]]
+        return CvxpyLMIProblem(problem=cp.Problem(self.problem.objective, cons),
+                               lmis=self.lmis, variables=self.variables,
+                               lmi_size=self.lmi_size)
+
     def solution(self, n_params: int) -> tuple[FloatArray, FloatArray | None,
                                                FloatArray | None, float]:
         """``(X, Y0, Y, δ)`` after a solve; ``Y0``/``Y`` are None when not variables."""

@@ -5,7 +5,7 @@ called directly, or cvxpy) as arguments, and the prepared problem behind it."""
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike
 from .._exceptions import DimensionError, ParameterError
 from .._validation import FloatArray, as_matrix, as_matrix_stack, as_positive_scalar
 from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights
-from ._clarabel_backend import LMIFamily, build_lmi_family, solve_conic
+from ._clarabel_backend import LMIFamily, build_lmi_family, solve_conic, with_gain_bound
 from ._cvxpy_backend import CvxpyLMIProblem, phase1_margin, solve_problem, theorem1_problem
 from ._norms import is_hurwitz
 from ._scaled_relaxation import scaled_relaxation_family, scaled_relaxation_problem
@@ -78,6 +78,13 @@ class VariableGainOptions:
         Clarabel settings for the Clarabel back-end (overriding the tight defaults, gap
         and feasibility tolerances 1e-9), or keyword arguments of ``cvxpy.Problem.solve``
         for the cvxpy back-end.
+    gain_bound : float, optional
+        Enforce ``||K0||₂ <= gain_bound`` on a co-designed ``K0`` (``K0=None``,
+        :func:`robust_state_feedback`) through the sufficient condition ``X ≽ μI``,
+        ``||Y0||₂ <= gain_bound·μ``, with ``μ`` searched on a log grid from 1e-6 to 1e3
+        (as ``NominalHinfOptions.gain_bound``; conservative). Without it the minimum-γ
+        co-design of a plant whose output does not weigh ``u`` alone approaches its
+        infimum with unbounded gains (on the paper's problem ``||K0|| ≈ 1e8``).
     """
 
     prune: bool = True
@@ -87,10 +94,13 @@ class VariableGainOptions:
     diagnose: bool = True
     solver: str = "CLARABEL"
     solver_options: dict[str, Any] = field(default_factory=dict)
+    gain_bound: float | None = None
 
     def __post_init__(self) -> None:
         as_positive_scalar(self.strictness, "strictness", allow_zero=True)
         as_positive_scalar(self.certificate_rtol, "certificate_rtol")
+        if self.gain_bound is not None:
+            as_positive_scalar(self.gain_bound, "gain_bound")
 
 
 def lmi16_family(
@@ -288,16 +298,46 @@ class VariableGainProblem:
                 "K0 does not stabilise the nominal augmented plant, so LMI (16) cannot "
                 "hold at θ = θ̂ = 0; design K0 first (nominal_hinf_lmi) and pass its K, or "
                 "pass K0=None to co-design it", {}, 0)
+        mu = None
+        if self._opts.gain_bound is not None:
+            if k0 is not None:
+                raise ParameterError("gain_bound bounds a co-designed K0; pass K0=None "
+                                     "(or bound K0 in Step 1, NominalHinfOptions.gain_bound)")
+            mu = self._best_mu(ellipsoid, w, kk)
+            if mu is None:
+                return self._failed(
+                    ellipsoid, w, k0, kk, DesignStatus.INFEASIBLE,
+                    f"no K0 with ||K0||₂ ≤ {self._opts.gain_bound:g} satisfies the LMIs for "
+                    "any μ of the grid (X ≽ μI, ||Y0|| ≤ κμ is sufficient only); raise the "
+                    "gain bound or shrink Σ", {"method": self._method}, 0)
         if self._backend == "cvxpy":
-            d = self._solve_cvxpy(ellipsoid, w, k0, kk, {})
+            d = self._solve_cvxpy(ellipsoid, w, k0, kk, {}, mu)
         else:
-            d = self._solve_clarabel(ellipsoid, w, k0, kk)
+            d = self._solve_clarabel(ellipsoid, w, k0, kk, mu)
+        if mu is not None:
+            d.info["mu"] = mu
         d.info["time_total"] = time.perf_counter() - t_start
         return d
 
+    def _best_mu(self, ellipsoid: Ellipsoid, w: PerformanceWeights, kk: FloatArray | None
+                 ) -> float | None:
+        """The grid ``μ`` of least solver γ for the gain-bound condition (None: none)."""
+        quick = VariableGainProblem(self._aug, method=self._method, backend=self._backend,
+                                    options=replace(self._opts, certify=False,
+                                                    diagnose=False))
+        best: tuple[float, float] | None = None
+        for mu in np.logspace(-6, 3, 28):
+            d = (quick._solve_cvxpy(ellipsoid, w, None, kk, {}, float(mu))
+                 if self._backend == "cvxpy"
+                 else quick._solve_clarabel(ellipsoid, w, None, kk, float(mu)))
+            if d.success and (best is None or d.gamma_solver < best[0]):
+                best = (d.gamma_solver, float(mu))
+        return None if best is None else best[1]
+
     # ------------------------------------------------------------------ back-ends
     def _solve_clarabel(self, ellipsoid: Ellipsoid, w: PerformanceWeights,
-                        k0: FloatArray | None, kk: FloatArray | None) -> VariableGainDesign:
+                        k0: FloatArray | None, kk: FloatArray | None,
+                        mu: float | None = None) -> VariableGainDesign:
         t0 = time.perf_counter()
         if self._method == "scaled":
             family = scaled_relaxation_family(self._aug, ellipsoid, w, k0,
@@ -306,6 +346,9 @@ class VariableGainProblem:
             theta, theta_hat = self.corner_pairs(ellipsoid, kk)
             family = lmi16_family(self._aug, w, k0, theta, theta_hat, self._opts.strictness,
                                   kk)
+        if mu is not None:
+            assert self._opts.gain_bound is not None
+            family = with_gain_bound(family, x_floor=mu, bound=self._opts.gain_bound * mu)
         t_built = time.perf_counter()
         sol = solve_conic(family, settings=self._opts.solver_options)
         info: dict[str, Any] = {
@@ -316,7 +359,8 @@ class VariableGainProblem:
             "lmi_size": family.lmi_size, "fallback": None,
         }
         if not sol.solved:
-            return self._fallback(ellipsoid, w, k0, kk, info, f"Clarabel ended {sol.status}")
+            return self._fallback(ellipsoid, w, k0, kk, info, f"Clarabel ended {sol.status}",
+                                  mu)
         X, Yall, delta = family.unpack(sol.x)
         y0 = Yall[0] if k0 is None else None
         y = None if kk is not None else Yall[(1 if k0 is None else 0):]
@@ -324,12 +368,12 @@ class VariableGainProblem:
         if not d.success and self._opts.certify:
             return self._fallback(ellipsoid, w, k0, kk, info,
                                   "singular X" if d.certificate is None
-                                  else "certificate failed")
+                                  else "certificate failed", mu)
         return d
 
     def _fallback(self, ellipsoid: Ellipsoid, w: PerformanceWeights, k0: FloatArray | None,
-                  kk: FloatArray | None, info: dict[str, Any], why: str
-                  ) -> VariableGainDesign:
+                  kk: FloatArray | None, info: dict[str, Any], why: str,
+                  mu: float | None = None) -> VariableGainDesign:
         """The cvxpy formulation, for its diagnosis, when Clarabel has no certified answer."""
         info = {**info, "fallback": why}
         if not self._opts.diagnose:
@@ -338,12 +382,12 @@ class VariableGainProblem:
                 f"the Clarabel back-end gave no certified design ({why}); rerun with "
                 "VariableGainOptions(diagnose=True) for a diagnosis, or backend='cvxpy'",
                 info, int(info.get("n_lmis", 0)))
-        d = self._solve_cvxpy(ellipsoid, w, k0, kk, {"direct": info, "fallback": why})
+        d = self._solve_cvxpy(ellipsoid, w, k0, kk, {"direct": info, "fallback": why}, mu)
         return d
 
     def _solve_cvxpy(self, ellipsoid: Ellipsoid, w: PerformanceWeights,
-                     k0: FloatArray | None, kk: FloatArray | None, extra: dict[str, Any]
-                     ) -> VariableGainDesign:
+                     k0: FloatArray | None, kk: FloatArray | None, extra: dict[str, Any],
+                     mu: float | None = None) -> VariableGainDesign:
         aug, opts = self._aug, self._opts
         t0 = time.perf_counter()
         if self._method == "scaled":
@@ -353,6 +397,9 @@ class VariableGainProblem:
             theta, theta_hat = self.corner_pairs(ellipsoid, kk)
             built = theorem1_problem(aug, w, k0, kk, theta, theta_hat,
                                      strictness=opts.strictness)
+        if mu is not None:
+            assert opts.gain_bound is not None
+            built = built.with_gain_bound(x_floor=mu, bound=opts.gain_bound * mu)
         t_built = time.perf_counter()
         status, message, info = solve_problem(built.problem, opts.solver, opts.solver_options)
         n_lmis = len(built.lmis)
@@ -429,6 +476,12 @@ class VariableGainProblem:
         info["time_certificate"] = time.perf_counter() - t_cert
         if self._method == "scaled":
             info["gamma_relaxation"] = g_solver
+        if opts.gain_bound is not None and k0 is None and not (
+                np.linalg.norm(k0v, 2) <= opts.gain_bound * (1 + opts.certificate_rtol)):
+            return VariableGainDesign(
+                status=DesignStatus.CERTIFICATE_FAILED, gamma=float("nan"), certificate=cert,
+                message=f"||K0||₂ = {np.linalg.norm(k0v, 2):.6g} exceeds the gain bound "
+                        f"{opts.gain_bound:g}; try a larger strictness", **common)
         if not cert.passed:
             return VariableGainDesign(
                 status=DesignStatus.CERTIFICATE_FAILED, gamma=float("nan"), certificate=cert,
