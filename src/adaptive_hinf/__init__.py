@@ -49,6 +49,7 @@ from .synthesis import hinf_norm as hinf_norm
 from .synthesis import load_design as load_design
 from .synthesis import nominal_hinf_lmi as nominal_hinf_lmi
 from .synthesis import nominal_hinf_riccati as nominal_hinf_riccati
+from .synthesis import robust_state_feedback as robust_state_feedback
 from .synthesis import save_design as save_design
 from .synthesis import variable_gain_synthesis as variable_gain_synthesis
 from .workflows import paper_scenario as paper_scenario
@@ -101,6 +102,7 @@ __all__ = [
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "paper_scenario",
+    "robust_state_feedback",
     "save_design",
     "simulate",
     "variable_gain_synthesis",

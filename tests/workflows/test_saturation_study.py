@@ -189,7 +189,10 @@ def test_certified_step_of_the_paper(published_design):
                                      half_width=2.0)
     s_ada = certified_step_amplitude(paper_yaw_system(), d.K0, d.P, corner_gains,
                                      gamma=d.gamma, half_width=2.0)
-    assert (round(s_nom, 3), round(s_ada, 3)) == (0.389, 0.372)
+    # The documented values to their last printed digit (P from evaluate_variable_gains is
+    # not unique: Clarabel direct gives s_ada = 0.37250, cvxpy 0.37246).
+    assert s_nom == pytest.approx(0.389, abs=1e-3)
+    assert s_ada == pytest.approx(0.372, abs=1e-3)
     assert math.isnan(certified_step_amplitude(paper_yaw_system(), d.K0, d.P, d.K0,
                                                gamma=d.gamma, half_width=2.0,
                                                disturbance_energy=25.0))

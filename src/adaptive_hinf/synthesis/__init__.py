@@ -9,9 +9,6 @@ from .certificate import relevant_coordinates as relevant_coordinates
 from .design_file import DeploymentOptions as DeploymentOptions
 from .design_file import load_design as load_design
 from .design_file import save_design as save_design
-from .fast_variable_gain import FastVariableGainOptions as FastVariableGainOptions
-from .fast_variable_gain import VariableGainProblem as VariableGainProblem
-from .fast_variable_gain import fast_variable_gain_synthesis as fast_variable_gain_synthesis
 from .nominal_lmi import NominalHinfOptions as NominalHinfOptions
 from .nominal_lmi import nominal_hinf_lmi as nominal_hinf_lmi
 from .nominal_riccati import hinf_riccati_solution as hinf_riccati_solution
@@ -25,9 +22,10 @@ from .result import NominalCertificate as NominalCertificate
 from .result import NominalDesign as NominalDesign
 from .result import VariableGainCertificate as VariableGainCertificate
 from .result import VariableGainDesign as VariableGainDesign
-from .scaled_variable_gain import scaled_variable_gain_synthesis as scaled_variable_gain_synthesis
 from .variable_gain import VariableGainOptions as VariableGainOptions
+from .variable_gain import VariableGainProblem as VariableGainProblem
 from .variable_gain import evaluate_variable_gains as evaluate_variable_gains
+from .variable_gain import robust_state_feedback as robust_state_feedback
 from .variable_gain import variable_gain_synthesis as variable_gain_synthesis
 
 __all__ = [
@@ -36,7 +34,6 @@ __all__ = [
     "DeploymentOptions",
     "DesignStatus",
     "Disk",
-    "FastVariableGainOptions",
     "NominalCertificate",
     "NominalDesign",
     "NominalHinfOptions",
@@ -49,14 +46,13 @@ __all__ = [
     "certify_variable_gains",
     "corner_pairs",
     "evaluate_variable_gains",
-    "fast_variable_gain_synthesis",
     "hinf_norm",
     "hinf_riccati_solution",
     "load_design",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "relevant_coordinates",
+    "robust_state_feedback",
     "save_design",
-    "scaled_variable_gain_synthesis",
     "variable_gain_synthesis",
 ]
