@@ -1,4 +1,4 @@
-"""Atomic writes and the detection of finished chunks."""
+"""Atomic writes and the verification of finished chunks."""
 
 from __future__ import annotations
 
@@ -8,12 +8,14 @@ import numpy as np
 import pytest
 
 from adaptive_hinf.campaign.store import (
-    atomic_write,
+    atomic_write_bytes,
     chunk_paths,
-    finished_chunks,
     read_metrics,
+    verify_chunks,
     write_chunk,
 )
+
+ME = {"fingerprint": "f" * 64, "design_sha256": "d" * 64}
 
 
 def _columns(n: int) -> dict[str, np.ndarray]:
@@ -21,28 +23,40 @@ def _columns(n: int) -> dict[str, np.ndarray]:
             "controller": np.array(["a"] * n, dtype=object), "l2_gain": np.linspace(1, 2, n)}
 
 
-def test_failed_write_leaves_nothing(tmp_path: Path) -> None:
-    target = tmp_path / "x.bin"
+def test_failed_write_leaves_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
 
-    def broken(tmp: Path) -> None:
-        tmp.write_bytes(b"partial")
+    def broken(*args: object) -> None:
         raise OSError("disk full")
 
+    monkeypatch.setattr(os, "replace", broken)
     with pytest.raises(OSError, match="disk full"):
-        atomic_write(target, broken)
+        atomic_write_bytes(tmp_path / "x.bin", b"partial")
     assert list(tmp_path.iterdir()) == []
 
 
-def test_only_complete_chunks_count(tmp_path: Path) -> None:
-    write_chunk(tmp_path, 0, _columns(4), {"t": np.zeros(3)})
-    write_chunk(tmp_path, 1, _columns(3), {"t": np.zeros(3)})  # wrong row count
-    traj2, met2 = chunk_paths(tmp_path, 2)
-    met2.write_bytes(b"PAR1 truncated")  # corrupt
+def test_only_verified_chunks_count(tmp_path: Path) -> None:
+    """Oracle: the chunk written intact by this campaign is the only one kept."""
+    write_chunk(tmp_path, 0, _columns(4), {"t": np.zeros(3)}, identity=ME)
+    write_chunk(tmp_path, 1, _columns(3), {"t": np.zeros(3)}, identity=ME)  # wrong rows
+    traj2, met2, _ = chunk_paths(tmp_path, 2)
+    met2.write_bytes(b"PAR1 truncated")  # no record
     traj2.write_bytes(b"")
-    traj3, met3 = chunk_paths(tmp_path, 3)
-    write_chunk(tmp_path, 3, _columns(4), {"t": np.zeros(3)})
-    traj3.unlink()  # metrics without trajectories
-    assert finished_chunks(tmp_path, lambda c: 4) == {0}
-    assert not met2.exists() and not met3.exists()  # rejected files are removed
-    m = read_metrics(tmp_path)
+    write_chunk(tmp_path, 3, _columns(4), {"t": np.zeros(3)}, identity=ME)
+    chunk_paths(tmp_path, 3)[0].unlink()  # metrics without trajectories
+    write_chunk(tmp_path, 4, _columns(4), {"t": np.zeros(3)},
+                identity={**ME, "fingerprint": "0" * 64})  # another campaign's
+    write_chunk(tmp_path, 5, _columns(4), {"t": np.zeros(3)}, identity=ME)
+    with open(chunk_paths(tmp_path, 5)[1], "r+b") as fh:  # one flipped byte
+        fh.seek(40)
+        b = fh.read(1)
+        fh.seek(40)
+        fh.write(bytes([b[0] ^ 0xFF]))
+    check = verify_chunks(tmp_path, identity=ME, expected_rows=lambda c: 4, n_chunks=6)
+    assert check.done == {0}
+    assert set(check.rejected) == {1, 2, 3, 4, 5}
+    assert "another campaign" in check.rejected[4] and "damaged" in check.rejected[5]
+    for c in (1, 2, 3, 4, 5):  # rejected files are removed
+        assert not any(p.exists() for p in chunk_paths(tmp_path, c))
+    m = read_metrics(tmp_path, check.done)
     np.testing.assert_array_equal(m["run_index"], np.arange(4))

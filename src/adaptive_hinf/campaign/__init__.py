@@ -34,15 +34,22 @@ from .runner import CampaignOutcome as CampaignOutcome
 from .runner import DaskExecutor as DaskExecutor
 from .runner import InProcessExecutor as InProcessExecutor
 from .runner import LazyExecutor as LazyExecutor
+from .runner import PreparedOutput as PreparedOutput
+from .runner import SchedulerUnavailableError as SchedulerUnavailableError
+from .runner import connect_scheduler as connect_scheduler
 from .runner import open_executor as open_executor
 from .runner import prepare_output as prepare_output
 from .runner import run_campaign as run_campaign
 from .runner import run_worst_cases as run_worst_cases
+from .spec import CampaignEstimate as CampaignEstimate
 from .spec import CampaignSpec as CampaignSpec
 from .spec import DesignSpec as DesignSpec
 from .spec import WorstCaseSpec as WorstCaseSpec
+from .spec import estimate_campaign as estimate_campaign
 from .spec import load_campaign as load_campaign
 from .spec import parse_campaign as parse_campaign
+from .store import CampaignLockedError as CampaignLockedError
+from .store import campaign_lock as campaign_lock
 from .worst_case import WorstCaseResult as WorstCaseResult
 from .worst_case import WorstCaseStatus as WorstCaseStatus
 from .worst_case import worst_case_search as worst_case_search
@@ -51,6 +58,8 @@ __all__ = [
     "METRIC_NAMES",
     "BatchTrajectories",
     "CampaignDesign",
+    "CampaignEstimate",
+    "CampaignLockedError",
     "CampaignOutcome",
     "CampaignProgress",
     "CampaignResults",
@@ -64,7 +73,9 @@ __all__ = [
     "InProcessExecutor",
     "LazyExecutor",
     "NullProgress",
+    "PreparedOutput",
     "RunSignals",
+    "SchedulerUnavailableError",
     "SignalContext",
     "TextProgressBar",
     "WorstCaseResult",
@@ -72,9 +83,12 @@ __all__ = [
     "WorstCaseStatus",
     "batch_law",
     "build_law",
+    "campaign_lock",
     "certify_controller",
     "compute_chunk",
+    "connect_scheduler",
     "draw_run_signals",
+    "estimate_campaign",
     "load_campaign",
     "load_design_json",
     "load_results",

@@ -93,13 +93,15 @@ class TableReader:
             raise self.error(name, f"must be true or false; got {value!r}")
         return value
 
-    def integer(self, name: str, default: Any = REQUIRED, *, minimum: int | None = None
-                ) -> int:
+    def integer(self, name: str, default: Any = REQUIRED, *, minimum: int | None = None,
+                maximum: int | None = None) -> int:
         value = self.raw(name, default)
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(name, f"must be an integer; got {value!r}")
         if minimum is not None and value < minimum:
             raise self.error(name, f"must be >= {minimum}; got {value}")
+        if maximum is not None and value > maximum:
+            raise self.error(name, f"must be <= {maximum:,}; got {value:,}")
         return int(value)
 
     def number(self, name: str, default: Any = REQUIRED, *, positive: bool = False,

@@ -10,7 +10,14 @@ import numpy as np
 
 from .._exceptions import ParameterError
 from .controllers import ControllerCertificate
-from .store import read_json, read_metrics, read_trajectories
+from .store import (
+    MANIFEST_NAME,
+    owned_file,
+    read_json,
+    read_metrics,
+    read_trajectories,
+    verify_chunks,
+)
 from .worst_case import WorstCaseResult
 
 __all__ = ["CampaignResults", "load_results"]
@@ -32,6 +39,9 @@ class CampaignResults:
         One row per (run, controller), sorted by run index, then controller order.
     worst_cases : dict of str to WorstCaseResult
         Empty if the search has not been run.
+    chunks : frozenset of int
+        The chunks read: those whose record names this campaign and whose data match the
+        recorded digests (others are left out, so the results are then incomplete).
     """
 
     out_dir: Path
@@ -40,6 +50,7 @@ class CampaignResults:
     certificates: dict[str, ControllerCertificate]
     metrics: dict[str, np.ndarray]
     worst_cases: dict[str, WorstCaseResult] = field(default_factory=dict)
+    chunks: frozenset[int] = frozenset()
 
     @property
     def controllers(self) -> tuple[str, ...]:
@@ -53,7 +64,7 @@ class CampaignResults:
 
     def trajectories(self) -> dict[str, np.ndarray]:
         """The downsampled trajectories of all finished chunks (read on demand)."""
-        return read_trajectories(self.out_dir)
+        return read_trajectories(self.out_dir, self.chunks)
 
     def controller_metrics(self, controller: str) -> dict[str, np.ndarray]:
         """The rows of one controller."""
@@ -79,32 +90,46 @@ class CampaignResults:
 
 
 def load_results(out_dir: str | Path) -> CampaignResults:
-    """Load the results in ``out_dir``.
+    """Load the results in ``out_dir``: only what the campaign wrote, verified.
 
     Raises
     ------
     ParameterError
-        If ``out_dir`` is not a campaign output (no ``campaign.json``) or holds no chunk.
+        If ``out_dir`` is not a campaign output (no ``campaign.json``), its design or
+        certificates are not the files the campaign wrote (digests differ), or it holds no
+        verified chunk.
     """
     out = Path(out_dir)
-    if not (out / "campaign.json").is_file():
-        raise ParameterError(f"{out} is not a campaign output directory (no campaign.json)")
-    manifest = read_json(out / "campaign.json")
+    if not (out / MANIFEST_NAME).is_file():
+        raise ParameterError(f"{out} is not a campaign output directory (no {MANIFEST_NAME})")
+    manifest = read_json(out / MANIFEST_NAME)
+    for name in ("design.json", "certificates.json"):
+        if not owned_file(out, name, manifest):
+            raise ParameterError(f"{out / name} is missing or not the file the campaign "
+                                 "wrote (its SHA-256 differs): rerun the campaign command "
+                                 "to rebuild it")
     certs = {k: ControllerCertificate(**v)
              for k, v in read_json(out / "certificates.json").items()}
-    metrics = read_metrics(out)
-    order = {name: i for i, name in
-             enumerate(c["name"] for c in manifest["settings"]["controllers"])}
+    settings = manifest["settings"]
+    runs, size = int(settings["runs"]), int(settings["chunk_size"])
+    n_ctrl = len(settings["controllers"])
+    check = verify_chunks(
+        out, identity={"fingerprint": manifest["fingerprint"],
+                       "design_sha256": manifest["files"]["design.json"]},
+        expected_rows=lambda c: (min(runs, (c + 1) * size) - c * size) * n_ctrl,
+        n_chunks=-(-runs // size), remove=False)
+    metrics = read_metrics(out, check.done)
+    order = {name: i for i, name in enumerate(c["name"] for c in settings["controllers"])}
     rank = np.array([order.get(str(c), len(order)) for c in metrics["controller"]])
     perm = np.lexsort((rank, metrics["run_index"]))
     metrics = {k: v[perm] for k, v in metrics.items()}
     worst: dict[str, WorstCaseResult] = {}
-    wc_dir = out / "worst_case"
     for name in order:
-        jpath, npath = wc_dir / f"{name}.json", wc_dir / f"{name}.npz"
-        if jpath.is_file() and npath.is_file():
-            with np.load(npath) as f:
-                worst[name] = WorstCaseResult.from_json(read_json(jpath),
+        jname, nname = f"worst_case/{name}.json", f"worst_case/{name}.npz"
+        if owned_file(out, jname, manifest) and owned_file(out, nname, manifest):
+            with np.load(out / nname) as f:
+                worst[name] = WorstCaseResult.from_json(read_json(out / jname),
                                                         {k: f[k] for k in f.files})
     return CampaignResults(out_dir=out, manifest=manifest, design=read_json(out / "design.json"),
-                           certificates=certs, metrics=metrics, worst_cases=worst)
+                           certificates=certs, metrics=metrics, worst_cases=worst,
+                           chunks=check.done)

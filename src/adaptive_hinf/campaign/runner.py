@@ -6,8 +6,9 @@ completes (:mod:`~adaptive_hinf.campaign.store`). Executors (:func:`open_executo
 
 - the default: a :class:`distributed.LocalCluster` of local worker *processes* on
   ``127.0.0.1`` (one thread each);
-- ``scheduler="tcp://host:8786"``: an existing Dask cluster, through
-  :class:`distributed.Client`;
+- ``scheduler="tls://host:8786"``: an existing Dask cluster, through
+  :class:`distributed.Client` (:func:`connect_scheduler`: a short connect timeout, and a
+  warning for plain ``tcp://``);
 - ``n_workers=0``: in this process, without Dask (debugging, small tests).
 
 Workers return results to this process, which alone writes files, so a remote cluster
@@ -18,26 +19,33 @@ function of the settings, the design and its index.
 from __future__ import annotations
 
 import contextlib
+import io
+import itertools
+import json
 import logging
 import os
 import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-from .._exceptions import ParameterError
+from .._exceptions import AdaptiveHinfError, ParameterError
 from .chunk import compute_chunk
 from .controllers import ControllerCertificate, certify_controller
-from .design import CampaignDesign, load_design_json, paper_campaign_design, save_design_json
+from .design import CampaignDesign, load_design_json, paper_campaign_design
 from .progress import CampaignProgress, NullProgress
-from .spec import CampaignSpec
+from .spec import CampaignSpec, estimate_campaign
 from .store import (
-    atomic_write,
+    MANIFEST_NAME,
+    atomic_write_bytes,
     atomic_write_text,
+    campaign_lock,
     clean_temporaries,
-    finished_chunks,
+    owned_file,
     read_json,
+    verify_chunks,
     write_chunk,
 )
 
@@ -47,6 +55,10 @@ __all__ = [
     "DaskExecutor",
     "InProcessExecutor",
     "LazyExecutor",
+    "PreparedOutput",
+    "SchedulerUnavailableError",
+    "campaign_identity",
+    "connect_scheduler",
     "open_executor",
     "prepare_output",
     "run_campaign",
@@ -80,11 +92,22 @@ class InProcessExecutor:
 class DaskExecutor:
     """Run tasks on a Dask cluster through a :class:`distributed.Client`.
 
-    ``shared`` arguments are scattered once to every worker.
+    ``shared`` arguments are scattered once to every worker. At most ``max_in_flight``
+    tasks are submitted at a time (default: 3 per worker thread, at least 4); the next is
+    submitted as one completes, so a campaign of 10⁹ runs never holds millions of futures.
     """
 
-    def __init__(self, client: Any) -> None:
+    def __init__(self, client: Any, *, max_in_flight: int | None = None) -> None:
         self.client = client
+        self.max_in_flight = max_in_flight
+
+    def _in_flight(self) -> int:
+        if self.max_in_flight is not None:
+            return max(1, self.max_in_flight)
+        with contextlib.suppress(Exception):
+            threads = sum(self.client.nthreads().values())
+            return max(4, 3 * threads)
+        return 4
 
     def map_unordered(self, fn: Callable[..., Any], arg_lists: Sequence[tuple[Any, ...]],
                       *, shared: tuple[Any, ...] = ()) -> Iterator[Any]:
@@ -93,14 +116,72 @@ class DaskExecutor:
         if not arg_lists:
             return
         handles = [self.client.scatter(s, broadcast=True, hash=False) for s in shared]
-        futures = [self.client.submit(fn, *handles, *args, pure=False) for args in arg_lists]
+        todo = iter(arg_lists)
+        limit = self._in_flight()
+        first = [self.client.submit(fn, *handles, *args, pure=False)
+                 for args in itertools.islice(todo, limit)]
+        queue = as_completed(first, with_results=True, loop=self.client.loop)
+        live = set(first)
         try:
-            for _future, result in as_completed(futures, with_results=True,
-                                                loop=self.client.loop):
+            for future, result in queue:
+                live.discard(future)
+                future.release()
+                nxt = next(todo, None)
+                if nxt is not None:
+                    f = self.client.submit(fn, *handles, *nxt, pure=False)
+                    live.add(f)
+                    queue.add(f)
                 yield result
         finally:
-            for f in futures:
+            for f in live:
+                f.cancel()
                 f.release()
+
+
+class SchedulerUnavailableError(AdaptiveHinfError, ConnectionError):
+    """No Dask scheduler answered at the given address in time."""
+
+    #: Exit status of the command line (``EX_UNAVAILABLE`` of sysexits.h).
+    exit_status = 69
+
+
+#: Seconds to wait for an existing scheduler before giving up (``--scheduler``).
+CONNECT_TIMEOUT = 10.0
+
+
+def connect_scheduler(address: str, *, timeout: float = CONNECT_TIMEOUT) -> Any:
+    """A :class:`distributed.Client` of the scheduler at ``address``, or a clear error.
+
+    A plain ``tcp://`` address draws a :class:`UserWarning` (loopback included: any local
+    user can connect to it): the client unpickles what the workers send, so anyone who can
+    reach the scheduler can run code in this process; use ``tls://`` with certificates
+    (see ``docs/campaigns.md``).
+
+    Raises
+    ------
+    ParameterError
+        If the address is malformed.
+    SchedulerUnavailableError
+        If no scheduler answers within ``timeout`` seconds.
+    """
+    from distributed import Client
+
+    scheme, sep, rest = address.partition("://")
+    if not sep or scheme not in ("tcp", "tls", "inproc", "ucx", "ws", "wss") or not rest:
+        raise ParameterError(f"--scheduler {address!r}: expected tls://HOST:PORT or "
+                             "tcp://HOST:PORT")
+    if scheme == "tcp":
+        warnings.warn(f"--scheduler {address}: plain tcp:// is neither encrypted nor "
+                      "authenticated, and the client unpickles what workers send (anyone "
+                      "who can reach the cluster can run code here); prefer tls:// (see "
+                      "docs/campaigns.md)", UserWarning, stacklevel=2)
+    try:
+        return Client(address, set_as_default=False, timeout=timeout)
+    except (OSError, TimeoutError, ValueError) as err:
+        raise SchedulerUnavailableError(
+            f"--scheduler {address}: no Dask scheduler answered within {timeout:g} s "
+            f"({type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''})"
+        ) from err
 
 
 @contextlib.contextmanager
@@ -111,14 +192,13 @@ def open_executor(*, scheduler: str | None = None, n_workers: int | None = None
     Parameters
     ----------
     scheduler : str, optional
-        Address of an existing Dask scheduler (``tcp://127.0.0.1:8786``).
+        Address of an existing Dask scheduler (``tls://host:8786``); see
+        :func:`connect_scheduler`.
     n_workers : int, optional
         Local worker processes (default: the number of CPUs); 0 runs in this process.
     """
     if scheduler is not None:
-        from distributed import Client
-
-        client = Client(scheduler, set_as_default=False)
+        client = connect_scheduler(scheduler)
         try:
             yield DaskExecutor(client)
         finally:
@@ -127,6 +207,8 @@ def open_executor(*, scheduler: str | None = None, n_workers: int | None = None
     if n_workers == 0:
         yield InProcessExecutor()
         return
+    if n_workers is not None and n_workers < 0:
+        raise ParameterError(f"n_workers must be >= 0; got {n_workers}")
     from distributed import Client, LocalCluster
 
     workers = n_workers or os.cpu_count() or 1
@@ -189,6 +271,11 @@ class CampaignOutcome:
         Runs (scenarios) computed in this call; each is flown by every controller.
     elapsed : float
         Wall time of the computation (s), excluding preparation.
+    rejected : dict of int to str
+        Chunks found in the directory but not used (foreign or damaged), with the reason;
+        they were recomputed (or are still missing after ``max_chunks``).
+    notes : tuple of str
+        Top-level files found but not used (:attr:`PreparedOutput.notes`).
     """
 
     out_dir: Path
@@ -197,6 +284,8 @@ class CampaignOutcome:
     resumed: int
     runs_computed: int
     elapsed: float
+    rejected: dict[int, str] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
 
     @property
     def runs_per_second(self) -> float:
@@ -212,59 +301,123 @@ def _build_design(spec: CampaignSpec) -> CampaignDesign:
     return paper_campaign_design(k0=d.k0, gains=d.gains, suboptimality=d.suboptimality)
 
 
-def prepare_output(spec: CampaignSpec, out_dir: str | Path
-                   ) -> tuple[CampaignDesign, dict[str, ControllerCertificate]]:
-    """Create or check ``out_dir``: manifest, design and certificates.
+@dataclass(frozen=True, eq=False)
+class PreparedOutput:
+    """An output directory ready for the runs (:func:`prepare_output`).
 
-    On a fresh directory the design is built (or loaded) and saved to ``design.json``, and
-    the controllers are certified; on resume both are read back, so that a resumed
-    campaign flies bit-for-bit the same design.
+    Attributes
+    ----------
+    design : CampaignDesign
+        The design flown, read back from the ``design.json`` the campaign wrote.
+    certificates : dict of str to ControllerCertificate
+    identity : dict of str to str
+        What every chunk record of this campaign holds (fingerprint, design digest).
+    notes : tuple of str
+        Files found in the directory that the campaign did not write, and what was done.
+    """
+
+    design: CampaignDesign
+    certificates: dict[str, ControllerCertificate]
+    identity: dict[str, str]
+    notes: tuple[str, ...] = ()
+
+
+#: Top-level files a campaign writes (and trusts only with the digest it recorded).
+_OWN_FILES = ("design.json", "certificates.json")
+
+
+def _write_manifest(out: Path, manifest: dict[str, Any]) -> None:
+    atomic_write_text(out / MANIFEST_NAME, json.dumps(manifest, indent=1))
+
+
+def _write_owned(out: Path, name: str, text: str, manifest: dict[str, Any]) -> None:
+    """Write ``out/name`` and record its digest in the manifest (rewritten atomically)."""
+    data = text.encode("utf-8")
+    manifest.setdefault("files", {})[name] = atomic_write_bytes(out / name, data)
+    _write_manifest(out, manifest)
+
+
+def campaign_identity(spec: CampaignSpec) -> str:
+    """The fingerprint that an output directory and its chunks carry for ``spec``."""
+    return spec.fingerprint(exclude=_NOT_IN_RUNS)
+
+
+def prepare_output(spec: CampaignSpec, out_dir: str | Path) -> PreparedOutput:
+    """Create or check ``out_dir``: lock, manifest, design and certificates.
+
+    On a fresh directory the manifest is written, the design is built (or loaded) from what
+    the campaign file asks for and saved to ``design.json`` with its digest in the
+    manifest, and the controllers are certified. On resume both are read back, so a resumed
+    campaign flies bit-for-bit the same design; a file whose digest is not the recorded one
+    is not used (it is rebuilt, and :attr:`PreparedOutput.notes` says so).
 
     Raises
     ------
     ParameterError
-        If ``out_dir`` holds the results of a different campaign.
+        If ``out_dir`` holds the results of a different campaign, or files a campaign
+        writes (``design.json``, ``certificates.json``) but no manifest.
+    CampaignLockedError
+        If another process runs a campaign into ``out_dir``.
     """
-    import json
-
     from .. import __version__
 
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    clean_temporaries(out)
-    clean_temporaries(out / "chunks")
-    manifest_path = out / "campaign.json"
-    fingerprint = spec.fingerprint(exclude=_NOT_IN_RUNS)
-    if manifest_path.is_file():
-        old = read_json(manifest_path)
-        if old.get("fingerprint") != fingerprint:
-            raise ParameterError(
-                f"{out} holds the results of a different campaign ({old.get('name')!r}, "
-                f"fingerprint {str(old.get('fingerprint'))[:12]}…, this one "
-                f"{fingerprint[:12]}…): the settings changed. Use another --out, or delete "
-                "the directory to start again")
-    else:
-        manifest = {"name": spec.name, "fingerprint": fingerprint, "settings": spec.to_dict(),
-                    "source": spec.source, "text": spec.text, "package_version": __version__,
-                    "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-        atomic_write_text(manifest_path, json.dumps(manifest, indent=1))
-    design_path = out / "design.json"
-    if not design_path.is_file():
-        design = _build_design(spec)
-        atomic_write(design_path, lambda tmp: save_design_json(design, tmp))
-    design = load_design_json(design_path)  # the round trip is exact; always fly the file
-    cert_path = out / "certificates.json"
-    if cert_path.is_file():
-        certs = {k: ControllerCertificate(**v) for k, v in read_json(cert_path).items()}
-    else:
-        certs = {c.name: certify_controller(design, c) for c in spec.controllers}
-        atomic_write_text(cert_path, json.dumps(
-            {k: {"controller": v.controller, "gamma": v.gamma, "method": v.method,
-                 "message": v.message} for k, v in certs.items()}, indent=1))
-    missing = [c.name for c in spec.controllers if c.name not in certs]
-    if missing:
-        raise ParameterError(f"{cert_path} lacks controllers {missing}; delete it to recertify")
-    return design, certs
+    notes: list[str] = []
+    with campaign_lock(out):
+        for d in (out, out / "chunks", out / "worst_case"):
+            clean_temporaries(d)
+        manifest_path = out / MANIFEST_NAME
+        fingerprint = campaign_identity(spec)
+        if manifest_path.is_file():
+            try:
+                manifest = read_json(manifest_path)
+                old = manifest.get("fingerprint")
+            except (ValueError, AttributeError) as err:
+                raise ParameterError(f"{manifest_path} is damaged ({err}); delete {out} to "
+                                     "start again") from err
+            if old != fingerprint:
+                raise ParameterError(
+                    f"{out} holds the results of a different campaign "
+                    f"({manifest.get('name')!r}, fingerprint {str(old)[:12]}…, this one "
+                    f"{fingerprint[:12]}…): the settings changed. Use another --out, or "
+                    "delete the directory to start again")
+        else:
+            foreign = [n for n in _OWN_FILES if (out / n).exists()]
+            if foreign:
+                raise ParameterError(
+                    f"{out} holds {', '.join(foreign)} but no {MANIFEST_NAME}: not written by "
+                    "a campaign (e.g. left by `adaptive-hinf reproduce`). A campaign flies "
+                    "only the design its file names: move them away or use another --out")
+            manifest = {"name": spec.name, "fingerprint": fingerprint,
+                        "settings": spec.to_dict(), "source": spec.source, "text": spec.text,
+                        "package_version": __version__,
+                        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                        "files": {}}
+            _write_manifest(out, manifest)
+        design_path = out / "design.json"
+        if not owned_file(out, "design.json", manifest):
+            if design_path.exists():
+                notes.append(f"{design_path} does not match the digest this campaign "
+                             "recorded: not used; rebuilt from the campaign file")
+            built = _build_design(spec)
+            _write_owned(out, "design.json", json.dumps(built.to_json_dict(), indent=1),
+                         manifest)
+            manifest.get("files", {}).pop("certificates.json", None)
+        design = load_design_json(design_path)  # the round trip is exact; fly the file
+        cert_path = out / "certificates.json"
+        if owned_file(out, "certificates.json", manifest):
+            certs = {k: ControllerCertificate(**v) for k, v in read_json(cert_path).items()}
+        else:
+            if cert_path.exists():
+                notes.append(f"{cert_path} was not written for this design: recertified")
+            certs = {c.name: certify_controller(design, c) for c in spec.controllers}
+            _write_owned(out, "certificates.json", json.dumps(
+                {k: {"controller": v.controller, "gamma": v.gamma, "method": v.method,
+                     "message": v.message} for k, v in certs.items()}, indent=1), manifest)
+        identity = {"fingerprint": fingerprint,
+                    "design_sha256": manifest["files"]["design.json"]}
+    return PreparedOutput(design=design, certificates=certs, identity=identity,
+                          notes=tuple(notes))
 
 
 def _chunk_task(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> Any:
@@ -279,8 +432,14 @@ def run_campaign(
     executor: ChunkExecutor | None = None,
     progress: CampaignProgress | None = None,
     max_chunks: int | None = None,
+    allow_large: bool = False,
 ) -> CampaignOutcome:
     """Run (or resume) the campaign ``spec`` into ``out_dir``.
+
+    The directory is locked for the whole call (:func:`~.store.campaign_lock`); chunks
+    found there are used only if their record names this campaign and their data match
+    the digests recorded when they were written (the others are recomputed and listed in
+    :attr:`CampaignOutcome.rejected`).
 
     Parameters
     ----------
@@ -291,6 +450,8 @@ def run_campaign(
     progress : CampaignProgress, optional
     max_chunks : int, optional
         Compute at most this many of the missing chunks (then return; rerun to continue).
+    allow_large : bool
+        Run even if :func:`~.spec.estimate_campaign` exceeds its limits.
 
     Returns
     -------
@@ -299,38 +460,48 @@ def run_campaign(
     Raises
     ------
     ParameterError
-        If ``out_dir`` holds another campaign.
+        If ``out_dir`` holds another campaign, or the campaign is too large.
+    CampaignLockedError
+        If another process runs a campaign into ``out_dir``.
     """
+    estimate_campaign(spec).check(allow_large=allow_large)
     out = Path(out_dir)
-    design, _ = prepare_output(spec, out)
-    n_ctrl = len(spec.controllers)
-    done = finished_chunks(out, lambda c: len(spec.chunk_runs(c)) * n_ctrl)
-    pending = [c for c in range(spec.n_chunks) if c not in done]
-    if max_chunks is not None:
-        pending = pending[:max_chunks]
-    prog = progress or NullProgress()
-    done_runs = sum(len(spec.chunk_runs(c)) for c in done if c < spec.n_chunks)
-    prog.start(total=spec.runs, done=done_runs, label=spec.name)
-    logger.info("campaign %s: %d chunks finished, %d to compute", spec.name, len(done),
-                len(pending))
-    t0 = time.monotonic()
-    computed: list[int] = []
-    runs_computed = 0
-    ctx = open_executor() if executor is None and pending else contextlib.nullcontext(executor)
-    with ctx as ex:
-        if pending:
-            assert ex is not None
-            for chunk, columns, traj in ex.map_unordered(
-                    _chunk_task, [(c,) for c in pending], shared=(spec, design)):
-                write_chunk(out, chunk, columns, traj)
-                computed.append(chunk)
-                n = len(spec.chunk_runs(chunk))
-                runs_computed += n
-                prog.advance(n)
-    prog.finish()
+    with campaign_lock(out):
+        prep = prepare_output(spec, out)
+        n_ctrl = len(spec.controllers)
+        check = verify_chunks(out, identity=prep.identity, n_chunks=spec.n_chunks,
+                              expected_rows=lambda c: len(spec.chunk_runs(c)) * n_ctrl)
+        for chunk, reason in sorted(check.rejected.items()):
+            logger.warning("chunk %d in %s not used (%s): recomputed", chunk, out, reason)
+        done = check.done
+        pending = [c for c in range(spec.n_chunks) if c not in done]
+        if max_chunks is not None:
+            pending = pending[:max_chunks]
+        prog = progress or NullProgress()
+        done_runs = sum(len(spec.chunk_runs(c)) for c in done)
+        prog.start(total=spec.runs, done=done_runs, label=spec.name)
+        logger.info("campaign %s: %d chunks finished, %d to compute", spec.name, len(done),
+                    len(pending))
+        t0 = time.monotonic()
+        computed: list[int] = []
+        runs_computed = 0
+        ctx = (open_executor() if executor is None and pending
+               else contextlib.nullcontext(executor))
+        with ctx as ex:
+            if pending:
+                assert ex is not None
+                for chunk, columns, traj in ex.map_unordered(
+                        _chunk_task, [(c,) for c in pending], shared=(spec, prep.design)):
+                    write_chunk(out, chunk, columns, traj, identity=prep.identity)
+                    computed.append(chunk)
+                    n = len(spec.chunk_runs(chunk))
+                    runs_computed += n
+                    prog.advance(n)
+        prog.finish()
     return CampaignOutcome(out_dir=out, n_chunks=spec.n_chunks, computed=tuple(computed),
                            resumed=len(done), runs_computed=runs_computed,
-                           elapsed=time.monotonic() - t0)
+                           elapsed=time.monotonic() - t0, rejected=dict(check.rejected),
+                           notes=prep.notes)
 
 
 def _worst_case_task(spec: CampaignSpec, design: CampaignDesign, name: str,
@@ -350,47 +521,46 @@ def run_worst_cases(
     """Run (or reload) the worst-case search of every controller in ``spec.worst_case``.
 
     Each controller's search is one task; its result is written atomically to
-    ``worst_case/<name>.json`` and ``.npz`` and reused while the settings are unchanged.
+    ``worst_case/<name>.json`` and ``.npz`` (their digests recorded in the manifest) and
+    reused while the settings are unchanged and the digests match.
 
     Returns
     -------
     dict of str to WorstCaseResult
     """
-    import json
-
     import numpy as np
 
     from .worst_case import WorstCaseResult
 
     out = Path(out_dir)
-    design, certs = prepare_output(spec, out)
-    wc_dir = out / "worst_case"
-    clean_temporaries(wc_dir)
-    settings = spec.worst_case.to_dict()
-    results: dict[str, WorstCaseResult] = {}
-    todo: list[str] = []
-    for name in spec.worst_case.controllers:
-        jpath, npath = wc_dir / f"{name}.json", wc_dir / f"{name}.npz"
-        if jpath.is_file() and npath.is_file():
-            data = read_json(jpath)
-            if data.get("settings") == settings:
-                with np.load(npath) as f:
-                    results[name] = WorstCaseResult.from_json(data, {k: f[k] for k in f.files})
-                continue
-        todo.append(name)
-    if todo:
-        ctx = open_executor() if executor is None else contextlib.nullcontext(executor)
-        with ctx as ex:
-            for res in ex.map_unordered(_worst_case_task, [(n, certs[n]) for n in todo],
-                                        shared=(spec, design)):
-                npath = wc_dir / f"{res.controller}.npz"
-
-                def write_npz(tmp: Path, res: WorstCaseResult = res) -> None:
-                    with open(tmp, "wb") as fh:
-                        np.savez(fh, **res.trajectory_arrays())  # type: ignore[arg-type]
-
-                atomic_write(npath, write_npz)
-                atomic_write_text(wc_dir / f"{res.controller}.json",
-                                  json.dumps(res.to_json_dict(), indent=1))
-                results[res.controller] = res
+    with campaign_lock(out):
+        prep = prepare_output(spec, out)
+        manifest = read_json(out / MANIFEST_NAME)
+        settings = spec.worst_case.to_dict()
+        results: dict[str, WorstCaseResult] = {}
+        todo: list[str] = []
+        for name in spec.worst_case.controllers:
+            jname, nname = f"worst_case/{name}.json", f"worst_case/{name}.npz"
+            if owned_file(out, jname, manifest) and owned_file(out, nname, manifest):
+                data = read_json(out / jname)
+                if data.get("settings") == settings:
+                    with np.load(out / nname) as f:
+                        results[name] = WorstCaseResult.from_json(
+                            data, {k: f[k] for k in f.files})
+                    continue
+            todo.append(name)
+        if todo:
+            ctx = open_executor() if executor is None else contextlib.nullcontext(executor)
+            with ctx as ex:
+                for res in ex.map_unordered(_worst_case_task,
+                                            [(n, prep.certificates[n]) for n in todo],
+                                            shared=(spec, prep.design)):
+                    buf = io.BytesIO()
+                    np.savez(buf, **res.trajectory_arrays())  # type: ignore[arg-type]
+                    files = manifest.setdefault("files", {})
+                    files[f"worst_case/{res.controller}.npz"] = atomic_write_bytes(
+                        out / "worst_case" / f"{res.controller}.npz", buf.getvalue())
+                    _write_owned(out, f"worst_case/{res.controller}.json",
+                                 json.dumps(res.to_json_dict(), indent=1), manifest)
+                    results[res.controller] = res
     return {n: results[n] for n in spec.worst_case.controllers}

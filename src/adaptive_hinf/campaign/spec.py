@@ -47,14 +47,17 @@ from pathlib import Path
 from typing import Any, Literal
 
 from .._exceptions import ParameterError
-from ._schema import TableReader
+from ._schema import TableReader, spec_error
 from .controllers import CONTROLLER_KINDS, ControllerSpec
 from .families import FamilyMixture, build_family
 
 __all__ = [
+    "LIMITS",
+    "CampaignEstimate",
     "CampaignSpec",
     "DesignSpec",
     "WorstCaseSpec",
+    "estimate_campaign",
     "load_campaign",
     "parse_campaign",
 ]
@@ -168,6 +171,9 @@ class CampaignSpec:
         The file it was read from (for messages).
     text : str
         The file's text, kept in the output manifest.
+    dimensions : (int, int, int, int, int)
+        ``(n, m, N, p, l)`` of the design's plant (states, inputs, uncertain parameters,
+        outputs, disturbances), for :func:`estimate_campaign`.
     """
 
     name: str
@@ -186,6 +192,7 @@ class CampaignSpec:
     worst_case: WorstCaseSpec
     source: str = ""
     text: str = field(default="", repr=False)
+    dimensions: tuple[int, int, int, int, int] = (2, 1, 3, 1, 1)
 
     @property
     def n_chunks(self) -> int:
@@ -220,6 +227,159 @@ class CampaignSpec:
         """SHA-256 of :meth:`to_dict` (minus the top-level keys ``exclude``)."""
         d = {k: v for k, v in self.to_dict().items() if k not in exclude}
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class CampaignLimits:
+    """Bounds on a campaign file.
+
+    The ``max_*`` values are refused at parse time (absurd, never meant); the
+    ``budget_*`` values are refused by :meth:`CampaignEstimate.check` unless the caller
+    allows a large campaign (``--allow-large``).
+    """
+
+    max_runs: int = 100_000_000
+    max_steps: int = 10_000_000
+    min_dt: float = 1e-6
+    max_chunk_size: int = 100_000
+    max_trajectory_samples: int = 100_000
+    max_segments: int = 1_000
+    max_search_iterations: int = 10_000
+    max_search_population: int = 1_000
+    budget_chunk_bytes: float = 4 * 2.0**30
+    budget_stored_bytes: float = 50 * 2.0**30
+    budget_cpu_seconds: float = 48 * 3600.0
+
+
+#: The limits in force.
+LIMITS = CampaignLimits()
+
+#: Simulated (run, controller, step) triples per second and core, measured on the paper's
+#: plant with RK4 (``compute_chunk`` of a 200-run chunk of tests/campaign's small campaign:
+#: 4.5e5 on a loaded 2-core machine, 2.8e4 for a 5-run chunk); used only for the order of
+#: magnitude of :attr:`CampaignEstimate.cpu_seconds`.
+RUN_STEPS_PER_SECOND = 3e5
+
+
+def _check_step(r: TableReader, t_final: float, dt: float) -> None:
+    if dt > t_final:
+        raise r.error("dt", f"must not exceed t_final = {t_final}; got {dt}")
+    if dt < LIMITS.min_dt:
+        raise r.error("dt", f"must be >= {LIMITS.min_dt:g} s; got {dt:g} (the closed loop's "
+                      "modes are slower by orders of magnitude; such a step only adds "
+                      "round-off and time)")
+    steps = t_final / dt
+    if steps > LIMITS.max_steps:
+        raise r.error("dt", f"t_final / dt = {steps:.3g} steps per run exceeds "
+                      f"{LIMITS.max_steps:.0e}; use a larger dt or a shorter t_final")
+
+
+def _check_family_rates(top: TableReader, kind: str, mixture: FamilyMixture, dt: float
+                        ) -> None:
+    """Refuse signal parameters that the step ``dt`` cannot resolve (per member)."""
+    for i, member in enumerate(mixture.members):
+        d = member.to_dict()
+        key = f"{kind}[{i}]"
+        rate = d.get("rate")
+        if isinstance(rate, float) and rate * dt > 1.0:
+            raise spec_error(top.source, f"{key}.rate",
+                             f"{rate:g} switches/s is more than one per step (dt = {dt:g} s);"
+                             f" must be <= {1.0 / dt:g}")
+        freq = d.get("frequency")
+        if isinstance(freq, list) and freq and max(freq) * 2.0 * dt > 1.0:
+            raise spec_error(top.source, f"{key}.frequency",
+                             f"{max(freq):g} Hz is above the Nyquist frequency "
+                             f"{0.5 / dt:g} Hz of the step dt = {dt:g} s")
+        hold = d.get("hold")
+        if isinstance(hold, float) and hold < dt:
+            raise spec_error(top.source, f"{key}.hold",
+                             f"{hold:g} s is shorter than the step dt = {dt:g} s")
+
+
+@dataclass(frozen=True)
+class CampaignEstimate:
+    """The size of a campaign, computed from its settings before any work.
+
+    Attributes
+    ----------
+    run_steps : float
+        ``runs × controllers × steps`` of the Monte Carlo part.
+    search_steps : float
+        Simulated steps of the worst-case search: controllers × ``(maxiter + 1) ×
+        popsize × dimension × steps`` (SciPy's differential evolution).
+    chunk_bytes : float
+        Peak memory of one chunk on a worker: the float64 trajectories of one controller,
+        ``chunk_size × (steps + 1) × (n̄ + m + 2N + p + l) × 8``, twice (temporaries).
+    stored_bytes : float
+        The downsampled float32 trajectories written: ``runs × samples × (controllers ×
+        (n + m + N) + N + p + l) × 4``.
+    cpu_seconds : float
+        ``(run_steps + search_steps) / RUN_STEPS_PER_SECOND`` (order of magnitude, one core).
+    """
+
+    run_steps: float
+    search_steps: float
+    chunk_bytes: float
+    stored_bytes: float
+    cpu_seconds: float
+
+    def problems(self) -> list[str]:
+        """The budgets of :data:`LIMITS` exceeded, each with the numbers."""
+        out = []
+        if self.chunk_bytes > LIMITS.budget_chunk_bytes:
+            out.append(f"one chunk needs ~{self.chunk_bytes / 2**30:.3g} GiB of memory per "
+                       f"worker (budget {LIMITS.budget_chunk_bytes / 2**30:.3g} GiB; lower "
+                       "chunk_size)")
+        if self.stored_bytes > LIMITS.budget_stored_bytes:
+            out.append(f"the trajectories take ~{self.stored_bytes / 2**30:.3g} GiB on disk "
+                       f"(budget {LIMITS.budget_stored_bytes / 2**30:.3g} GiB; lower "
+                       "trajectory_samples or runs)")
+        if self.cpu_seconds > LIMITS.budget_cpu_seconds:
+            out.append(f"~{self.run_steps:.3g} run-steps + {self.search_steps:.3g} search "
+                       f"steps ≈ {self.cpu_seconds / 3600:.3g} CPU-hours (budget "
+                       f"{LIMITS.budget_cpu_seconds / 3600:.3g} h)")
+        return out
+
+    def check(self, *, allow_large: bool = False) -> None:
+        """Raise :class:`~adaptive_hinf.ParameterError` if a budget is exceeded.
+
+        Parameters
+        ----------
+        allow_large : bool
+            Accept anyway (the ``--allow-large`` flag).
+        """
+        problems = self.problems()
+        if problems and not allow_large:
+            raise ParameterError("campaign too large: " + "; ".join(problems)
+                                 + ". Shrink it, or pass --allow-large (allow_large=True) "
+                                 "to run it anyway")
+
+
+def estimate_campaign(spec: CampaignSpec) -> CampaignEstimate:
+    """Memory, disk and time of ``spec``, from runs × steps × states (no simulation).
+
+    Returns
+    -------
+    CampaignEstimate
+    """
+    n, m, big_n, p, ell = spec.dimensions
+    n_ctrl = len(spec.controllers)
+    steps = spec.t_final / spec.dt
+    per_sample = (n + p) + m + 2 * big_n + p + ell
+    chunk_bytes = 2.0 * 8.0 * min(spec.chunk_size, spec.runs) * (steps + 1) * per_sample
+    stored = 4.0 * spec.runs * spec.trajectory_samples * (n_ctrl * (n + m + big_n)
+                                                          + big_n + p + ell)
+    run_steps = float(spec.runs) * n_ctrl * steps
+    wc = spec.worst_case
+    search = 0.0
+    if wc.enabled:
+        dim = (wc.segments * (big_n + 1) + wc.disturbance_segments * ell
+               + wc.reference_segments * p)
+        search = (len(wc.controllers) * (wc.maxiter + 1) * wc.popsize * dim
+                  * wc.t_final / wc.dt)
+    return CampaignEstimate(run_steps=run_steps, search_steps=search, chunk_bytes=chunk_bytes,
+                            stored_bytes=stored,
+                            cpu_seconds=(run_steps + search) / RUN_STEPS_PER_SECOND)
 
 
 def _read_design(top: TableReader, base_dir: Path) -> DesignSpec:
@@ -293,15 +453,18 @@ def _read_worst_case(top: TableReader, t_final: float, dt: float, seed: int,
         controllers=tuple(controllers),
         t_final=w.number("t_final", t_final, positive=True),
         dt=w.number("dt", dt, positive=True),
-        segments=w.integer("segments", 4, minimum=1),
-        disturbance_segments=w.integer("disturbance_segments", 5, minimum=1),
-        reference_segments=w.integer("reference_segments", 4, minimum=1),
+        segments=w.integer("segments", 4, minimum=1, maximum=LIMITS.max_segments),
+        disturbance_segments=w.integer("disturbance_segments", 5, minimum=1,
+                                       maximum=LIMITS.max_segments),
+        reference_segments=w.integer("reference_segments", 4, minimum=1,
+                                     maximum=LIMITS.max_segments),
         reference=w.interval("reference", [0.0, 20.0], nonnegative=True),
         disturbance_bound=w.number("disturbance_bound", 5.0, nonnegative=True),
-        maxiter=w.integer("maxiter", 20, minimum=1),
-        popsize=w.integer("popsize", 6, minimum=1),
+        maxiter=w.integer("maxiter", 20, minimum=1, maximum=LIMITS.max_search_iterations),
+        popsize=w.integer("popsize", 6, minimum=1, maximum=LIMITS.max_search_population),
         seed=w.integer("seed", seed, minimum=0),
     )
+    _check_step(w, spec.t_final, spec.dt)
     if spec.reference[1] == 0 and spec.disturbance_bound == 0:
         raise w.error("disturbance_bound", "reference and disturbance are both zero: the "
                       "L2 gain is undefined")
@@ -342,15 +505,15 @@ def parse_campaign(data: dict[str, Any], *, source: str = "<campaign>",
         system = paper_yaw_system()
     c = top.table("campaign")
     assert c is not None
-    runs = c.integer("runs", minimum=1)
+    runs = c.integer("runs", minimum=1, maximum=LIMITS.max_runs)
     seed = c.integer("seed", minimum=0)
     t_final = c.number("t_final", 10.0, positive=True)
     dt = c.number("dt", 1e-3, positive=True)
-    if dt > t_final:
-        raise c.error("dt", f"must not exceed t_final = {t_final}; got {dt}")
+    _check_step(c, t_final, dt)
     method = c.string("method", "rk4", choices=BATCH_METHODS)
-    chunk_size = c.integer("chunk_size", 250, minimum=1)
-    samples = c.integer("trajectory_samples", 201, minimum=2)
+    chunk_size = c.integer("chunk_size", 250, minimum=1, maximum=LIMITS.max_chunk_size)
+    samples = c.integer("trajectory_samples", 201, minimum=2,
+                        maximum=min(LIMITS.max_trajectory_samples, int(t_final / dt) + 1))
     name = c.string("name", Path(source).stem or "campaign")
     c.finish()
     nbar = system.n_states + system.n_outputs
@@ -358,13 +521,17 @@ def parse_campaign(data: dict[str, Any], *, source: str = "<campaign>",
     families = {kind: build_family(kind, top.tables(kind),
                                    n_disturbances=system.n_disturbances)
                 for kind in ("theta", "disturbance", "reference")}
+    for kind, mixture in families.items():
+        _check_family_rates(top, kind, mixture, dt)
     worst = _read_worst_case(top, t_final, dt, seed, tuple(x.name for x in controllers))
     top.finish()
+    dims = (system.n_states, system.n_inputs, system.n_params, system.n_outputs,
+            system.n_disturbances)
     return CampaignSpec(name=name, runs=runs, seed=seed, t_final=t_final, dt=dt,
                         method=method, chunk_size=chunk_size, trajectory_samples=samples,
                         design=design, controllers=controllers, theta=families["theta"],
                         disturbance=families["disturbance"], reference=families["reference"],
-                        worst_case=worst, source=source, text=text)
+                        worst_case=worst, source=source, text=text, dimensions=dims)
 
 
 def load_campaign(path: str | Path) -> CampaignSpec:
@@ -372,9 +539,11 @@ def load_campaign(path: str | Path) -> CampaignSpec:
 
     Raises
     ------
-    FileNotFoundError
+    OSError
+        If the file cannot be read (missing, a directory, no permission).
     ParameterError
-        If the TOML is malformed (with its line and column) or a key is bad (named).
+        If the file is not UTF-8, the TOML is malformed (with its line and column) or a key
+        is bad (named).
 
     Examples
     --------
@@ -386,7 +555,12 @@ def load_campaign(path: str | Path) -> CampaignSpec:
     (4, ['nominal', 'adaptive'])
     """
     path = Path(path)
-    text = path.read_text(encoding="utf-8")
+    raw = path.read_bytes()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ParameterError(f"campaign {path.name!r}: not UTF-8 text (byte "
+                             f"0x{raw[err.start]:02x} at offset {err.start})") from err
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:

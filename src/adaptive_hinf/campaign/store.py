@@ -1,83 +1,175 @@
-r"""The on-disk layout of a campaign, written atomically.
+r"""The on-disk layout of a campaign: one owner, atomic files, verified chunks.
 
 ::
 
     OUT/
-      campaign.json               manifest: fingerprint, normalised settings, the TOML text
+      campaign.lock               held (``flock``) by the one process running the campaign
+      campaign.json               manifest: fingerprint, settings, the TOML text, and the
+                                  SHA-256 of every file below that the campaign wrote
       design.json                 the design flown (exact floats; reused on resume)
       certificates.json           certified γ per controller
       chunks/traj-000012.npz      downsampled trajectories of chunk 12 (float32 arrays)
-      chunks/metrics-000012.parquet   one row per (run, controller); written last
+      chunks/metrics-000012.parquet   one row per (run, controller)
+      chunks/chunk-000012.json    the chunk's record, written last: the campaign's identity
+                                  (fingerprint, design digest), row count, SHA-256 of both
       worst_case/<controller>.json    the worst-case search of one controller (+ .npz)
       report.html
 
-Every file is written to a temporary name in the same directory, flushed and
-``fsync``-ed, then moved into place with :func:`os.replace` (atomic on POSIX), and the
-directory is ``fsync``-ed. A chunk counts as finished when its metrics file exists and holds
-the expected rows; its trajectories are written before it. A campaign killed at any
-instant (``kill -9``, power loss) therefore leaves only whole chunks, plus temporary files
-that :func:`clean_temporaries` removes, and resuming recomputes exactly the missing chunks.
+**One owner.** :func:`campaign_lock` takes an exclusive :func:`fcntl.flock` on
+``campaign.lock`` for the whole run and writes the holder (PID, host, start time) into it; a
+second run into the same directory is refused with :class:`CampaignLockedError` naming the
+holder. The kernel releases the lock when the holder dies (even by ``kill -9``), so a stale
+lock never blocks.
+
+**Atomic files.** Every file is written through :func:`adaptive_hinf._atomic.atomic_write`
+(a temporary file in the same directory, ``fsync``, :func:`os.replace`). A campaign killed
+at any instant leaves only whole files, plus temporary files that the next owner removes
+(:func:`clean_temporaries`).
+
+**Nothing used that the campaign did not write.** A chunk counts as finished only when its
+record exists, names this campaign's fingerprint and design, and both data files match the
+SHA-256 digests recorded when they were written (:func:`verify_chunks`); anything else is
+removed and recomputed, with the reason. Files at the top level are trusted only when their
+digest is the one the manifest recorded (:func:`owned_file`).
 """
 
 from __future__ import annotations
 
 import contextlib
+import fcntl
+import hashlib
+import io
 import json
 import os
 import re
-from collections.abc import Callable
+import socket
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._exceptions import ParameterError
+from .._atomic import atomic_write, atomic_write_text
+from .._exceptions import AdaptiveHinfError, ParameterError
 
 __all__ = [
-    "atomic_write",
+    "LOCK_NAME",
+    "MANIFEST_NAME",
+    "CampaignLockedError",
+    "ChunkCheck",
+    "atomic_write_bytes",
     "atomic_write_text",
+    "campaign_lock",
     "chunk_paths",
     "clean_temporaries",
-    "finished_chunks",
+    "owned_file",
     "read_json",
     "read_metrics",
     "read_trajectories",
+    "sha256_bytes",
+    "sha256_file",
+    "verify_chunks",
     "write_chunk",
 ]
 
-_METRICS_RE = re.compile(r"^metrics-(\d{6})\.parquet$")
+#: File names at the top of an output directory.
+LOCK_NAME = "campaign.lock"
+MANIFEST_NAME = "campaign.json"
+
+_RECORD_RE = re.compile(r"^chunk-(\d{6})\.json$")
+_DATA_RE = re.compile(r"^(traj|metrics)-(\d{6})\.(npz|parquet)$")
 
 
-def _fsync_dir(directory: Path) -> None:
-    with contextlib.suppress(OSError):  # not every file system supports it
-        fd = os.open(directory, os.O_RDONLY)
+class CampaignLockedError(AdaptiveHinfError, RuntimeError):
+    """Another process is running a campaign into the same output directory."""
+
+    #: Exit status of the command line (``EX_TEMPFAIL`` of sysexits.h: try again later).
+    exit_status = 75
+
+
+# ---------------------------------------------------------------------------- the lock
+_HELD: dict[Path, int] = {}
+
+
+def _holder(fd: int) -> str:
+    with contextlib.suppress(OSError, ValueError, UnicodeDecodeError):
+        os.lseek(fd, 0, os.SEEK_SET)
+        info = json.loads(os.read(fd, 4096).decode("utf-8"))
+        return (f"PID {info['pid']} on {info['host']}, started {info['started']}")
+    return "a process that has not yet recorded itself"
+
+
+@contextlib.contextmanager
+def campaign_lock(out_dir: str | Path) -> Iterator[Path]:
+    """Hold the exclusive lock of ``out_dir`` (created if needed) for the ``with`` block.
+
+    Re-entrant within one process (the CLI holds it around :func:`run_campaign`, which
+    takes it too).
+
+    Yields
+    ------
+    Path
+        The lock file.
+
+    Raises
+    ------
+    CampaignLockedError
+        If another process holds it; the message names that process.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / LOCK_NAME
+    key = out.resolve()
+    if _HELD.get(key):
+        _HELD[key] += 1
         try:
-            os.fsync(fd)
+            yield path
         finally:
-            os.close(fd)
-
-
-def atomic_write(path: Path, writer: Callable[[Path], None]) -> None:
-    """Write ``path`` atomically: ``writer(tmp)`` fills a temporary file that replaces it."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+            _HELD[key] -= 1
+        return
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
     try:
-        writer(tmp)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise CampaignLockedError(
+                f"{out} is in use by another campaign ({_holder(fd)}); wait for it to end, "
+                "or use another --out") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps({
+            "pid": os.getpid(), "host": socket.gethostname(),
+            "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}).encode(), 0)
+        _HELD[key] = 1
+        try:
+            yield path
+        finally:
+            del _HELD[key]
+            fcntl.flock(fd, fcntl.LOCK_UN)
     finally:
-        if tmp.exists():
-            tmp.unlink()
-    _fsync_dir(path.parent)
+        os.close(fd)
 
 
-def atomic_write_text(path: Path, text: str) -> None:
-    """Atomically write a text file (UTF-8)."""
-    def write(tmp: Path) -> None:
-        tmp.write_text(text, encoding="utf-8")
+# ---------------------------------------------------------------------------- files
+def sha256_bytes(data: bytes) -> str:
+    """Hex SHA-256 of ``data``."""
+    return hashlib.sha256(data).hexdigest()
 
-    atomic_write(path, write)
+
+def sha256_file(path: Path) -> str:
+    """Hex SHA-256 of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> str:
+    """Write ``data`` to ``path`` atomically; returns its SHA-256."""
+    atomic_write(path, lambda fh: fh.write(data), binary=True)
+    return sha256_bytes(data)
 
 
 def read_json(path: Path) -> Any:
@@ -85,8 +177,18 @@ def read_json(path: Path) -> Any:
     return json.loads(path.read_text(encoding="utf-8"))
 
 
+def owned_file(out_dir: Path, name: str, manifest: dict[str, Any]) -> bool:
+    """Whether ``out_dir/name`` exists with the digest the manifest recorded for it."""
+    digest = manifest.get("files", {}).get(name)
+    path = out_dir / name
+    return bool(digest) and path.is_file() and sha256_file(path) == digest
+
+
 def clean_temporaries(directory: Path) -> int:
-    """Remove temporary files left by an interrupted write; returns how many."""
+    """Remove temporary files left by an interrupted write; returns how many.
+
+    Call it only while holding :func:`campaign_lock` (no other writer is then alive).
+    """
     count = 0
     if directory.is_dir():
         for tmp in directory.glob(".*.tmp"):
@@ -95,10 +197,12 @@ def clean_temporaries(directory: Path) -> int:
     return count
 
 
-def chunk_paths(out_dir: Path, chunk: int) -> tuple[Path, Path]:
-    """``(trajectories, metrics)`` paths of chunk ``chunk``."""
+# ---------------------------------------------------------------------------- chunks
+def chunk_paths(out_dir: Path, chunk: int) -> tuple[Path, Path, Path]:
+    """``(trajectories, metrics, record)`` paths of chunk ``chunk``."""
     d = out_dir / "chunks"
-    return d / f"traj-{chunk:06d}.npz", d / f"metrics-{chunk:06d}.parquet"
+    return (d / f"traj-{chunk:06d}.npz", d / f"metrics-{chunk:06d}.parquet",
+            d / f"chunk-{chunk:06d}.json")
 
 
 def _columns_to_table(columns: dict[str, np.ndarray]) -> Any:
@@ -114,52 +218,111 @@ def _columns_to_table(columns: dict[str, np.ndarray]) -> Any:
 
 
 def write_chunk(out_dir: Path, chunk: int, columns: dict[str, np.ndarray],
-                trajectories: dict[str, np.ndarray]) -> None:
-    """Write one finished chunk: trajectories first, then the metrics (the 'done' mark)."""
-    import pyarrow.parquet as pq
+                trajectories: dict[str, np.ndarray], *, identity: dict[str, str]) -> None:
+    """Write one finished chunk: trajectories, metrics, then its record (the 'done' mark).
 
-    traj_path, metrics_path = chunk_paths(out_dir, chunk)
-
-    def write_npz(tmp: Path) -> None:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **trajectories)  # type: ignore[arg-type]
-
-    atomic_write(traj_path, write_npz)
-    table = _columns_to_table(columns)
-    atomic_write(metrics_path, lambda tmp: pq.write_table(table, tmp))
-
-
-def finished_chunks(out_dir: Path, expected_rows: Callable[[int], int]) -> set[int]:
-    """Chunks whose metrics file exists, is readable and has ``expected_rows(chunk)`` rows.
-
-    A metrics file that is unreadable or has the wrong number of rows is removed (it cannot
-    come from an atomic write of this campaign, but a user may have copied files around).
+    ``identity`` (the campaign's fingerprint and design digest) goes into the record with
+    the row count and the SHA-256 of both data files.
     """
     import pyarrow.parquet as pq
 
+    traj_path, metrics_path, record_path = chunk_paths(out_dir, chunk)
+    buf = io.BytesIO()
+    np.savez(buf, **trajectories)  # type: ignore[arg-type]
+    traj_sha = atomic_write_bytes(traj_path, buf.getvalue())
+    table = _columns_to_table(columns)
+    buf = io.BytesIO()
+    pq.write_table(table, buf)
+    metrics_sha = atomic_write_bytes(metrics_path, buf.getvalue())
+    record = {"chunk": chunk, **identity, "rows": int(table.num_rows),
+              "sha256": {traj_path.name: traj_sha, metrics_path.name: metrics_sha}}
+    atomic_write_text(record_path, json.dumps(record, indent=1))
+
+
+@dataclass(frozen=True)
+class ChunkCheck:
+    """What :func:`verify_chunks` found.
+
+    Attributes
+    ----------
+    done : frozenset of int
+        Chunks whose record and data match this campaign.
+    rejected : dict of int to str
+        Chunks found but not usable, with the reason (their files were removed).
+    """
+
+    done: frozenset[int]
+    rejected: dict[int, str] = field(default_factory=dict)
+
+
+def _chunk_problem(out_dir: Path, chunk: int, identity: dict[str, str], rows: int) -> str | None:
+    traj_path, metrics_path, record_path = chunk_paths(out_dir, chunk)
+    if not record_path.is_file():
+        return "no record (not written by a finished chunk of a campaign)"
+    try:
+        rec = read_json(record_path)
+        digests = dict(rec["sha256"])
+        n_rows = int(rec["rows"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return "unreadable record"
+    for key, value in identity.items():
+        if rec.get(key) != value:
+            return f"written by another campaign ({key} differs)"
+    if rec.get("chunk") != chunk or n_rows != rows:
+        return f"record of chunk {rec.get('chunk')} with {n_rows} rows, expected {rows}"
+    for path in (traj_path, metrics_path):
+        if not path.is_file():
+            return f"{path.name} is missing"
+        if sha256_file(path) != digests.get(path.name):
+            return f"{path.name} is damaged (SHA-256 differs from the one recorded)"
+    return None
+
+
+def _chunks_present(out_dir: Path) -> set[int]:
     d = out_dir / "chunks"
+    found: set[int] = set()
+    if d.is_dir():
+        for path in d.iterdir():
+            m = _RECORD_RE.match(path.name) or _DATA_RE.match(path.name)
+            if m:
+                found.add(int(m.groups()[-1] if m.re is _RECORD_RE else m.group(2)))
+    return found
+
+
+def verify_chunks(out_dir: Path, *, identity: dict[str, str], expected_rows: Callable[[int], int],
+                  n_chunks: int, remove: bool = True) -> ChunkCheck:
+    """The chunks of ``out_dir`` that this campaign wrote, intact.
+
+    Parameters
+    ----------
+    out_dir : Path
+    identity : dict of str to str
+        What a chunk's record must hold (fingerprint, design digest).
+    expected_rows : callable
+        Rows of chunk ``c``.
+    n_chunks : int
+        Chunks ``0 .. n_chunks - 1`` exist; others are rejected.
+    remove : bool
+        Delete the files of rejected chunks (only under :func:`campaign_lock`).
+    """
     done: set[int] = set()
-    if not d.is_dir():
-        return done
-    for path in d.iterdir():
-        match = _METRICS_RE.match(path.name)
-        if not match:
+    rejected: dict[int, str] = {}
+    for chunk in sorted(_chunks_present(out_dir)):
+        problem = (f"chunk index beyond the campaign's {n_chunks} chunks"
+                   if chunk >= n_chunks else
+                   _chunk_problem(out_dir, chunk, identity, expected_rows(chunk)))
+        if problem is None:
+            done.add(chunk)
             continue
-        chunk = int(match.group(1))
-        traj_path, _ = chunk_paths(out_dir, chunk)
-        try:
-            rows = pq.read_metadata(path).num_rows
-        except Exception:  # any unreadable file is recomputed
-            rows = -1
-        if rows != expected_rows(chunk) or not traj_path.is_file():
-            path.unlink(missing_ok=True)
-            continue
-        done.add(chunk)
-    return done
+        rejected[chunk] = problem
+        if remove:
+            for path in chunk_paths(out_dir, chunk):
+                path.unlink(missing_ok=True)
+    return ChunkCheck(done=frozenset(done), rejected=rejected)
 
 
-def read_metrics(out_dir: Path) -> dict[str, np.ndarray]:
-    """All metrics rows, sorted by run index then controller order of the chunk files.
+def read_metrics(out_dir: Path, chunks: Iterable[int]) -> dict[str, np.ndarray]:
+    """The metrics rows of ``chunks`` (verified ones), in chunk order.
 
     Returns
     -------
@@ -169,10 +332,9 @@ def read_metrics(out_dir: Path) -> dict[str, np.ndarray]:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    d = Path(out_dir) / "chunks"
-    paths = sorted(p for p in d.glob("metrics-*.parquet") if _METRICS_RE.match(p.name))
+    paths = [chunk_paths(Path(out_dir), c)[1] for c in sorted(chunks)]
     if not paths:
-        raise ParameterError(f"{out_dir}: no finished chunk (chunks/metrics-*.parquet)")
+        raise ParameterError(f"{out_dir}: no finished chunk of this campaign")
     table = pa.concat_tables([pq.read_table(p) for p in paths])
     out: dict[str, np.ndarray] = {}
     for name in table.column_names:
@@ -184,18 +346,14 @@ def read_metrics(out_dir: Path) -> dict[str, np.ndarray]:
     return out
 
 
-def read_trajectories(out_dir: Path) -> dict[str, np.ndarray]:
-    """The downsampled trajectories of all finished chunks, concatenated in run order."""
-    d = Path(out_dir) / "chunks"
-    paths = sorted(d.glob("traj-*.npz"))
-    finished = {p.name[len("metrics-"):-len(".parquet")] for p in d.glob("metrics-*.parquet")}
+def read_trajectories(out_dir: Path, chunks: Iterable[int]) -> dict[str, np.ndarray]:
+    """The downsampled trajectories of ``chunks`` (verified ones), concatenated in run order."""
     parts = []
-    for p in paths:
-        if p.name[len("traj-"):-len(".npz")] in finished:
-            with np.load(p) as f:
-                parts.append({k: f[k] for k in f.files})
+    for c in sorted(chunks):
+        with np.load(chunk_paths(Path(out_dir), c)[0]) as f:
+            parts.append({k: f[k] for k in f.files})
     if not parts:
-        raise ParameterError(f"{out_dir}: no finished chunk")
+        raise ParameterError(f"{out_dir}: no finished chunk of this campaign")
     out = {"t": parts[0]["t"], "controllers": parts[0]["controllers"]}
     for key in ("run_index", "theta", "reference", "disturbance"):
         out[key] = np.concatenate([q[key] for q in parts], axis=0)

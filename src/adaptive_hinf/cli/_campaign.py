@@ -8,7 +8,10 @@ empirical L2 gains beside the certified γ.
 Exit status: 0 on success; 2 on bad input (the message names the bad key); 3 when an
 empirical L2 gain (of a run or of the worst-case search) exceeds its certified γ — a
 finding, reported loudly, with the run or trajectory that produced it; 1 when the campaign
-is not complete (``--max-chunks``).
+is not complete (``--max-chunks``); 75 when another campaign runs into the same ``--out``;
+130 on Ctrl-C (rerun the same command to resume); the file-system codes of
+:mod:`adaptive_hinf.cli._main` otherwise. ``--out`` is checked and locked before any
+computation.
 
 Also runnable as ``python -m adaptive_hinf.cli._campaign FILE.toml --out DIR``.
 """
@@ -22,7 +25,14 @@ from typing import Any
 
 import numpy as np
 
-from .._exceptions import AdaptiveHinfError
+from ._main import (
+    EXIT_FINDING,
+    EXIT_INCOMPLETE,
+    check_output_directory,
+    nonnegative_int,
+    positive_int,
+    run_guarded,
+)
 
 __all__ = ["add_parser", "main", "run"]
 
@@ -32,13 +42,17 @@ def _configure(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="output directory; rerun the same command to resume")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="address of an existing Dask scheduler (tcp://host:8786); default: "
-                        "a local cluster of worker processes")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="address of an existing Dask scheduler (tls://host:8786; plain "
+                        "tcp:// draws a warning, see docs/campaigns.md); default: a local "
+                        "cluster of worker processes")
+    p.add_argument("--workers", type=nonnegative_int, default=None, metavar="N",
                    help="local worker processes (default: the number of CPUs; 0 runs in "
                         "this process without Dask)")
-    p.add_argument("--max-chunks", type=int, default=None, metavar="N",
+    p.add_argument("--max-chunks", type=positive_int, default=None, metavar="N",
                    help="compute at most N missing chunks, then stop (rerun to continue)")
+    p.add_argument("--allow-large", action="store_true",
+                   help="run even if the estimated memory, disk or CPU time exceeds the "
+                        "limits (the estimate is printed when it does)")
     p.add_argument("--no-worst-case", action="store_true",
                    help="skip the worst-case search")
     p.add_argument("--no-report", action="store_true", help="do not write report.html")
@@ -59,10 +73,6 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
             "empirical L2 gains beside the certified γ."),
     )
     return _configure(p)
-
-
-def _err(message: str) -> None:
-    print(f"adaptive-hinf campaign: error: {message}", file=sys.stderr)
 
 
 def _summary(results: Any) -> tuple[list[str], bool]:
@@ -93,61 +103,65 @@ def _summary(results: Any) -> tuple[list[str], bool]:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the ``campaign`` subcommand; returns the exit status."""
+    """Run the ``campaign`` subcommand; returns the exit status.
+
+    Errors propagate to :func:`~adaptive_hinf.cli._main.run_guarded` (one line, an exit
+    status).
+    """
     from ..campaign import LazyExecutor, TextProgressBar, load_campaign, run_campaign
     from ..campaign.results import load_results
     from ..campaign.runner import run_worst_cases
+    from ..campaign.spec import estimate_campaign
+    from ..campaign.store import campaign_lock
 
-    try:
-        spec = load_campaign(args.campaign)
-    except FileNotFoundError as err:
-        _err(str(err))
-        return 2
-    except AdaptiveHinfError as err:
-        _err(str(err))
-        return 2
+    spec = load_campaign(args.campaign)
+    estimate_campaign(spec).check(allow_large=args.allow_large)
+    check_output_directory(args.out)
     progress = None if args.quiet else TextProgressBar(sys.stderr)
-    try:
-        with LazyExecutor(scheduler=args.scheduler, n_workers=args.workers) as ex:
-            outcome = run_campaign(spec, args.out, executor=ex, progress=progress,
-                                   max_chunks=args.max_chunks)
-            results = load_results(args.out)
-            if not results.complete:
-                missing, dup = results.missing_or_duplicated()
-                print(f"{len(missing)} (run, controller) pairs still to compute"
-                      + (f"; {len(dup)} DUPLICATED" if dup else "") + f"; rerun to resume "
-                      f"into {args.out}", file=sys.stderr)
-                return 1
-            if spec.worst_case.enabled and not args.no_worst_case:
-                search = spec.worst_case
-                if not args.quiet:
-                    print(f"worst-case search for {', '.join(search.controllers)} "
-                          f"(differential evolution, {search.maxiter} generations, "
-                          f"{search.t_final:g} s at dt = {search.dt:g}; reused if already "
-                          "done) ...", file=sys.stderr)
-                run_worst_cases(spec, args.out, executor=ex)
-    except AdaptiveHinfError as err:
-        _err(str(err))
-        return 2
-    results = load_results(args.out)
-    print(f"campaign {spec.name!r}: {spec.runs} runs × {len(spec.controllers)} controllers "
-          f"in {args.out} ({len(outcome.computed)} chunks computed now, {outcome.resumed} "
-          f"resumed" + (f", {outcome.runs_per_second:.1f} runs/s" if outcome.computed else "")
-          + ")")
-    lines, exceeded = _summary(results)
-    print("\n".join(lines))
-    for wc in results.worst_cases.values():
-        print(wc.message)
-    if not args.no_report:
-        from ..report.campaign_html import write_campaign_report
+    with campaign_lock(args.out), LazyExecutor(scheduler=args.scheduler,
+                                               n_workers=args.workers) as ex:
+        outcome = run_campaign(spec, args.out, executor=ex, progress=progress,
+                               max_chunks=args.max_chunks, allow_large=args.allow_large)
+        for note in outcome.notes:
+            print(f"note: {note}", file=sys.stderr)
+        for chunk, reason in sorted(outcome.rejected.items()):
+            done = "recomputed" if chunk in outcome.computed else "still to compute"
+            print(f"note: chunk {chunk} found in {args.out} was not used ({reason}); {done}",
+                  file=sys.stderr)
+        results = load_results(args.out)
+        if not results.complete:
+            missing, dup = results.missing_or_duplicated()
+            print(f"{len(missing)} (run, controller) pairs still to compute"
+                  + (f"; {len(dup)} DUPLICATED" if dup else "") + f"; rerun to resume "
+                  f"into {args.out}", file=sys.stderr)
+            return EXIT_INCOMPLETE
+        if spec.worst_case.enabled and not args.no_worst_case:
+            search = spec.worst_case
+            if not args.quiet:
+                print(f"worst-case search for {', '.join(search.controllers)} "
+                      f"(differential evolution, {search.maxiter} generations, "
+                      f"{search.t_final:g} s at dt = {search.dt:g}; reused if already "
+                      "done) ...", file=sys.stderr)
+            run_worst_cases(spec, args.out, executor=ex)
+        results = load_results(args.out)
+        print(f"campaign {spec.name!r}: {spec.runs} runs × {len(spec.controllers)} "
+              f"controllers in {args.out} ({len(outcome.computed)} chunks computed now, "
+              f"{outcome.resumed} resumed"
+              + (f", {outcome.runs_per_second:.1f} runs/s" if outcome.computed else "") + ")")
+        lines, exceeded = _summary(results)
+        print("\n".join(lines))
+        for wc in results.worst_cases.values():
+            print(wc.message)
+        if not args.no_report:
+            from ..report.campaign_html import write_campaign_report
 
-        path = write_campaign_report(results, args.out / "report.html")
-        print(f"wrote {path}")
+            path = write_campaign_report(results, args.out / "report.html")
+            print(f"wrote {path}")
     if exceeded:
         banner = "!" * 78
         print(f"{banner}\n!!! AN EMPIRICAL L2 GAIN EXCEEDS ITS CERTIFIED γ — see the table above "
               f"and {args.out / 'report.html'}\n{banner}", file=sys.stderr)
-        return 3
+        return EXIT_FINDING
     return 0
 
 
@@ -155,7 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     """Stand-alone entry point (``python -m adaptive_hinf.cli._campaign``)."""
     parser = _configure(argparse.ArgumentParser(
         prog="adaptive-hinf campaign", description="Run a robustness campaign."))
-    return run(parser.parse_args(argv))
+    return run_guarded(run, parser.parse_args(argv), prog="adaptive-hinf campaign")
 
 
 if __name__ == "__main__":
