@@ -240,13 +240,17 @@ class LazyExecutor:
         """Whether the underlying executor was started."""
         return self._executor is not None
 
+    def start(self) -> ChunkExecutor:
+        """Start the executor now (e.g. to fail fast on an unreachable scheduler)."""
+        if self._executor is None:
+            self._executor = self._stack.enter_context(open_executor(**self._kwargs))
+        return self._executor
+
     def map_unordered(self, fn: Callable[..., Any], arg_lists: Sequence[tuple[Any, ...]],
                       *, shared: tuple[Any, ...] = ()) -> Iterator[Any]:
         if not arg_lists:
             return iter(())
-        if self._executor is None:
-            self._executor = self._stack.enter_context(open_executor(**self._kwargs))
-        return self._executor.map_unordered(fn, arg_lists, shared=shared)
+        return self.start().map_unordered(fn, arg_lists, shared=shared)
 
     def __enter__(self) -> LazyExecutor:
         return self

@@ -417,9 +417,10 @@ def _read_controllers(top: TableReader, nbar: int, m: int) -> tuple[ControllerSp
     for r in tables:
         kind = r.string("kind", choices=CONTROLLER_KINDS)
         name = r.string("name", kind)
-        if not name or any(ch in name for ch in "/\\ \t\n"):
-            raise r.error("name", f"must be a non-empty name without spaces or slashes; "
-                          f"got {name!r}")
+        if (not name or len(name) > 64 or not name.isprintable()
+                or any(ch.isspace() or ch in "/\\" for ch in name) or name in (".", "..")):
+            raise r.error("name", "must be a name of 1 to 64 printable characters without "
+                          f"spaces or slashes (it names files); got {name!r}")
         if any(c.name == name for c in out):
             raise r.error("name", f"duplicate controller name {name!r}")
         k = None

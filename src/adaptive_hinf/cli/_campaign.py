@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -120,6 +121,12 @@ def run(args: argparse.Namespace) -> int:
     progress = None if args.quiet else TextProgressBar(sys.stderr)
     with campaign_lock(args.out), LazyExecutor(scheduler=args.scheduler,
                                                n_workers=args.workers) as ex:
+        if args.scheduler is not None:  # connect (or fail) before any computation
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", UserWarning)
+                ex.start()
+            for w in caught:
+                print(f"warning: {w.message}", file=sys.stderr)
         outcome = run_campaign(spec, args.out, executor=ex, progress=progress,
                                max_chunks=args.max_chunks, allow_large=args.allow_large)
         for note in outcome.notes:

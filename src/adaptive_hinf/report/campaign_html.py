@@ -4,18 +4,25 @@ Sections: the verdict (empirical L2 gains of all runs and of the worst-case sear
 the certified γ of each controller), histograms and tables of the metrics per controller,
 envelopes of the state (φ and r for the paper's plant) over all runs, the worst runs, the
 worst-case search, and the campaign file.
+
+Every string reaches the page through a Jinja2 template with autoescape on, so a
+controller name such as ``<img src=x onerror=...>`` is shown, never run. The only markup
+inserted as is are the SVG figures that matplotlib writes (it escapes their text itself;
+comments are removed).
 """
 
 from __future__ import annotations
 
-import html
 import io
 import json
 import re
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from jinja2 import Environment
+from markupsafe import Markup
 from matplotlib.figure import Figure
 
 from ..campaign.chunk import METRIC_NAMES
@@ -52,29 +59,48 @@ def _svg(fig: Figure) -> str:
     return re.sub(r"<!--.*?-->", "", text[start:], flags=re.S)
 
 
-def _figure(fig: Figure, caption: str) -> str:
-    return f"<figure>{_svg(fig)}<figcaption>{html.escape(caption)}</figcaption></figure>"
+@dataclass(frozen=True)
+class _Block:
+    """One piece of the page; the template renders it by ``kind`` (text always escaped)."""
+
+    kind: str  # "table", "figure", "p", "h3", "banner"
+    text: str = ""
+    cls: str = ""
+    svg: str = ""  # a Markup (matplotlib SVG) for figures
+    header: list[str] = field(default_factory=list)
+    rows: list[list[dict[str, str]]] = field(default_factory=list)
+    row_classes: list[str] = field(default_factory=list)
+
+
+def _figure(fig: Figure, caption: str) -> _Block:
+    # matplotlib's SVG escapes its own text; it is the only markup inserted as is
+    return _Block("figure", text=caption, svg=Markup(_svg(fig)))
 
 
 def _table(header: list[str], rows: list[list[Any]], *, classes: list[str] | None = None,
-           left: int = 1, small_from: int | None = None) -> str:
-    def cell(v: Any, i: int, tag: str) -> str:
-        cls = ' class="l"' if i < left else ""
-        if small_from is not None and i >= small_from and tag == "td":
-            cls = ' class="s"'
+           left: int = 1, small_from: int | None = None) -> _Block:
+    def cell(v: Any, i: int) -> dict[str, str]:
+        cls = "l" if i < left else ""
+        if small_from is not None and i >= small_from:
+            cls = "s"
         if isinstance(v, float):
             text = "—" if np.isnan(v) else f"{v:.5g}"
         else:
-            text = html.escape(str(v))
-        return f"<{tag}{cls}>{text}</{tag}>"
+            text = str(v)
+        return {"text": text, "cls": cls}
 
-    head = "".join(cell(h, i, "th") for i, h in enumerate(header))
-    body = []
-    for k, row in enumerate(rows):
-        cls = f' class="{classes[k]}"' if classes and classes[k] else ""
-        body.append(f"<tr{cls}>" + "".join(cell(v, i, "td") for i, v in enumerate(row))
-                    + "</tr>")
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+    return _Block("table", header=[str(h) for h in header],
+                  rows=[[cell(v, i) for i, v in enumerate(row)] for row in rows],
+                  row_classes=list(classes) if classes else [""] * len(rows),
+                  cls=str(left))
+
+
+def _p(text: str) -> _Block:
+    return _Block("p", text=text)
+
+
+def _h3(text: str) -> _Block:
+    return _Block("h3", text=text)
 
 
 def _finite(v: np.ndarray) -> np.ndarray:
@@ -90,7 +116,7 @@ def _stats(v: np.ndarray) -> list[float]:
             float(q[2]), float(f.max())]
 
 
-def _verdict(results: CampaignResults) -> tuple[str, bool]:
+def _verdict(results: CampaignResults) -> tuple[list[_Block], bool]:
     rows, classes = [], []
     exceeded = False
     for name in results.controllers:
@@ -120,16 +146,18 @@ def _verdict(results: CampaignResults) -> tuple[str, bool]:
                     "p99 run gain", "max run gain", "argmax run", "runs above γ",
                     "worst-case search gain", "max / γ", "verdict"], rows, classes=classes)
     if exceeded:
-        banner = ('<div class="banner bad">An empirical L2 gain EXCEEDS its certified γ. '
-                  "This contradicts the certificate: see the worst runs and the worst-case "
-                  "search below for the trajectory that produced it.</div>")
+        banner = _Block("banner", cls="bad", text=(
+            "An empirical L2 gain EXCEEDS its certified γ. This contradicts the certificate: "
+            "see the worst runs and the worst-case search below for the trajectory that "
+            "produced it."))
     else:
-        banner = ('<div class="banner ok">Every empirical L2 gain, of all runs and of the '
-                  "worst-case search, is within the certified γ of its controller.</div>")
-    return banner + table, exceeded
+        banner = _Block("banner", cls="ok", text=(
+            "Every empirical L2 gain, of all runs and of the worst-case search, is within "
+            "the certified γ of its controller."))
+    return [banner, table], exceeded
 
 
-def _gain_histogram(results: CampaignResults) -> str:
+def _gain_histogram(results: CampaignResults) -> _Block:
     fig = Figure(figsize=(9, 3.6))
     ax = fig.add_subplot(1, 1, 1)
     allg = _finite(results.metrics["l2_gain"])
@@ -152,17 +180,16 @@ def _gain_histogram(results: CampaignResults) -> str:
                         "(dashed) and the gain of the worst-case search (dotted).")
 
 
-def _metric_section(results: CampaignResults) -> str:
-    parts = []
+def _metric_section(results: CampaignResults) -> list[_Block]:
+    parts: list[_Block] = []
     names = [n for n in METRIC_NAMES if n not in ("z_l2", "w_l2")]
     for name in results.controllers:
         m = results.controller_metrics(name)
         rows = [[k, *_stats(m[k])] for k in names]
         status = m["status"]
         n_div = int(np.sum(status == "diverged"))
-        parts.append(f"<h3>{html.escape(name)}</h3><p>{len(status)} runs, {n_div} diverged."
-                     "</p>" + _table(["metric", "mean", "std", "min", "p5", "median", "p95",
-                                      "max"], rows))
+        parts += [_h3(name), _p(f"{len(status)} runs, {n_div} diverged."),
+                  _table(["metric", "mean", "std", "min", "p5", "median", "p95", "max"], rows)]
     shown = ("ise", "overshoot_percent", "settling_time", "peak_input", "rms_input",
              "steady_state_error")
     fig = Figure(figsize=(10, 5.5))
@@ -191,15 +218,15 @@ def _metric_section(results: CampaignResults) -> str:
     header = ["θ family"]
     for name in results.controllers:
         header += [f"{name} runs", f"{name} mean gain", f"{name} max gain"]
-    parts.append("<h3>L2 gain by family of θ(t)</h3>" + _table(header, rows))
-    return "".join(parts)
+    parts += [_h3("L2 gain by family of θ(t)"), _table(header, rows)]
+    return parts
 
 
-def _paired(results: CampaignResults) -> str:
+def _paired(results: CampaignResults) -> list[_Block]:
     """Run-by-run comparison with the first controller (every run flies the same scenario)."""
     names = results.controllers
     if len(names) < 2:
-        return ""
+        return []
     base = results.controller_metrics(names[0])
     keys = ("l2_gain", "ise", "iae", "overshoot_percent", "settling_time", "peak_input",
             "rms_input")
@@ -228,12 +255,12 @@ def _paired(results: CampaignResults) -> str:
         ax.set_ylabel(f"L2 gain, {other}", fontsize=8)
         ax.tick_params(labelsize=7)
     fig.tight_layout()
-    return ("<h3>Run by run (the same scenarios)</h3>" + table
-            + _figure(fig, f"Empirical L2 gain of each run against {names[0]}'s on the same "
-                           "scenario; below the diagonal is better."))
+    return [_h3("Run by run (the same scenarios)"), table,
+            _figure(fig, f"Empirical L2 gain of each run against {names[0]}'s on the same "
+                         "scenario; below the diagonal is better.")]
 
 
-def _envelopes(results: CampaignResults, traj: dict[str, np.ndarray]) -> str:
+def _envelopes(results: CampaignResults, traj: dict[str, np.ndarray]) -> _Block:
     t = traj["t"]
     names = results.design.get("state_names") or []
     x = traj["x"]  # (C, R, T, n)
@@ -277,8 +304,9 @@ def _brief(params: dict[str, Any], limit: int = 70) -> str:
     return text if len(text) <= limit else text[:limit - 1] + "…"
 
 
-def _worst_runs(results: CampaignResults, traj: dict[str, np.ndarray], count: int = 10) -> str:
-    parts = []
+def _worst_runs(results: CampaignResults, traj: dict[str, np.ndarray], count: int = 10
+                ) -> list[_Block]:
+    parts: list[_Block] = []
     run_pos = {int(r): i for i, r in enumerate(traj["run_index"])}
     ctrl = list(traj["controllers"])
     fig = Figure(figsize=(10, 3.2))
@@ -295,10 +323,10 @@ def _worst_runs(results: CampaignResults, traj: dict[str, np.ndarray], count: in
                          float(m["overshoot_percent"][k]), float(m["peak_input"][k]),
                          _brief(scen["theta"]), _brief(scen["disturbance"]),
                          _brief(scen["reference"])])
-        parts.append(f"<h3>{html.escape(name)}: the {len(order)} runs of largest L2 gain</h3>"
-                     + _table(["run", "L2 gain", "status", "θ family", "ω family", "r family",
-                               "ISE", "overshoot %", "peak |u|", "θ(t)", "ω(t)", "r_d(t)"],
-                              rows, left=0, small_from=9))
+        parts += [_h3(f"{name}: the {len(order)} runs of largest L2 gain"),
+                  _table(["run", "L2 gain", "status", "θ family", "ω family", "r family",
+                          "ISE", "overshoot %", "peak |u|", "θ(t)", "ω(t)", "r_d(t)"],
+                         rows, left=0, small_from=9)]
         ax = fig.add_subplot(1, len(results.controllers), c + 1)
         if name in ctrl:
             ci = ctrl.index(name)
@@ -314,12 +342,12 @@ def _worst_runs(results: CampaignResults, traj: dict[str, np.ndarray], count: in
     fig.tight_layout()
     parts.append(_figure(fig, "First state (φ) of the five runs of largest gain per "
                               "controller."))
-    return "".join(parts)
+    return parts
 
 
-def _worst_case_section(results: CampaignResults) -> str:
+def _worst_case_section(results: CampaignResults) -> list[_Block]:
     if not results.worst_cases:
-        return "<p>The worst-case search was not run.</p>"
+        return [_p("The worst-case search was not run.")]
     rows, classes = [], []
     for name, wc in results.worst_cases.items():
         rows.append([name, wc.gain, wc.gamma, wc.gain / wc.gamma if np.isfinite(wc.gamma)
@@ -327,14 +355,14 @@ def _worst_case_section(results: CampaignResults) -> str:
                      ", ".join(f"{v:.3g}" for v in wc.switch_times),
                      ", ".join(f"{v:.3g}" for v in np.ravel(wc.reference_levels))])
         classes.append("bad" if wc.exceeds else "ok")
-    parts = ["<p>Differential evolution over piecewise-constant θ(t) on the boundary of the "
-             "ellipsoid (switching times and directions, corners included), a piecewise-"
-             "constant reference and disturbance, maximising ‖z‖₂/‖ω_a‖₂.</p>",
+    parts = [_p("Differential evolution over piecewise-constant θ(t) on the boundary of the "
+                "ellipsoid (switching times and directions, corners included), a piecewise-"
+                "constant reference and disturbance, maximising ‖z‖₂/‖ω_a‖₂."),
              _table(["controller", "best gain", "certified γ", "gain / γ", "status",
                      "simulations", "θ switching times [s]", "reference levels"], rows,
                     classes=classes)]
     for wc in results.worst_cases.values():
-        parts.append(f"<p>{html.escape(wc.message)}</p>")
+        parts.append(_p(wc.message))
     k = len(results.worst_cases)
     fig = Figure(figsize=(10, 2.6 * 4))
     for c, (name, wc) in enumerate(results.worst_cases.items()):
@@ -364,36 +392,68 @@ def _worst_case_section(results: CampaignResults) -> str:
     fig2.tight_layout()
     parts.append(_figure(fig2, "Best gain per generation of the search, with the certified γ "
                                "(dashed)."))
-    return "".join(parts)
+    return parts
+
+
+_TEMPLATE = """<!DOCTYPE html>
+<html lang='en'><head><meta charset='utf-8'><title>{{ title }}</title>
+<style>{{ css }}</style></head><body>
+<h1>{{ title }}</h1>
+<p>{{ settings.runs }} runs × {{ controllers | length }} controllers
+({{ controllers | join(', ') }}), seed {{ settings.seed }}, t_final = {{ settings.t_final }} s,
+dt = {{ settings.dt }} s ({{ settings.method }}), design: {{ design_source }}.
+Fingerprint <code>{{ fingerprint }}</code>.</p>
+{% for id, heading, blocks in sections %}
+<h2 id='{{ id }}'>{{ heading }}</h2>
+{% for b in blocks %}
+{%- if b.kind == "table" -%}
+<table><thead><tr>{% for h in b.header %}<th{% if loop.index0 < b.cls | int %} class="l"{%
+ endif %}>{{ h }}</th>{% endfor %}</tr></thead><tbody>
+{%- for row in b.rows %}<tr{% if b.row_classes[loop.index0] %} class="{{
+ b.row_classes[loop.index0] }}"{% endif %}>{% for c in row %}<td{% if c.cls %} class="{{
+ c.cls }}"{% endif %}>{{ c.text }}</td>{% endfor %}</tr>{% endfor %}</tbody></table>
+{%- elif b.kind == "figure" -%}
+<figure>{{ b.svg }}<figcaption>{{ b.text }}</figcaption></figure>
+{%- elif b.kind == "banner" -%}
+<div class="banner {{ b.cls }}">{{ b.text }}</div>
+{%- elif b.kind == "h3" -%}
+<h3>{{ b.text }}</h3>
+{%- else -%}
+<p>{{ b.text }}</p>
+{%- endif %}
+{% endfor %}
+{% endfor %}
+<h2 id='file'>Campaign file</h2>
+<pre>{{ campaign_text }}</pre>
+</body></html>
+"""
+
+_ENV = Environment(autoescape=True, keep_trailing_newline=True)
 
 
 def campaign_report_html(results: CampaignResults) -> str:
-    """The report of ``results`` as one self-contained HTML string."""
+    """The report of ``results`` as one self-contained HTML string.
+
+    Rendered by a Jinja2 template with autoescape: every name, message and the campaign
+    file are escaped.
+    """
     man = results.manifest
-    settings = man["settings"]
     traj = results.trajectories()
     verdict, _ = _verdict(results)
-    title = f"Campaign {man['name']}"
-    head = (f"<p>{settings['runs']} runs × {len(results.controllers)} controllers "
-            f"({', '.join(results.controllers)}), seed {settings['seed']}, "
-            f"t_final = {settings['t_final']} s, dt = {settings['dt']} s ({settings['method']})"
-            f", design: {html.escape(str(results.design.get('source', '?')))}. Fingerprint "
-            f"<code>{man['fingerprint'][:16]}</code>.</p>")
-    body = [
-        f"<h1>{html.escape(title)}</h1>", head,
-        "<h2 id='verdict'>Empirical L2 gains against the certified γ</h2>", verdict,
-        _gain_histogram(results),
-        "<h2 id='metrics'>Metrics per controller</h2>", _metric_section(results),
-        _paired(results),
-        "<h2 id='envelopes'>Envelopes over all runs</h2>", _envelopes(results, traj),
-        "<h2 id='worst-runs'>Worst runs</h2>", _worst_runs(results, traj),
-        "<h2 id='worst-case'>Worst-case search</h2>", _worst_case_section(results),
-        "<h2 id='file'>Campaign file</h2>",
-        f"<pre>{html.escape(str(man.get('text', '')))}</pre>",
+    sections = [
+        ("verdict", "Empirical L2 gains against the certified γ",
+         [*verdict, _gain_histogram(results)]),
+        ("metrics", "Metrics per controller", [*_metric_section(results), *_paired(results)]),
+        ("envelopes", "Envelopes over all runs", [_envelopes(results, traj)]),
+        ("worst-runs", "Worst runs", _worst_runs(results, traj)),
+        ("worst-case", "Worst-case search", _worst_case_section(results)),
     ]
-    return ("<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
-            f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>"
-            + "\n".join(body) + "</body></html>\n")
+    return _ENV.from_string(_TEMPLATE).render(
+        title=f"Campaign {man['name']}", css=Markup(_CSS),
+        settings=man["settings"], controllers=list(results.controllers),
+        design_source=str(results.design.get("source", "?")),
+        fingerprint=str(man["fingerprint"])[:16], sections=sections,
+        campaign_text=str(man.get("text", "")))
 
 
 def write_campaign_report(results: CampaignResults, path: str | Path) -> Path:
