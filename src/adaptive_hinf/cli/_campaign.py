@@ -124,9 +124,11 @@ def run(args: argparse.Namespace) -> int:
         if args.scheduler is not None:  # connect (or fail) before any computation
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", UserWarning)
-                ex.start()
-            for w in caught:
-                print(f"warning: {w.message}", file=sys.stderr)
+                try:
+                    ex.start()
+                finally:
+                    for w in caught:
+                        print(f"warning: {w.message}", file=sys.stderr)
         outcome = run_campaign(spec, args.out, executor=ex, progress=progress,
                                max_chunks=args.max_chunks, allow_large=args.allow_large)
         for note in outcome.notes:
