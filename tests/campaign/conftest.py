@@ -106,3 +106,33 @@ def small_local_results(small_campaign_file: Path, tmp_path_factory: pytest.Temp
     run_campaign(spec, out, executor=InProcessExecutor())
     run_worst_cases(spec, out, executor=InProcessExecutor())
     return load_results(out)
+
+
+#: Names a hostile user could give controllers or a campaign (an HTML payload each).
+HOSTILE_NAMES = ("<img\fsrc=x\fonerror=alert(1)>", "\"'><script>alert(2)</script>")
+
+
+def renamed_results(results, names: tuple[str, ...] = HOSTILE_NAMES):
+    """``results`` with its controllers and campaign renamed to ``names`` (as a library
+    user may build them, past the file parser's name check)."""
+    import dataclasses
+
+    import numpy as np
+
+    old = results.controllers
+    mapping = dict(zip(old, names, strict=True))
+    manifest = dict(results.manifest)
+    manifest["name"] = names[-1]
+    manifest["text"] = "name = " + names[0]
+    settings = dict(manifest["settings"])
+    settings["controllers"] = [{**c, "name": mapping[c["name"]]}
+                               for c in settings["controllers"]]
+    manifest["settings"] = settings
+    metrics = dict(results.metrics)
+    metrics["controller"] = np.array([mapping[str(c)] for c in metrics["controller"]],
+                                     dtype=object)
+    return dataclasses.replace(
+        results, manifest=manifest, metrics=metrics,
+        certificates={mapping[k]: v for k, v in results.certificates.items()},
+        worst_cases={mapping[k]: v for k, v in results.worst_cases.items()},
+        design={**results.design, "source": names[0]})

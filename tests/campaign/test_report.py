@@ -12,6 +12,8 @@ import pytest
 
 from adaptive_hinf.report.campaign_html import campaign_report_html, write_campaign_report
 
+from .conftest import HOSTILE_NAMES, renamed_results
+
 CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium"
                                         if Path("/usr/bin/chromium").exists() else None)
 
@@ -75,3 +77,48 @@ def test_report_renders_in_headless_chromium(small_local_results, tmp_path: Path
     subprocess.run([*cmd[:-2], f"--screenshot={shot}", path.as_uri()], capture_output=True,
                    timeout=120, check=True)
     assert shot.stat().st_size > 10_000
+
+
+def test_hostile_names_are_escaped_in_the_text(small_local_results) -> None:
+    """Plain-text oracle: no tag of a payload survives; each name appears escaped."""
+    import html
+
+    text = campaign_report_html(renamed_results(small_local_results))
+    assert "<img" not in text and "<script" not in text
+    for name in HOSTILE_NAMES:
+        assert name not in text
+        assert name in html.unescape(text)  # shown, as text
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (CI installs "
+                                             "Debian's chromium package)")
+def test_hostile_names_do_not_run_in_headless_chromium(small_local_results,
+                                                      tmp_path: Path) -> None:
+    """Oracle: Chromium's DOM after load holds no <img> or <script> element (a payload that
+    ran would have made one) and shows every hostile name as text."""
+    path = write_campaign_report(renamed_results(small_local_results), tmp_path / "r.html")
+    probe_js = """<script>
+window.addEventListener('load', function () {
+  var p = document.createElement('pre'); p.id = 'xss-check';
+  p.textContent = JSON.stringify({img: document.querySelectorAll('img').length,
+    script: document.querySelectorAll('script').length - 1,
+    text: document.body.innerText});
+  document.body.appendChild(p);
+});
+</script>"""
+    probe = tmp_path / "probe.html"
+    probe.write_text(path.read_text(encoding="utf-8").replace("</body>", probe_js + "</body>"),
+                     encoding="utf-8")
+    cmd = [str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+           "--disable-background-networking", f"--user-data-dir={tmp_path / 'profile'}",
+           "--dump-dom", probe.as_uri()]
+    dom = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=True).stdout
+    match = re.search(r'<pre id="xss-check">(.*?)</pre>', dom, flags=re.S)
+    assert match, dom[-2000:]
+    import html
+
+    check = json.loads(html.unescape(match.group(1)))
+    assert check["img"] == 0 and check["script"] == 0, check
+    for name in HOSTILE_NAMES:
+        assert name.replace("\f", " ") in check["text"].replace("\f", " ") or \
+            name in check["text"], name
