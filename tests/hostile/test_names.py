@@ -22,7 +22,7 @@ def test_names_that_would_name_files_badly_are_refused(tmp_path: Path, name: str
     from adaptive_hinf.campaign import load_campaign
 
     path = tiny_campaign(tmp_path, text=TINY.format(seed=1) + CONTROLLER.format(name=name))
-    with pytest.raises(ParameterError, match="controllers\\[0\\].name"):
+    with pytest.raises(ParameterError, match=r"controllers\[0\]\.name"):
         load_campaign(path)
 
 

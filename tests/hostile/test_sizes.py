@@ -66,7 +66,8 @@ def test_estimate_is_runs_times_steps_times_states(tmp_path: Path) -> None:
 def test_large_campaign_refused_with_numbers_unless_allowed(tmp_path: Path) -> None:
     from adaptive_hinf.campaign import estimate_campaign, load_campaign
 
-    text = (BASE.replace("runs = 4", "runs = 50_000_000").replace("t_final = 0.5", "t_final = 100.0")
+    text = (BASE.replace("runs = 4", "runs = 50_000_000")
+            .replace("t_final = 0.5", "t_final = 100.0")
             .replace("chunk_size = 1", "chunk_size = 50_000"))
     path = tiny_campaign(tmp_path, text=text)
     est = estimate_campaign(load_campaign(path))

@@ -560,7 +560,7 @@ def run_worst_cases(
                                             [(n, prep.certificates[n]) for n in todo],
                                             shared=(spec, prep.design)):
                     buf = io.BytesIO()
-                    np.savez(buf, **res.trajectory_arrays())  # type: ignore[arg-type]
+                    np.savez(buf, **res.trajectory_arrays())
                     files = manifest.setdefault("files", {})
                     files[f"worst_case/{res.controller}.npz"] = atomic_write_bytes(
                         out / "worst_case" / f"{res.controller}.npz", buf.getvalue())
