@@ -31,8 +31,13 @@ def _command(path: Path, out: Path) -> list[str]:
 
 
 def _finished(out: Path) -> list[Path]:
+    """The files of finished chunks: each chunk's record (written last) and its data."""
     d = out / "chunks"
-    return sorted(d.glob("metrics-*.parquet")) if d.is_dir() else []
+    if not d.is_dir():
+        return []
+    done = [p.name[len("chunk-"):-len(".json")] for p in d.glob("chunk-*.json")]
+    return sorted(p for c in done for p in (d / f"chunk-{c}.json", d / f"traj-{c}.npz",
+                                            d / f"metrics-{c}.parquet"))
 
 
 @pytest.mark.slow
@@ -47,7 +52,7 @@ def test_kill_and_resume(tmp_path: Path) -> None:
                                 stdout=subprocess.DEVNULL, stderr=fh)
     deadline = time.monotonic() + 120
     try:
-        while len(_finished(out)) < 3 and proc.poll() is None and time.monotonic() < deadline:
+        while len(_finished(out)) < 3 * 3 and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.02)
     finally:
         exited = proc.poll() is not None
@@ -56,14 +61,15 @@ def test_kill_and_resume(tmp_path: Path) -> None:
         proc.wait(timeout=30)
     assert not exited, f"the campaign ended before the kill: {log.read_text()[-2000:]!r}"
     before = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in _finished(out)}
-    assert 3 <= len(before) < spec.n_chunks, f"kill came too late: {len(before)} chunks"
+    n_before = len(before) // 3
+    assert 3 <= n_before < spec.n_chunks, f"kill came too late: {n_before} chunks"
     partial = load_results(out)
     assert not partial.complete
 
     rerun = subprocess.run(_command(path, out), capture_output=True, text=True, timeout=300,
                            check=False)
     assert rerun.returncode == 0, rerun.stderr
-    assert f"{len(before)} resumed" in rerun.stdout
+    assert f"{n_before} resumed" in rerun.stdout
     after = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in _finished(out)}
     for name, stamp in before.items():  # finished chunks were not rewritten
         assert after[name] == stamp, name

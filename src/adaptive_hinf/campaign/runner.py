@@ -19,6 +19,7 @@ function of the settings, the design and its index.
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import itertools
 import json
@@ -45,6 +46,7 @@ from .store import (
     clean_temporaries,
     owned_file,
     read_json,
+    sha256_file,
     verify_chunks,
     write_chunk,
 )
@@ -334,11 +336,16 @@ def _write_manifest(out: Path, manifest: dict[str, Any]) -> None:
     atomic_write_text(out / MANIFEST_NAME, json.dumps(manifest, indent=1))
 
 
-def _write_owned(out: Path, name: str, text: str, manifest: dict[str, Any]) -> None:
-    """Write ``out/name`` and record its digest in the manifest (rewritten atomically)."""
-    data = text.encode("utf-8")
-    manifest.setdefault("files", {})[name] = atomic_write_bytes(out / name, data)
+def _write_owned(out: Path, name: str, manifest: dict[str, Any],
+                 write: Callable[[Path], object]) -> None:
+    """``write(out/name)`` (atomically), then record the file's digest in the manifest."""
+    write(out / name)
+    manifest.setdefault("files", {})[name] = sha256_file(out / name)
     _write_manifest(out, manifest)
+
+
+def _save_design(design: CampaignDesign, path: Path) -> None:
+    atomic_write_text(path, json.dumps(design.to_json_dict(), indent=1))
 
 
 def campaign_identity(spec: CampaignSpec) -> str:
@@ -404,8 +411,8 @@ def prepare_output(spec: CampaignSpec, out_dir: str | Path) -> PreparedOutput:
                 notes.append(f"{design_path} does not match the digest this campaign "
                              "recorded: not used; rebuilt from the campaign file")
             built = _build_design(spec)
-            _write_owned(out, "design.json", json.dumps(built.to_json_dict(), indent=1),
-                         manifest)
+            _write_owned(out, "design.json", manifest,
+                         lambda path: _save_design(built, path))
             manifest.get("files", {}).pop("certificates.json", None)
         design = load_design_json(design_path)  # the round trip is exact; fly the file
         cert_path = out / "certificates.json"
@@ -415,9 +422,11 @@ def prepare_output(spec: CampaignSpec, out_dir: str | Path) -> PreparedOutput:
             if cert_path.exists():
                 notes.append(f"{cert_path} was not written for this design: recertified")
             certs = {c.name: certify_controller(design, c) for c in spec.controllers}
-            _write_owned(out, "certificates.json", json.dumps(
-                {k: {"controller": v.controller, "gamma": v.gamma, "method": v.method,
-                     "message": v.message} for k, v in certs.items()}, indent=1), manifest)
+            text = json.dumps({k: {"controller": v.controller, "gamma": v.gamma,
+                                   "method": v.method, "message": v.message}
+                               for k, v in certs.items()}, indent=1)
+            _write_owned(out, "certificates.json", manifest,
+                         lambda path: atomic_write_text(path, text))
         identity = {"fingerprint": fingerprint,
                     "design_sha256": manifest["files"]["design.json"]}
     return PreparedOutput(design=design, certificates=certs, identity=identity,
@@ -564,7 +573,9 @@ def run_worst_cases(
                     files = manifest.setdefault("files", {})
                     files[f"worst_case/{res.controller}.npz"] = atomic_write_bytes(
                         out / "worst_case" / f"{res.controller}.npz", buf.getvalue())
-                    _write_owned(out, f"worst_case/{res.controller}.json",
-                                 json.dumps(res.to_json_dict(), indent=1), manifest)
+                    _write_owned(out, f"worst_case/{res.controller}.json", manifest,
+                                 functools.partial(atomic_write_text,
+                                                   text=json.dumps(res.to_json_dict(),
+                                                                   indent=1)))
                     results[res.controller] = res
     return {n: results[n] for n in spec.worst_case.controllers}
