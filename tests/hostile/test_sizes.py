@@ -19,7 +19,8 @@ BASE = TINY.format(seed=1)
     ("dt = 1e-2", "dt = 1e-12", "campaign.dt", "must be >= 1e-06"),
     ("t_final = 0.5", "t_final = 1e6", "campaign.dt", "steps per run"),
     ("chunk_size = 1", "chunk_size = 10_000_000", "campaign.chunk_size", "must be <="),
-    ("trajectory_samples = 11", "trajectory_samples = 1000", "campaign.trajectory_samples", "<="),
+    ("trajectory_samples = 11", "trajectory_samples = 1_000_000",
+     "campaign.trajectory_samples", "<="),
     ("[worst_case]\nenabled = false", "[[theta]]\nfamily = \"switching\"\nrate = 1e9",
      "theta[0].rate", "more than one per step"),
     ("[worst_case]\nenabled = false", "[[theta]]\nfamily = \"sinusoid\"\n"

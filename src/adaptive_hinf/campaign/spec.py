@@ -514,7 +514,7 @@ def parse_campaign(data: dict[str, Any], *, source: str = "<campaign>",
     method = c.string("method", "rk4", choices=BATCH_METHODS)
     chunk_size = c.integer("chunk_size", 250, minimum=1, maximum=LIMITS.max_chunk_size)
     samples = c.integer("trajectory_samples", 201, minimum=2,
-                        maximum=min(LIMITS.max_trajectory_samples, int(t_final / dt) + 1))
+                        maximum=LIMITS.max_trajectory_samples)
     name = c.string("name", Path(source).stem or "campaign")
     c.finish()
     nbar = system.n_states + system.n_outputs
