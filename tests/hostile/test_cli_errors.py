@@ -153,12 +153,16 @@ def test_full_disk_is_one_line_and_resumable(tmp_path: Path, capsys: pytest.Capt
 
 
 @pytest.mark.slow
-def test_ctrl_c_ends_cleanly_and_resumes(tmp_path: Path) -> None:
+@pytest.mark.parametrize("workers", ["0", "1"])
+def test_ctrl_c_ends_cleanly_and_resumes(tmp_path: Path, workers: str) -> None:
+    """SIGINT after the first chunk, in this process (0) or with a Dask worker (1)."""
     text = (tiny_campaign(tmp_path).read_text().replace("runs = 4", "runs = 40")
             .replace("t_final = 0.5", "t_final = 3.0"))
     path = tiny_campaign(tmp_path, text=text, name="long.toml")
     out = tmp_path / "out"
-    proc = subprocess.Popen([*CLI, *campaign_args(path, out)], stdout=subprocess.PIPE,
+    args = campaign_args(path, out)
+    args[args.index("--workers") + 1] = workers
+    proc = subprocess.Popen([*CLI, *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while (not list((out / "chunks").glob("chunk-*.json")) if (out / "chunks").is_dir()

@@ -19,8 +19,11 @@ Also runnable as ``python -m adaptive_hinf.cli._campaign FILE.toml --out DIR``.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import logging
 import sys
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -103,6 +106,22 @@ def _summary(results: Any) -> tuple[list[str], bool]:
     return lines, exceeded
 
 
+@contextlib.contextmanager
+def _quiet_teardown_on_interrupt() -> Iterator[None]:
+    """On Ctrl-C, silence Dask's loggers while the cluster is torn down.
+
+    Closing a cluster in the middle of a computation makes ``distributed`` log the closed
+    connections with their tracebacks; they say nothing the user needs (the interruption is
+    reported in one line) and would hide that line.
+    """
+    try:
+        yield
+    except KeyboardInterrupt:
+        for name in ("distributed", "tornado", "asyncio"):
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+        raise
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the ``campaign`` subcommand; returns the exit status.
 
@@ -120,7 +139,8 @@ def run(args: argparse.Namespace) -> int:
     check_output_directory(args.out)
     progress = None if args.quiet else TextProgressBar(sys.stderr)
     with campaign_lock(args.out), LazyExecutor(scheduler=args.scheduler,
-                                               n_workers=args.workers) as ex:
+                                               n_workers=args.workers) as ex, \
+            _quiet_teardown_on_interrupt():
         if args.scheduler is not None:  # connect (or fail) before any computation
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", UserWarning)
