@@ -54,6 +54,7 @@ from .families import FamilyMixture, build_family
 __all__ = [
     "LIMITS",
     "CampaignEstimate",
+    "CampaignLimits",
     "CampaignSpec",
     "DesignSpec",
     "WorstCaseSpec",
