@@ -2,8 +2,10 @@
 anti-windup of the integral state for a limited actuator."""
 
 from .adaptive_law import AdaptiveLaw as AdaptiveLaw
+from .adaptive_law import evaluate_variable_gain_law as evaluate_variable_gain_law
 from .anti_windup import AntiWindup as AntiWindup
 from .anti_windup import AntiWindupMode as AntiWindupMode
+from .base import LawArrays as LawArrays
 from .base import StateFeedbackLaw as StateFeedbackLaw
 from .fixed_gain import FixedGainLaw as FixedGainLaw
 from .sampled import IntegralRule as IntegralRule
@@ -15,6 +17,8 @@ __all__ = [
     "AntiWindupMode",
     "FixedGainLaw",
     "IntegralRule",
+    "LawArrays",
     "SampledController",
     "StateFeedbackLaw",
+    "evaluate_variable_gain_law",
 ]

@@ -18,9 +18,9 @@ from .._validation import (
     check_symmetric,
 )
 from ..models import AugmentedSystem, Ellipsoid
-from .base import StateFeedbackLaw
+from .base import LawArrays, StateFeedbackLaw
 
-__all__ = ["AdaptiveLaw"]
+__all__ = ["AdaptiveLaw", "evaluate_variable_gain_law"]
 
 #: Default relative threshold of the hold rule, see :class:`AdaptiveLaw`.
 DEFAULT_HOLD_TOL = 1e-10
@@ -347,5 +347,120 @@ class AdaptiveLaw(StateFeedbackLaw):
             return wx[ng:ng + 1] + th @ wx[ng + 1:], th
         return wx[ng:ng + m] + th @ wx[ng + m:].reshape(self._N, m), th
 
+    def law_arrays(self) -> LawArrays:
+        """The law as :class:`~adaptive_hinf.control.LawArrays`, for
+        :func:`evaluate_variable_gain_law` and the compiled simulation back-end."""
+        return LawArrays(True, self._G, np.ascontiguousarray(self._W[self._n_g:]),
+                         self._sigma, self._hold_factor, self._layer_factor,
+                         self._theta_hat0)
+
     def __repr__(self) -> str:
         return f"AdaptiveLaw(m={self._m}, n̄={self._nbar}, N={self._N})"
+
+
+def evaluate_variable_gain_law(
+    xbar: FloatArray, prev: FloatArray, adaptive: bool, G: FloatArray, Kall: FloatArray,
+    sigma: FloatArray, hold_factor: float, layer_factor: float, th_out: FloatArray,
+    u_out: FloatArray, g: FloatArray, sg: FloatArray,
+) -> None:
+    r"""Law (17) on plain arrays, in loops (the form the compiled back-end compiles).
+
+    ``θ̂ = Σ²g / max(‖Σg‖, β s ‖x̄‖²)`` with ``g = (E1 + E2)ᵀ P x̄`` and the hold rule of
+    :class:`AdaptiveLaw` (``θ̂ = prev``), then ``u = (K0 + Σ θ̂_i K_i) x̄``; for a fixed
+    gain (``adaptive`` false) ``θ̂ = prev`` and ``u = K0 x̄``. The arrays are those of
+    :meth:`AdaptiveLaw.law_arrays`; the same arithmetic as :class:`AdaptiveLaw` in a
+    fixed summation order (equal to it to rounding).
+
+    Parameters
+    ----------
+    xbar : ndarray, shape (n̄,)
+    prev : ndarray, shape (N,)
+        The held estimate.
+    adaptive : bool
+    G, Kall, sigma : ndarray
+        See :class:`~adaptive_hinf.control.LawArrays`.
+    hold_factor, layer_factor : float
+    th_out : ndarray, shape (N,)
+        Output: ``θ̂``.
+    u_out : ndarray, shape (m,)
+        Output: ``u`` (deviation from trim).
+    g, sg : ndarray, shape (N,)
+        Work arrays.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from adaptive_hinf.control import FixedGainLaw
+    >>> a = FixedGainLaw([[2.0, -1.0]], n_params=1).law_arrays()
+    >>> th, u, g, sg = np.empty(1), np.empty(1), np.empty(1), np.empty(1)
+    >>> evaluate_variable_gain_law(np.array([1.0, 3.0]), a.theta_hat0, a.adaptive, a.G,
+    ...                            a.Kall, a.sigma, 0.0, 0.0, th, u, g, sg)
+    >>> u
+    array([-1.])
+    """
+    big_n, nbar, m = prev.shape[0], xbar.shape[0], u_out.shape[0]
+    for i in range(big_n):
+        th_out[i] = prev[i]
+    if adaptive:
+        xx = 0.0
+        amax = 0.0
+        for j in range(nbar):
+            xx += xbar[j] * xbar[j]
+            amax = max(amax, abs(xbar[j]))
+        # θ̂ depends on the direction of g only and g is quadratic in x̄: for very small or
+        # very large states (or an overflowing ‖Σg‖²) use x̄ / max|x̄_j| (attempt 1).
+        scaled = not (_SAFE_LOW < xx < _SAFE_HIGH)
+        for attempt in range(2):
+            if scaled and (amax == 0.0 or not math.isfinite(amax)):
+                break  # x̄ = 0 (or non-finite): hold
+            inv = 1.0 / amax if scaled else 1.0
+            if attempt == 1 and not scaled:
+                break
+            for i in range(big_n):  # g_i = Σ_j (G x̄)_{i n̄ + j} x̄_j
+                acc = 0.0
+                for j in range(nbar):
+                    row = 0.0
+                    for c in range(nbar):
+                        row += G[i * nbar + j, c] * (xbar[c] * inv)
+                    acc += row * (xbar[j] * inv)
+                g[i] = acc
+            ss = 0.0
+            for i in range(big_n):
+                acc = 0.0
+                for c in range(big_n):
+                    acc += sigma[i, c] * g[c]
+                sg[i] = acc
+                ss += acc * acc
+            if not scaled and not ss < math.inf:
+                scaled = True
+                continue
+            if scaled:
+                xs2 = 0.0
+                for j in range(nbar):
+                    xs2 += (xbar[j] * inv) * (xbar[j] * inv)
+                norm = math.sqrt(ss)
+                if norm <= hold_factor * xs2:
+                    break
+                denom = max(norm, layer_factor * xs2)
+            else:
+                threshold = hold_factor * xx
+                if ss <= threshold * threshold:
+                    break
+                denom = max(math.sqrt(ss), layer_factor * xx)
+            for i in range(big_n):  # θ̂ = Σ (Σg) / denom
+                acc = 0.0
+                for c in range(big_n):
+                    acc += sigma[i, c] * sg[c]
+                th_out[i] = acc / denom
+            break
+    for r in range(m):  # u = K0 x̄ + Σ θ̂_i K_i x̄
+        acc = 0.0
+        for c in range(nbar):
+            acc += Kall[r, c] * xbar[c]
+        if adaptive:
+            for i in range(big_n):
+                kx = 0.0
+                for c in range(nbar):
+                    kx += Kall[m + i * m + r, c] * xbar[c]
+                acc += th_out[i] * kx
+        u_out[r] = acc

@@ -3,12 +3,40 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import NamedTuple
 
 from numpy.typing import ArrayLike
 
+from .._exceptions import ParameterError
 from .._validation import FloatArray, as_vector
 
-__all__ = ["StateFeedbackLaw"]
+__all__ = ["LawArrays", "StateFeedbackLaw"]
+
+
+class LawArrays(NamedTuple):
+    r"""The arrays of a variable-gain law ``u = (K0 + Σ θ̂_i K_i) x̄`` (eq 17), for kernels.
+
+    Attributes
+    ----------
+    adaptive : bool
+        Whether ``θ̂`` follows law (17) (else ``θ̂`` stays ``theta_hat0`` and ``u = K0 x̄``).
+    G : ndarray, shape (N n̄, n̄)
+        ``G[i n̄ + j, c] = (P M_i)[c, j]``, so that ``g_i = Σ_j (G x̄)_{i n̄ + j} x̄_j``.
+    Kall : ndarray, shape ((N + 1) m, n̄)
+        ``[K0; K_1; …; K_N]`` (only ``K0`` for a fixed gain).
+    sigma : ndarray, shape (N, N)
+    hold_factor, layer_factor : float
+        ``hold_tol · s`` and ``β · s`` of :class:`~adaptive_hinf.control.AdaptiveLaw`.
+    theta_hat0 : ndarray, shape (N,)
+    """
+
+    adaptive: bool
+    G: FloatArray
+    Kall: FloatArray
+    sigma: FloatArray
+    hold_factor: float
+    layer_factor: float
+    theta_hat0: FloatArray
 
 
 class StateFeedbackLaw(ABC):
@@ -56,6 +84,18 @@ class StateFeedbackLaw(ABC):
     @abstractmethod
     def _evaluate(self, xbar: FloatArray, memory: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Unchecked evaluation: ``xbar`` has shape ``(n̄,)`` and is finite."""
+
+    def law_arrays(self) -> LawArrays:
+        """The law as :class:`LawArrays`, for the compiled simulation back-end.
+
+        Raises
+        ------
+        ParameterError
+            For a law that is not a variable-gain law (this default): simulate it with
+            ``backend="numpy"``.
+        """
+        raise ParameterError(
+            f"{type(self).__name__} has no array form; simulate it with backend='numpy'")
 
     def theta_hat(self, memory: FloatArray) -> FloatArray:
         """The parameter estimate ``θ̂`` stored in ``memory``, shape ``(n_params,)``.

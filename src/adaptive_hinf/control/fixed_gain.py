@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike
 
 from .._exceptions import ParameterError
 from .._validation import FloatArray, as_matrix
-from .base import StateFeedbackLaw
+from .base import LawArrays, StateFeedbackLaw
 
 __all__ = ["FixedGainLaw"]
 
@@ -76,6 +76,13 @@ class FixedGainLaw(StateFeedbackLaw):
 
     def _evaluate(self, xbar: FloatArray, memory: FloatArray) -> tuple[FloatArray, FloatArray]:
         return self._K0 @ xbar, memory
+
+    def law_arrays(self) -> LawArrays:
+        """``K0`` as :class:`LawArrays` (not adaptive, ``θ̂ ≡ 0``)."""
+        nbar, big_n = self.n_states, self._n_params
+        return LawArrays(False, np.zeros((big_n * nbar, nbar)),
+                         np.ascontiguousarray(self._K0, dtype=np.float64), np.eye(big_n),
+                         0.0, 0.0, np.zeros(big_n))
 
     def __repr__(self) -> str:
         return f"FixedGainLaw(m={self.n_inputs}, n̄={self.n_states}, N={self.n_params})"

@@ -1,12 +1,15 @@
 """Closed-loop simulation: plants, signals, fixed-step integrators, scenarios, metrics, and the
 actuator-saturation study."""
 
+from .batch import Backend as Backend
 from .batch import BatchMetrics as BatchMetrics
 from .batch import BatchSimulationResult as BatchSimulationResult
 from .batch import ParameterPaths as ParameterPaths
 from .batch import simulate_batch as simulate_batch
-from .fast import simulate_linear_fast as simulate_linear_fast
+from .engine import DIVERGENCE_FACTOR as DIVERGENCE_FACTOR
+from .engine import StepCheck as StepCheck
 from .integrators import RK4 as RK4
+from .integrators import ButcherTableau as ButcherTableau
 from .integrators import Euler as Euler
 from .integrators import FixedStepIntegrator as FixedStepIntegrator
 from .integrators import Heun as Heun
@@ -33,9 +36,12 @@ from .simulator import SimulationStatus as SimulationStatus
 from .simulator import simulate as simulate
 
 __all__ = [
+    "DIVERGENCE_FACTOR",
     "RK4",
+    "Backend",
     "BatchMetrics",
     "BatchSimulationResult",
+    "ButcherTableau",
     "ControllerUpdate",
     "Euler",
     "FixedStepIntegrator",
@@ -51,6 +57,7 @@ __all__ = [
     "SimulationOptions",
     "SimulationResult",
     "SimulationStatus",
+    "StepCheck",
     "TrackingMetrics",
     "as_signal",
     "ellipsoid_trajectory",
@@ -60,6 +67,5 @@ __all__ = [
     "saturation_study",
     "simulate",
     "simulate_batch",
-    "simulate_linear_fast",
     "step_signal",
 ]

@@ -1,41 +1,74 @@
-"""Many closed-loop runs at once: the linear uncertain plant under the fixed-gain or the
-adaptive law, integrated like :func:`~adaptive_hinf.simulation.simulate` (RK4, the law
-evaluated at every stage), vectorised over trajectories."""
+r"""Many closed-loop runs at once, each with its own ``θ(t)``, reference and disturbance.
+
+:func:`simulate_batch` is the batch face of the simulation engine whose single-run face is
+:func:`~adaptive_hinf.simulation.simulate`: the same grid, stages, law and divergence rule.
+The ``"numba"`` back-end runs the compiled kernel, parallel over runs; the ``"numpy"``
+back-end runs the NumPy stepping core of ``simulate`` run by run. Either way a run is
+computed by the same code whatever the other runs of the batch, so its result is bit for
+bit independent of its position in the batch and of how a campaign splits its runs.
+"""
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .._exceptions import DimensionError, ParameterError
-from .._validation import FloatArray, as_finite_array, as_matrix, as_positive_scalar
-from ..control import AdaptiveLaw, FixedGainLaw
-from ..models import Ellipsoid
+from .._validation import FloatArray, as_finite_array
+from ..control import StateFeedbackLaw
+from ..models import Ellipsoid, UncertainAffineSystem
 from . import _kernels
+from .engine import (
+    DIVERGENCE_FACTOR,
+    MEMORY_LIMIT,
+    SimulationStatus,
+    StepCheck,
+    TimeGrid,
+    check_memory,
+    check_step_size,
+    corner_points,
+    linear_loop_modes,
+    running_scale,
+    time_grid,
+)
+from .integrators import METHODS, Method, get_integrator
 from .metrics import TrackingMetrics
-from .plant import LinearUncertainPlant
+from .plant import LinearUncertainPlant, PlantModel
 from .scenario import Scenario
 from .signals import Signal
 
 __all__ = [
-    "BatchBackend",
+    "BACKENDS",
+    "Backend",
     "BatchMetrics",
     "BatchSimulationResult",
     "ParameterPaths",
-    "law_arrays",
+    "as_plant_model",
+    "kernel_refusal",
+    "resolve_backend",
     "simulate_batch",
 ]
 
-#: ``"numba"``: the compiled kernel (parallel over runs); ``"numpy"``: vectorised NumPy;
-#: ``"auto"``: numba when installed.
-BatchBackend = Literal["auto", "numba", "numpy"]
+#: ``"numba"``: the compiled kernel; ``"numpy"``: the NumPy stepping core; ``"auto"``:
+#: numba when it is installed and the run is one the kernel covers (linear plant, a
+#: variable-gain law, the law evaluated at every stage, no actuator), NumPy otherwise.
+Backend = Literal["auto", "numba", "numpy"]
+BACKENDS: tuple[str, ...] = get_args(Backend)
 
 _BAND, _FINAL_FRACTION = 0.02, 0.1
+#: Grid steps per kernel call (signals are sampled per block; a constant, so that a run's
+#: arithmetic does not depend on the batch).
+_BLOCK = 2048
+#: Runs per kernel call (memory of the signal tables only; runs are independent).
+_GROUP = 512
+_METRIC_NAMES = ("ise", "iae", "overshoot_percent", "settling_time", "steady_state_error",
+                 "peak_input", "rms_input", "l2_gain")
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,10 +82,8 @@ class ParameterPaths:
 
     Notes
     -----
-    A constant ``θ_b`` is ``S = I``, ``a_b = θ_b``, ``ω_b = 0``, ``φ_b = π/2``.
-    :func:`~adaptive_hinf.simulation.ellipsoid_trajectory` is ``S = Σ``,
-    ``a = radius/√N``; every path of :meth:`sinusoids` stays inside the ellipsoid
-    (``‖a ⊙ sin(·)‖ <= radius <= 1``).
+    A constant ``θ_b`` is ``S = I``, ``a_b = θ_b``, ``ω_b = 0``, ``φ_b = π/2``. Every path
+    of :meth:`sinusoids` stays inside the ellipsoid (``‖a ⊙ sin(·)‖ <= radius <= 1``).
     """
 
     S: FloatArray
@@ -97,7 +128,7 @@ class ParameterPaths:
         return np.asarray(v @ self.S.T, dtype=np.float64)
 
     def signal(self, run: int) -> Signal:
-        """Path ``run`` as a :class:`Signal`, for :func:`simulate`."""
+        """Path ``run`` as a :class:`Signal`."""
         a, w, ph, S = self.amplitude[run], self.frequency[run], self.phase[run], self.S
 
         def batch(t: FloatArray) -> FloatArray:
@@ -105,10 +136,15 @@ class ParameterPaths:
 
         return Signal(self.dim, batch, f"path {run} of a batch")
 
+    def scenarios(self, base: Scenario) -> list[Scenario]:
+        """``base`` with each path as its ``theta`` (one scenario per run)."""
+        return [base.replace(theta=self.signal(b)) for b in range(self.n_runs)]
+
 
 @dataclass(frozen=True, eq=False)
 class BatchMetrics:
-    """:class:`TrackingMetrics` of every run as arrays of shape ``(B,)`` (NaN if diverged)."""
+    """:class:`TrackingMetrics` of every run as arrays of shape ``(B,)``, plus the two L2
+    norms of the gain (NaN where a run did not reach ``t_final``)."""
 
     ise: FloatArray
     iae: FloatArray
@@ -118,12 +154,12 @@ class BatchMetrics:
     peak_input: FloatArray
     rms_input: FloatArray
     l2_gain: FloatArray
+    z_l2: FloatArray
+    w_l2: FloatArray
 
     def run(self, b: int) -> TrackingMetrics:
         """The metrics of run ``b``."""
-        return TrackingMetrics(**{k: float(getattr(self, k)[b]) for k in (
-            "ise", "iae", "overshoot_percent", "settling_time", "steady_state_error",
-            "peak_input", "rms_input", "l2_gain")})
+        return TrackingMetrics(**{k: float(getattr(self, k)[b]) for k in _METRIC_NAMES})
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,13 +170,19 @@ class BatchSimulationResult:
     ----------
     t : ndarray, shape (R,)
         Recorded times (every ``record_every``-th grid sample; empty without records).
-    xbar, u, theta_hat, theta : ndarray, shapes (B, R, n̄), (B, R, m), (B, R, N), (B, R, N)
-        Records (``R = 0`` unless ``record_every`` was given); ``u`` is the law's output
-        (deviation from trim, which is zero for the linear plant).
+    xbar, u, theta_hat : ndarray, shapes (B, R, n̄), (B, R, m), (B, R, N)
+        Records of the state ``[∫e; x - x_trim]``, the law's output (deviation from trim)
+        and the estimate; after a run's ``last`` sample the values are NaN.
+    theta, reference, disturbance : ndarray, shapes (B, R, N), (B, R, p), (B, R, l)
+        The run's signals at the recorded times.
     metrics : BatchMetrics
-    diverged : ndarray of bool, shape (B,)
+    status : ndarray of SimulationStatus, shape (B,)
+    last : ndarray of int, shape (B,)
+        Index of the last grid sample inside the divergence bound (``n_steps`` on success).
     diverged_time : ndarray, shape (B,)
-        Time at which a diverged run left the bound (NaN otherwise).
+        Time of the first grid sample outside the bound (NaN for a successful run).
+    theta_radius_max : ndarray, shape (B,)
+        Largest ``sqrt(θᵀΣ⁻²θ)`` on the grid (NaN without ``scenario.ellipsoid``).
     n_steps : int
     backend : str
     elapsed : float
@@ -152,9 +194,13 @@ class BatchSimulationResult:
     u: FloatArray
     theta_hat: FloatArray
     theta: FloatArray
+    reference: FloatArray
+    disturbance: FloatArray
     metrics: BatchMetrics
-    diverged: np.ndarray
+    status: np.ndarray
+    last: np.ndarray
     diverged_time: FloatArray
+    theta_radius_max: FloatArray
     n_steps: int
     backend: str
     elapsed: float
@@ -162,7 +208,12 @@ class BatchSimulationResult:
     @property
     def n_runs(self) -> int:
         """``B``."""
-        return int(self.diverged.shape[0])
+        return int(self.status.shape[0])
+
+    @property
+    def diverged(self) -> np.ndarray:
+        """Whether each run stopped before ``t_final`` (either non-success status)."""
+        return np.array([s is not SimulationStatus.SUCCESS for s in self.status], dtype=bool)
 
     @property
     def trajectory_steps_per_second(self) -> float:
@@ -170,81 +221,88 @@ class BatchSimulationResult:
         return self.n_runs * self.n_steps / self.elapsed if self.elapsed > 0 else math.inf
 
 
-def law_arrays(law: AdaptiveLaw | FixedGainLaw, n_params: int) -> tuple[
-        bool, FloatArray, FloatArray, FloatArray, float, FloatArray]:
-    """``(adaptive, G, Kall, Σ, hold_factor, θ̂0)`` of a law, as :class:`AdaptiveLaw` uses.
-
-    ``G`` stacks ``(P M_i)ᵀ`` so that ``g_i = x̄ᵀ G_i x̄`` and ``Kall = [K0; K_1; …; K_N]``.
-    """
-    if isinstance(law, AdaptiveLaw):
-        if law.boundary_layer > 0:
-            raise ParameterError(
-                "the batched and compiled paths implement law (17) exactly; a law with "
-                f"boundary_layer={law.boundary_layer:g} needs simulate()")
-        p, m_dirs = law.P, law.aug.A + law.aug.B @ law.K0
-        hmat = np.einsum("jk,ikl->ijl", p, m_dirs)
-        nbar = p.shape[0]
-        G = np.ascontiguousarray(np.transpose(hmat, (0, 2, 1)).reshape(n_params * nbar, nbar))
-        sigma = np.array(law.ellipsoid.sigma, dtype=np.float64)
-        scale = float(np.linalg.norm(sigma, 2)) * math.sqrt(
-            sum(float(np.linalg.norm(hmat[i], 2)) ** 2 for i in range(n_params)))
-        kall = np.ascontiguousarray(np.vstack([law.K0, law.K.reshape(-1, nbar)]))
-        return (True, G, kall, sigma, law.hold_tol * scale,
-                np.array(law.theta_hat0, dtype=np.float64))
-    if isinstance(law, FixedGainLaw):
-        k0 = np.ascontiguousarray(law.K0, dtype=np.float64)
-        nbar = k0.shape[1]
-        return (False, np.zeros((n_params * nbar, nbar)), k0, np.eye(n_params), 0.0,
-                np.zeros(n_params))
-    raise ParameterError(
-        f"law must be an AdaptiveLaw or a FixedGainLaw; got {type(law).__name__}")
+def resolve_backend(backend: str, *, compiled_ok: bool, why: str = "") -> str:
+    """``"numba"`` or ``"numpy"`` for a requested back-end (``ParameterError`` if the
+    compiled kernel is requested but cannot serve: ``why`` says why not)."""
+    if backend not in BACKENDS:
+        raise ParameterError(f"backend must be one of {BACKENDS}; got {backend!r}")
+    if backend == "numpy":
+        return "numpy"
+    if not compiled_ok:
+        if backend == "numba":
+            raise ParameterError(f"backend='numba' cannot run this: {why}; use "
+                                 "backend='numpy' (or 'auto')")
+        return "numpy"
+    if not _kernels.have_numba():
+        if backend == "numba":
+            raise ParameterError("backend='numba' needs numba installed (pip install numba)")
+        return "numpy"
+    return "numba" if _kernels.compiled_kernel() is not None else "numpy"
 
 
-def _grid(t_final: float, dt: float) -> tuple[int, float, FloatArray, FloatArray]:
-    n_steps = max(1, math.ceil(t_final / dt - 1e-9))
-    h = t_final / n_steps
-    t = np.arange(n_steps + 1, dtype=np.float64) * h
-    t[-1] = t_final
-    return n_steps, h, t, t[:-1] + 0.5 * h
+def kernel_refusal(plant: PlantModel, law: StateFeedbackLaw, *, method: str,
+                   continuous: bool, actuator: object) -> str:
+    """Why the compiled kernel cannot run this (``""`` if it can)."""
+    if not isinstance(plant, LinearUncertainPlant):
+        return "the compiled kernel covers the linear plant (7) only"
+    if not continuous:
+        return "the compiled kernel evaluates the law at every stage (controller_update='continuous')"
+    if actuator is not None:
+        return "the compiled kernel has no actuator model"
+    if method not in METHODS:
+        return f"unknown method {method!r}"
+    try:
+        law.law_arrays()
+    except ParameterError as err:
+        return str(err)
+    return ""
+
+
+def as_plant_model(plant: PlantModel | UncertainAffineSystem) -> PlantModel:
+    """``plant`` itself, or an ``UncertainAffineSystem`` wrapped in :class:`LinearUncertainPlant`."""
+    if isinstance(plant, UncertainAffineSystem):
+        return LinearUncertainPlant(plant)
+    if not isinstance(plant, PlantModel):
+        raise ParameterError("plant must be a PlantModel or an UncertainAffineSystem; got "
+                             f"{type(plant).__name__}")
+    return plant
 
 
 def simulate_batch(
-    plant: LinearUncertainPlant,
-    law: AdaptiveLaw | FixedGainLaw,
-    scenario: Scenario,
+    plant: PlantModel | UncertainAffineSystem,
+    law: StateFeedbackLaw,
+    scenarios: Sequence[Scenario],
     *,
-    theta: ParameterPaths | None = None,
-    x0: ArrayLike | None = None,
-    n_runs: int | None = None,
     dt: float = 1e-3,
+    method: Method = "rk4",
     record_every: int | None = None,
-    backend: BatchBackend = "auto",
+    backend: Backend = "auto",
+    step_check: StepCheck = "error",
+    memory_limit: float | None = MEMORY_LIMIT,
 ) -> BatchSimulationResult:
-    r"""Simulate ``B`` closed-loop runs of the linear uncertain plant at once.
+    r"""Simulate ``B`` closed-loop runs, each :class:`Scenario` with its own signals.
 
-    Each run is the run of :func:`~adaptive_hinf.simulation.simulate` with
-    ``method="rk4"``, ``controller_update="continuous"`` on the same grid, with its own
-    parameter path ``θ_b(t)`` (and optionally its own initial state); the reference,
-    the disturbance and the weights come from ``scenario`` and are shared.
+    Each run is the run of :func:`~adaptive_hinf.simulation.simulate` with the law
+    evaluated at every stage (``"continuous"``) on the same grid.
 
     Parameters
     ----------
-    plant : LinearUncertainPlant
-    law : AdaptiveLaw or FixedGainLaw
-    scenario : Scenario
-        ``t_final``, reference, disturbance, ``x0`` and weights; its ``theta`` is used for
-        every run when ``theta`` is not given.
-    theta : ParameterPaths, optional
-        One path per run.
-    x0 : array_like, shape (n,) or (B, n), optional
-        Initial plant states (default ``scenario.x0`` or zero).
-    n_runs : int, optional
-        ``B`` when neither ``theta`` nor ``x0`` fixes it (default 1).
+    plant : PlantModel or UncertainAffineSystem
+        An ``UncertainAffineSystem`` is wrapped in :class:`LinearUncertainPlant`.
+    law : StateFeedbackLaw
+    scenarios : sequence of Scenario, length B
+        One per run, all with the same ``t_final`` and ``weights``.
     dt : float
+    method : {"euler", "heun", "rk4"}
     record_every : int, optional
-        Keep every ``record_every``-th grid sample of ``x̄, u, θ̂, θ``; by default nothing
-        is recorded (only the per-run metrics), so memory stays ``O(B)``.
+        Keep every ``record_every``-th grid sample; by default nothing is recorded (only
+        the per-run metrics), so memory stays ``O(B)``.
     backend : {"auto", "numba", "numpy"}
+    step_check : {"error", "warn", "off"}
+        The step-size check of :func:`~adaptive_hinf.simulation.engine.check_step_size`
+        on the frozen loops at the corners of the law's (or the scenario's) ellipsoid.
+    memory_limit : float or None
+        Refuse a batch whose records would exceed this many bytes (``None``: no limit).
 
     Returns
     -------
@@ -252,126 +310,236 @@ def simulate_batch(
 
     Notes
     -----
-    Memory: records take ``8 B R (n̄ + m + 2N)`` bytes with ``R = n_steps/record_every +
-    1``; 10,000 runs of 10 s at 1 kHz recorded every 100 samples take 80 MB for the
-    paper's sizes. Divergence (``|x̄| > 1e100`` or non-finite) stops that run only; its
-    metrics are NaN.
-
-    The metrics are the running sums of :func:`tracking_metrics` (trapezoid on the grid,
-    default band and final window), so ``result.metrics.run(b)`` equals
-    ``simulate(...).metrics`` of the same run up to round-off.
+    The metrics are the running sums of :func:`tracking_metrics` on the grid (trapezoid,
+    default band and final window), equal to ``simulate(...).metrics`` of the same run up
+    to round-off. A run that leaves the divergence bound stops there with status
+    ``DIVERGED`` (``NUMERICALLY_UNSTABLE`` when the step-size check had flagged the step);
+    its metrics are NaN.
     """
-    if not isinstance(plant, LinearUncertainPlant):
-        raise ParameterError("simulate_batch needs a LinearUncertainPlant")
-    if backend not in ("auto", "numba", "numpy"):
-        raise ParameterError(f"backend must be 'auto', 'numba' or 'numpy'; got {backend!r}")
-    if backend == "numba" and not _kernels.HAVE_NUMBA:
-        raise ParameterError("backend='numba' needs numba installed (pip install numba)")
-    use_numba = backend == "numba" or (backend == "auto" and _kernels.HAVE_NUMBA)
-    system = plant.system
-    n, m, p = system.n_states, system.n_inputs, system.n_outputs
-    l, big_n = system.n_disturbances, system.n_params
-    nbar = p + n
-    if law.n_states != nbar or law.n_inputs != m:
+    plant = as_plant_model(plant)
+    if not isinstance(law, StateFeedbackLaw):
+        raise ParameterError(f"law must be a StateFeedbackLaw; got {type(law).__name__}")
+    scenarios = list(scenarios)
+    if not scenarios or not all(isinstance(s, Scenario) for s in scenarios):
+        raise ParameterError("scenarios must be a non-empty sequence of Scenario")
+    t_final = scenarios[0].t_final
+    if any(s.t_final != t_final for s in scenarios) or any(
+            s.weights is not scenarios[0].weights for s in scenarios):
+        raise ParameterError("the scenarios of a batch must share t_final and weights")
+    get_integrator(method)
+    why = kernel_refusal(plant, law, method=method, continuous=True, actuator=None)
+    chosen = resolve_backend(backend, compiled_ok=not why, why=why)
+    grid = time_grid(t_final, float(dt))
+    rec = 0 if record_every is None else int(record_every)
+    if rec < 0:
+        raise ParameterError(f"record_every must be a positive integer; got {record_every}")
+    n_rec = grid.n_steps // rec + 1 if rec else 0
+    width = plant.n_outputs + plant.n_states + 2 * plant.n_inputs + 2 * plant.n_params + \
+        plant.n_outputs + plant.n_disturbances
+    check_memory(8.0 * len(scenarios) * max(n_rec, 1) * width, memory_limit,
+                 f"simulate_batch of {len(scenarios)} runs with {n_rec} records each")
+    unstable = _step_unsafe(plant, law, scenarios, grid, method, step_check)
+    t0 = time.perf_counter()
+    if chosen == "numba":
+        out = _compiled_batch(plant, law, scenarios, grid, method, rec, unstable)
+    else:
+        out = _numpy_batch(plant, law, scenarios, grid, method, rec, unstable, step_check)
+    return BatchSimulationResult(**out, n_steps=grid.n_steps, backend=chosen,
+                                 elapsed=time.perf_counter() - t0)
+
+
+def _step_unsafe(plant: PlantModel, law: StateFeedbackLaw, scenarios: list[Scenario],
+                 grid: TimeGrid, method: str, step_check: StepCheck) -> bool:
+    """Run the step-size check on the frozen loops; ``True`` if the step is unsafe."""
+    if step_check == "off" or not isinstance(plant, LinearUncertainPlant):
+        return False
+    try:
+        arrays = law.law_arrays()
+    except ParameterError:
+        arrays = None
+    ell = scenarios[0].ellipsoid
+    sigma = arrays.sigma if arrays is not None and arrays.adaptive else (
+        None if ell is None else ell.sigma)
+    big_n = plant.n_params
+    if sigma is None:
+        thetas = np.vstack([s.theta.sample(grid.t[:: max(1, grid.n_steps // 16)],
+                                           name="theta") if s.theta is not None
+                            else np.zeros((1, big_n)) for s in scenarios[:64]])
+    else:
+        thetas = corner_points(sigma, big_n)
+    modes = linear_loop_modes(plant.system, arrays, thetas, sampled=False)
+    report = check_step_size(get_integrator(method), modes, grid, check=step_check)
+    return not report.safe
+
+
+def _signal_block(sc: Scenario, times: FloatArray, sizes: tuple[int, int, int]) -> FloatArray:
+    """``[r; ω; θ]`` of one scenario at ``times``, shape ``(T, p + l + N)``."""
+    p, l, big_n = sizes
+    out = np.zeros((times.shape[0], p + l + big_n))
+    out[:, :p] = sc.reference.sample(times, name="reference")
+    if sc.disturbance is not None:
+        out[:, p:p + l] = sc.disturbance.sample(times, name="disturbance")
+    if sc.theta is not None:
+        out[:, p + l:] = sc.theta.sample(times, name="theta")
+    return out
+
+
+def _check_sizes(plant: PlantModel, law: StateFeedbackLaw, sc: Scenario) -> None:
+    p, n, l, big_n = plant.n_outputs, plant.n_states, plant.n_disturbances, plant.n_params
+    if law.n_states != p + n or law.n_inputs != plant.n_inputs:
         raise DimensionError(
             f"law acts on n̄ = {law.n_states} states with {law.n_inputs} inputs; the plant "
-            f"gives n̄ = {nbar} and m = {m}")
-    dt = as_positive_scalar(dt, "dt")
-    n_steps, h, t_grid, t_mid = _grid(scenario.t_final, dt)
-    ref_grid = scenario.reference.sample(t_grid, name="reference")
-    ref_mid = scenario.reference.sample(t_mid, name="reference")
-    if ref_grid.shape[1] != p:
-        raise DimensionError(f"reference must have size {p}; got {ref_grid.shape[1]}")
-    if scenario.disturbance is None:
-        dist_grid, dist_mid = np.zeros((n_steps + 1, l)), np.zeros((n_steps, l))
-    else:
-        dist_grid = scenario.disturbance.sample(t_grid, name="disturbance")
-        dist_mid = scenario.disturbance.sample(t_mid, name="disturbance")
-    sizes = [b for b in (None if theta is None else theta.n_runs,
-                         None if x0 is None or np.ndim(x0) < 2 else np.shape(x0)[0],
-                         n_runs) if b is not None]
-    if len(set(sizes)) > 1:
-        raise DimensionError(f"theta, x0 and n_runs disagree on the number of runs: {sizes}")
-    n_b = sizes[0] if sizes else 1
-    if x0 is None:
-        x0v = np.zeros(n) if scenario.x0 is None else np.asarray(scenario.x0, np.float64)
-    else:
-        x0v = as_finite_array(x0, "x0")
-    x0b = np.ascontiguousarray(np.broadcast_to(x0v, (n_b, n)), dtype=np.float64)
-    if theta is None:
-        tab_mode = True
-        sig = scenario.theta
-        th_grid = (np.zeros((1, n_steps + 1, big_n)) if sig is None
-                   else sig.sample(t_grid, name="theta")[None])
-        th_mid = (np.zeros((1, n_steps, big_n)) if sig is None
-                  else sig.sample(t_mid, name="theta")[None])
-        S = np.eye(big_n)
-        amp = freq = phase = np.zeros((n_b, big_n))
-    else:
-        if theta.dim != big_n:
-            raise DimensionError(f"theta paths have dimension {theta.dim}; the plant has "
-                                 f"N = {big_n}")
-        tab_mode = False
-        th_grid, th_mid = np.zeros((1, 1, big_n)), np.zeros((1, 1, big_n))
-        S, amp, freq, phase = theta.S, theta.amplitude, theta.frequency, theta.phase
-    weights = scenario.weights
-    if weights is None:
-        wc, wd, wg = np.zeros((0, nbar)), np.zeros((0, m)), np.zeros((0, p + l))
-    else:
-        wc = as_matrix(weights.C, "weights.C", (None, nbar))
-        wd = as_matrix(weights.D, "weights.D", (wc.shape[0], m))
-        wg = (np.zeros((wc.shape[0], p + l)) if weights.Gamma is None
-              else as_matrix(weights.Gamma, "weights.Gamma", (wc.shape[0], p + l)))
-    adaptive, G, kall, sigma, hold_factor, th0 = law_arrays(law, big_n)
-    rec = int(record_every) if record_every else 0
-    if rec < 0:
-        raise ParameterError(f"record_every must be positive; got {record_every}")
-    n_rec = n_steps // rec + 1 if rec else 0
-    rec_x = np.zeros((n_b, n_rec, nbar))
-    rec_u = np.zeros((n_b, n_rec, m))
-    rec_th = np.zeros((n_b, n_rec, big_n))
-    rec_theta = np.zeros((n_b, n_rec, big_n))
-    duration = float(t_grid[-1] - t_grid[0])
-    final_start = int(np.searchsorted(t_grid, t_grid[-1] - _FINAL_FRACTION * duration,
+            f"gives n̄ = {p + n} and m = {plant.n_inputs}")
+    for name, sig, size in (("reference", sc.reference, p), ("disturbance", sc.disturbance, l),
+                            ("theta", sc.theta, big_n)):
+        if sig is not None and sig.size != size:
+            raise DimensionError(f"{name} must have size {size}; got a signal of size "
+                                 f"{sig.size}")
+    if sc.x0 is not None and np.shape(sc.x0) != (n,):
+        raise DimensionError(f"x0 must have shape ({n},); got {np.shape(sc.x0)}")
+
+
+def _radius(sc: Scenario, theta: FloatArray) -> float:
+    """Largest ``sqrt(θᵀΣ⁻²θ)`` of ``theta`` rows (NaN without an ellipsoid); raises as
+    ``simulate`` does if ``θ`` leaves the ellipsoid."""
+    ell = sc.ellipsoid
+    if ell is None or theta.shape[0] == 0:
+        return math.nan
+    radius = np.linalg.norm(np.linalg.solve(ell.sigma, theta.T), axis=0)
+    worst = float(np.max(radius))
+    if worst > 1.0 + 1e-9:
+        raise ParameterError(
+            f"theta(t) of scenario {sc.name!r} leaves the ellipsoid: sqrt(θᵀΣ⁻²θ) = "
+            f"{worst:.6g} > 1. Theorem 1 covers θ ∈ Δ only; pass ellipsoid=None to the "
+            "Scenario to simulate outside the set on purpose.")
+    return worst
+
+
+def _compiled_batch(plant: LinearUncertainPlant, law: StateFeedbackLaw,
+                    scenarios: list[Scenario], grid: TimeGrid, method: str, rec: int,
+                    unstable: bool) -> dict[str, Any]:
+    """The ``"numba"`` back-end: the kernel over groups of runs and blocks of steps."""
+    parts = [_compiled_group(plant, law, scenarios[i:i + _GROUP], grid, method, rec,
+                             unstable) for i in range(0, len(scenarios), _GROUP)]
+    out: dict[str, Any] = {"t": parts[0]["t"]}
+    for key in parts[0]:
+        if key != "t":
+            out[key] = (BatchMetrics(**{f: np.concatenate([getattr(q[key], f) for q in parts])
+                                        for f in BatchMetrics.__dataclass_fields__})
+                        if key == "metrics" else np.concatenate([q[key] for q in parts]))
+    return out
+
+
+def _compiled_group(plant: LinearUncertainPlant, law: StateFeedbackLaw,
+                    scenarios: list[Scenario], grid: TimeGrid, method: str, rec: int,
+                    unstable: bool) -> dict[str, Any]:
+    kernel = _kernels.compiled_kernel()
+    system = plant.system
+    n, m, p = system.n_states, system.n_inputs, system.n_outputs
+    l, big_n, nbar = system.n_disturbances, system.n_params, p + n
+    for sc in scenarios:
+        _check_sizes(plant, law, sc)
+    a = law.law_arrays()
+    law_t = (a.adaptive, np.ascontiguousarray(a.G, dtype=np.float64),
+             np.ascontiguousarray(a.Kall, dtype=np.float64),
+             np.ascontiguousarray(a.sigma, dtype=np.float64), float(a.hold_factor),
+             float(a.layer_factor))
+    plant_t = (np.ascontiguousarray(np.hstack([system.A0, system.B0, system.Bw0])),
+               np.ascontiguousarray(np.concatenate([system.A, system.B, system.Bw], axis=2)),
+               np.ascontiguousarray(system.C1), p, n, m, l)
+    tab = get_integrator(method).tableau
+    interior, mid_times = grid.stage_times(tab.c)
+    stage_mid = np.array([interior.index(c) if 0.0 < c < 1.0 else -1 for c in tab.c],
+                         dtype=np.int64)
+    runs = np.array([[w, f, s] for w, f, s in tab.weight_runs()], dtype=np.float64)
+    tab_t = (tab.matrix(), np.asarray(tab.c, dtype=np.float64), stage_mid, runs,
+             float(tab.denominator))
+    wmat = _weights_matrix(scenarios[0], nbar, m, p, l)
+    n_b = len(scenarios)
+    x0 = np.array([np.zeros(n) if sc.x0 is None else np.asarray(sc.x0, np.float64)
+                   for sc in scenarios]).reshape(n_b, n)
+    y_all = np.zeros((n_b, nbar))
+    y_all[:, p:] = x0
+    mem = np.repeat(np.asarray(a.theta_hat0, np.float64)[None], n_b, axis=0)
+    div = np.full(n_b, -1, dtype=np.int64)
+    sums = np.zeros((n_b, 7))
+    over = np.full((n_b, p), -np.inf)
+    lastout = np.full((n_b, p), -1, dtype=np.int64)
+    esum = np.zeros((n_b, p))
+    n_rec = grid.n_steps // rec + 1 if rec else 0
+    recs = np.full((n_b, max(n_rec, 1), nbar + m + big_n), np.nan)
+    sizes = (p, l, big_n)
+    t = grid.t
+    end = [_signal_block(sc, t[-1:], sizes)[0, :p] for sc in scenarios]
+    r_final = np.ascontiguousarray(np.array(end).reshape(n_b, p))
+    y_start = np.ascontiguousarray(x0 @ system.C1.T)
+    final_start = int(np.searchsorted(t, t[-1] - _FINAL_FRACTION * float(t[-1] - t[0]),
                                       side="left"))
-    sums = {k: np.zeros(n_b) for k in ("ise", "iae", "peak", "usq", "zsq", "wsq")}
-    over, esum = np.zeros((n_b, p)), np.zeros((n_b, p))
-    lastout = np.zeros((n_b, p), dtype=np.int64)
-    ecount = np.zeros(n_b, dtype=np.int64)
-    div = np.zeros(n_b, dtype=np.int64)
-    args = (h, n_steps, p, n, m, l, big_n,
-            np.ascontiguousarray(system.A0), np.ascontiguousarray(system.A),
-            np.ascontiguousarray(system.B0), np.ascontiguousarray(system.B),
-            np.ascontiguousarray(system.Bw0), np.ascontiguousarray(system.Bw),
-            np.ascontiguousarray(system.C1), ref_grid, ref_mid, dist_grid, dist_mid,
-            tab_mode, np.ascontiguousarray(th_grid), np.ascontiguousarray(th_mid),
-            np.ascontiguousarray(S, dtype=np.float64), np.ascontiguousarray(amp),
-            np.ascontiguousarray(freq), np.ascontiguousarray(phase), x0b, adaptive, G, kall,
-            sigma, float(hold_factor), th0, np.ascontiguousarray(wc), np.ascontiguousarray(wd),
-            np.ascontiguousarray(wg), rec, _BAND, final_start,
-            rec_x, rec_u, rec_th, rec_theta, sums["ise"], sums["iae"], sums["peak"],
-            sums["usq"], sums["zsq"], sums["wsq"], over, lastout, esum, ecount, div)
-    t0 = time.perf_counter()
-    if use_numba:
-        _kernels.closed_loop_kernel(*args)
+    scale = np.maximum(1.0, np.max(np.abs(x0), axis=1, initial=0.0))
+    radius = np.full(n_b, -np.inf)
+    for k0 in range(0, grid.n_steps + 1, _BLOCK):
+        k1 = min(grid.n_steps + 1, k0 + _BLOCK)
+        rows = t[k0:min(k1 + 1, grid.n_steps + 1)]
+        sig_grid = np.stack([_signal_block(sc, rows, sizes) for sc in scenarios])
+        mids = mid_times[k0:min(k1, grid.n_steps)]
+        if len(interior) and mids.shape[0]:
+            sig_mid = np.stack([_signal_block(sc, mids.ravel(), sizes).reshape(
+                mids.shape[0], len(interior), -1) for sc in scenarios])
+        else:
+            sig_mid = np.zeros((n_b, 1, 1, p + l + big_n))
+        for b, sc in enumerate(scenarios):
+            radius[b] = max(radius[b], _radius(sc, sig_grid[b, :, p + l:]))
+            if sig_mid.shape[1] > 0 and len(interior):
+                _radius(sc, sig_mid[b, :, :, p + l:].reshape(-1, big_n))
+        run_scale = running_scale(scale, sig_grid[:, :, :p], sig_grid[:, :, p:p + l])
+        scale = run_scale[:, -1]
+        bound = DIVERGENCE_FACTOR * run_scale
+        kernel(k0, k1, grid.n_steps, grid.h, law_t, plant_t, tab_t, sig_grid, sig_mid, wmat,
+               _BAND, final_start, r_final, y_start, np.ascontiguousarray(bound), rec, y_all,
+               mem, div, sums, over, lastout, esum, recs)
+    return _finish(scenarios, grid, rec, recs, nbar, m, p, l, big_n, div, sums, over, lastout,
+                   esum, r_final, y_start, unstable, radius)
+
+
+def _weights_matrix(sc: Scenario, nbar: int, m: int, p: int, l: int) -> FloatArray:
+    w = sc.weights
+    if w is None:
+        return np.zeros((0, nbar + m + p + l))
+    q = w.C.shape[0]
+    gamma = np.zeros((q, p + l)) if w.Gamma is None else np.asarray(w.Gamma)
+    return np.ascontiguousarray(np.hstack([w.C, w.D, gamma]), dtype=np.float64)
+
+
+def _finish(scenarios: list[Scenario], grid: TimeGrid, rec: int, recs: FloatArray,
+            nbar: int, m: int, p: int, l: int, big_n: int, div: np.ndarray, sums: FloatArray,
+            over: FloatArray, lastout: np.ndarray, esum: FloatArray, r_final: FloatArray,
+            y_start: FloatArray, unstable: bool, radius: FloatArray) -> dict[str, Any]:
+    t = grid.t
+    last = np.where(div >= 0, div - 1, grid.n_steps)
+    bad = SimulationStatus.NUMERICALLY_UNSTABLE if unstable else SimulationStatus.DIVERGED
+    status = np.array([bad if d >= 0 else SimulationStatus.SUCCESS for d in div], dtype=object)
+    t_rec = t[::rec] if rec else np.zeros(0)
+    if rec:
+        recs[np.arange(recs.shape[1])[None, :] * rec > last[:, None]] = np.nan
+        sig = np.stack([_signal_block(sc, t_rec, (p, l, big_n)) for sc in scenarios])
     else:
-        _numpy_kernel(*args)
-    elapsed = time.perf_counter() - t0
-    metrics = _finish_metrics(sums, over, lastout, esum, ecount, div, ref_grid[-1],
-                              x0b @ system.C1.T, t_grid, wc.shape[0] > 0)
-    diverged = div >= 0
-    return BatchSimulationResult(
-        t=t_grid[::rec] if rec else np.zeros(0), xbar=rec_x, u=rec_u, theta_hat=rec_th,
-        theta=rec_theta, metrics=metrics, diverged=diverged,
-        diverged_time=np.where(diverged, t_grid[np.clip(div, 0, n_steps)], np.nan),
-        n_steps=n_steps, backend="numba" if use_numba else "numpy", elapsed=elapsed)
+        recs = recs[:, :0]
+        sig = np.zeros((len(scenarios), 0, p + l + big_n))
+    metrics = _metrics_from_sums(sums, over, lastout, esum, div, r_final, y_start, t,
+                                 scenarios[0].weights is not None)
+    return {"t": t_rec, "xbar": recs[:, :, :nbar], "u": recs[:, :, nbar:nbar + m],
+            "theta_hat": recs[:, :, nbar + m:], "theta": sig[:, :, p + l:],
+            "reference": sig[:, :, :p], "disturbance": sig[:, :, p:p + l], "metrics": metrics,
+            "status": status, "last": last,
+            "diverged_time": np.where(div >= 0, t[np.clip(div, 0, grid.n_steps)], np.nan),
+            "theta_radius_max": radius}
 
 
-def _finish_metrics(sums: dict[str, FloatArray], over: FloatArray, lastout: np.ndarray,
-                    esum: FloatArray, ecount: np.ndarray, div: np.ndarray,
-                    r_final: FloatArray, y_start: FloatArray, t: FloatArray,
-                    has_z: bool) -> BatchMetrics:
-    size = r_final[None, :] - y_start
+def _metrics_from_sums(sums: FloatArray, over: FloatArray, lastout: np.ndarray,
+                       esum: FloatArray, div: np.ndarray, r_final: FloatArray,
+                       y_start: FloatArray, t: FloatArray, has_z: bool) -> BatchMetrics:
+    """:class:`BatchMetrics` from the kernel's running sums (as :func:`tracking_metrics`)."""
+    size = r_final - y_start
     with np.errstate(divide="ignore", invalid="ignore"):
         ovr = np.where(size != 0, np.maximum(0.0, over) / np.abs(size) * 100.0, np.nan)
         overshoot = np.where(np.all(np.isnan(ovr), axis=1), np.nan,
@@ -383,130 +551,71 @@ def _finish_metrics(sums: dict[str, FloatArray], over: FloatArray, lastout: np.n
         settle_j = np.where(size == 0, np.nan, settle_j)
         settling = np.where(np.any(np.isnan(settle_j), axis=1), np.nan,
                             np.max(np.nan_to_num(settle_j), axis=1))
-        sse = np.max(np.abs(esum / np.maximum(ecount, 1)[:, None]), axis=1)
+        sse = np.max(np.abs(esum / np.maximum(sums[:, 6], 1)[:, None]), axis=1)
         duration = float(t[-1] - t[0])
-        rms = np.sqrt(sums["usq"] / duration) if duration > 0 else np.zeros_like(sums["usq"])
-        gain = (np.where(sums["wsq"] > 0, np.sqrt(sums["zsq"] / sums["wsq"]), np.nan)
-                if has_z else np.full_like(sums["zsq"], np.nan))
-    out = {"ise": sums["ise"], "iae": sums["iae"], "overshoot_percent": overshoot,
-           "settling_time": settling, "steady_state_error": sse, "peak_input": sums["peak"],
-           "rms_input": rms, "l2_gain": gain}
+        rms = np.sqrt(sums[:, 3] / duration) if duration > 0 else np.zeros(sums.shape[0])
+        gain = (np.where(sums[:, 5] > 0, np.sqrt(sums[:, 4] / sums[:, 5]), np.nan)
+                if has_z else np.full(sums.shape[0], np.nan))
+    out = {"ise": sums[:, 0], "iae": sums[:, 1], "overshoot_percent": overshoot,
+           "settling_time": settling, "steady_state_error": sse, "peak_input": sums[:, 2],
+           "rms_input": rms, "l2_gain": gain, "z_l2": np.sqrt(sums[:, 4]),
+           "w_l2": np.sqrt(sums[:, 5])}
     bad = div >= 0
     return BatchMetrics(**{k: np.where(bad, np.nan, np.asarray(v, dtype=np.float64))
                            for k, v in out.items()})
 
 
-def _numpy_law(x: FloatArray, prev: FloatArray, adaptive: bool, G: FloatArray,
-               Kall: FloatArray, sigma: FloatArray, hold_factor: float, N: int, m: int
-               ) -> tuple[FloatArray, FloatArray]:
-    """The law for a batch ``x`` of shape ``(B, n̄)`` (vectorised :class:`AdaptiveLaw`)."""
-    kx = x @ Kall.T
-    if not adaptive:
-        return prev, kx
-    nbar = x.shape[1]
-    xx = np.einsum("bj,bj->b", x, x)
-    amax = np.max(np.abs(x), axis=1)
-    safe = (xx > 1e-100) & (xx < 1e100)
-    inv = np.where(safe, 1.0, 1.0 / np.where(amax > 0, amax, 1.0))
-    xs = x * inv[:, None]
-    g = np.einsum("bij,bj->bi", (xs @ G.T).reshape(-1, N, nbar), xs)
-    sg = g @ sigma.T
-    ss = np.einsum("bi,bi->b", sg, sg)
-    xs2 = np.einsum("bj,bj->b", xs, xs)
-    with np.errstate(invalid="ignore", over="ignore"):
-        hold = np.where(safe, ss <= (hold_factor * xx) ** 2,
-                        (np.sqrt(ss) <= hold_factor * xs2) | (amax == 0) | ~np.isfinite(amax))
-        th = np.where(hold[:, None], prev, (sg @ sigma.T) / np.sqrt(ss)[:, None])
-    u = kx[:, :m] + np.einsum("bi,bim->bm", th, kx[:, m:].reshape(-1, N, m))
-    return th, u
+def _numpy_batch(plant: PlantModel, law: StateFeedbackLaw, scenarios: list[Scenario],
+                 grid: TimeGrid, method: str, rec: int, unstable: bool,
+                 step_check: StepCheck) -> dict[str, Any]:
+    """The ``"numpy"`` back-end: the NumPy stepping core of ``simulate``, run by run."""
+    from .simulator import simulate
+
+    cols: dict[str, list[Any]] = {k: [] for k in ("xbar", "u", "theta_hat", "theta",
+                                                  "reference", "disturbance")}
+    mets: dict[str, list[float]] = {k: [] for k in BatchMetrics.__dataclass_fields__}
+    status, last, radius = [], [], []
+    idx = np.arange(0, grid.n_steps + 1, rec) if rec else np.zeros(0, dtype=int)
+    for sc in scenarios:
+        res = simulate(plant, law, sc, dt=grid.t[-1] / grid.n_steps if grid.n_steps else 1.0,
+                       method=method, backend="numpy", step_check="off" if unstable else
+                       step_check, memory_limit=None)
+        if unstable and res.status is SimulationStatus.DIVERGED:
+            res = res.relabel(SimulationStatus.NUMERICALLY_UNSTABLE)
+        ok = res.status is SimulationStatus.SUCCESS
+        status.append(res.status)
+        last.append(res.t.shape[0] - 1)
+        for k, arr in (("xbar", res.xbar), ("u", res.u - plant.u_trim),
+                       ("theta_hat", res.theta_hat), ("theta", res.theta),
+                       ("reference", res.reference), ("disturbance", res.disturbance)):
+            full = np.full((idx.shape[0], arr.shape[1]), np.nan)
+            keep = idx[idx < arr.shape[0]]
+            full[:keep.shape[0]] = arr[keep]
+            if k in ("theta", "reference", "disturbance") and keep.shape[0] < idx.shape[0]:
+                full = _signal_block(sc, grid.t[idx], (plant.n_outputs, plant.n_disturbances,
+                                                       plant.n_params))[
+                    :, {"reference": slice(0, plant.n_outputs),
+                        "disturbance": slice(plant.n_outputs,
+                                             plant.n_outputs + plant.n_disturbances),
+                        "theta": slice(plant.n_outputs + plant.n_disturbances, None)}[k]]
+            cols[k].append(full)
+        for k in _METRIC_NAMES:
+            mets[k].append(float(getattr(res.metrics, k)) if ok else math.nan)
+        z2 = _l2(res.t, res.z) if ok else math.nan
+        w2 = _l2(res.t, res.exogenous) if ok else math.nan
+        mets["z_l2"].append(z2)
+        mets["w_l2"].append(w2)
+        ell = sc.ellipsoid
+        radius.append(math.nan if ell is None else float(np.max(np.linalg.norm(
+            np.linalg.solve(ell.sigma, res.theta.T), axis=0))))
+    return {"t": grid.t[idx], **{k: np.stack(v) for k, v in cols.items()},
+            "metrics": BatchMetrics(**{k: np.asarray(v) for k, v in mets.items()}),
+            "status": np.array(status, dtype=object), "last": np.asarray(last),
+            "diverged_time": np.array([math.nan if s is SimulationStatus.SUCCESS else
+                                       float(grid.t[i + 1]) for s, i in zip(status, last,
+                                                                            strict=True)]),
+            "theta_radius_max": np.asarray(radius)}
 
 
-def _numpy_kernel(h, n_steps, p, n, m, l, N, A0, Ad, B0, Bd, Bw0, Bwd, C1,
-                  ref_grid, ref_mid, dist_grid, dist_mid, tab_mode, th_grid, th_mid, th_S,
-                  th_amp, th_freq, th_phase, x0, adaptive, G, Kall, sigma, hold_factor,
-                  theta_hat0, Wc, Wd, Wg, record_every, band, final_start, rec_x, rec_u,
-                  rec_th, rec_theta, m_ise, m_iae, m_peak, m_usq, m_zsq, m_wsq, m_over,
-                  m_lastout, m_esum, m_ecount, diverged_at):
-    """Vectorised NumPy twin of :func:`_kernels.closed_loop_kernel` (same outputs)."""
-    n_b = x0.shape[0]
-    nbar = p + n
-    y = np.zeros((n_b, nbar))
-    y[:, p:] = x0
-    mem = np.broadcast_to(theta_hat0, (n_b, N)).copy()
-    r_final = ref_grid[n_steps]
-    y_start = x0 @ C1.T
-    size = r_final[None, :] - y_start
-    sgn = np.sign(size)
-    m_over[:] = -np.inf
-    m_lastout[:] = -1
-    diverged_at[:] = -1
-    alive = np.ones(n_b, dtype=bool)
-    nominal = np.hstack([A0, B0, Bw0])
-    dirs = np.concatenate([Ad, Bd, Bwd], axis=2).reshape(N * n, -1)
-
-    def theta_at(t: float, tab: FloatArray, idx: int) -> FloatArray:
-        if tab_mode:
-            return np.broadcast_to(tab[:, idx], (n_b, N)) if tab.shape[0] == 1 else tab[:, idx]
-        return np.asarray((th_amp * np.sin(th_freq * t + th_phase)) @ th_S.T)
-
-    def deriv(ys: FloatArray, u: FloatArray, th: FloatArray, r: FloatArray, w: FloatArray
-              ) -> FloatArray:
-        x = ys[:, p:]
-        v = np.hstack([x, u, np.broadcast_to(w, (n_b, l))])
-        out = np.empty_like(ys)
-        out[:, :p] = r[None, :] - x @ C1.T
-        out[:, p:] = v @ nominal.T + np.einsum("bi,bin->bn", th, (v @ dirs.T).reshape(
-            n_b, N, n))
-        return out
-
-    for k in range(n_steps + 1):
-        t = k * h
-        mem_new, u = _numpy_law(y, mem, adaptive, G, Kall, sigma, hold_factor, N, m)
-        mem = np.where(alive[:, None], mem_new, mem)
-        th = theta_at(t, th_grid, k)
-        wk = 0.5 * h if (k == 0 or k == n_steps) else h
-        a = alive
-        yo = y[:, p:] @ C1.T
-        e = ref_grid[k][None, :] - yo
-        m_ise[a] += wk * np.sum(e * e, axis=1)[a]
-        m_iae[a] += wk * np.sum(np.abs(e), axis=1)[a]
-        exc = (yo - r_final[None, :]) * sgn
-        m_over[a] = np.maximum(m_over[a], exc[a])
-        out = np.abs(yo - r_final[None, :]) > band * np.abs(size)
-        m_lastout[a] = np.where(out[a], k, m_lastout[a])
-        if k >= final_start:
-            m_esum[a] += e[a]
-            m_ecount[a] += 1
-        m_peak[a] = np.maximum(m_peak[a], np.max(np.abs(u), axis=1)[a])
-        m_usq[a] += wk * np.sum(u * u, axis=1)[a]
-        z = y @ Wc.T + u @ Wd.T + np.concatenate([ref_grid[k], dist_grid[k]]) @ Wg.T
-        m_zsq[a] += wk * np.sum(z * z, axis=1)[a]
-        m_wsq[a] += wk * (float(ref_grid[k] @ ref_grid[k]) + float(dist_grid[k] @ dist_grid[k]))
-        if record_every > 0 and k % record_every == 0:
-            idx = k // record_every
-            rec_x[:, idx] = y
-            rec_u[:, idx] = u
-            rec_th[:, idx] = mem
-            rec_theta[:, idx] = th
-        if k == n_steps:
-            break
-        k1 = deriv(y, u, th, ref_grid[k], dist_grid[k])
-        ys = y + 0.5 * h * k1
-        th_m = theta_at(t + 0.5 * h, th_mid, k)
-        k2 = deriv(ys, _numpy_law(ys, mem, adaptive, G, Kall, sigma, hold_factor, N, m)[1],
-                   th_m, ref_mid[k], dist_mid[k])
-        ys = y + 0.5 * h * k2
-        k3 = deriv(ys, _numpy_law(ys, mem, adaptive, G, Kall, sigma, hold_factor, N, m)[1],
-                   th_m, ref_mid[k], dist_mid[k])
-        ys = y + h * k3
-        k4 = deriv(ys, _numpy_law(ys, mem, adaptive, G, Kall, sigma, hold_factor, N, m)[1],
-                   theta_at((k + 1) * h, th_grid, k + 1), ref_grid[k + 1], dist_grid[k + 1])
-        with np.errstate(invalid="ignore", over="ignore"):
-            y_next = y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-            ok = np.max(np.abs(y_next), axis=1) <= _kernels.DIVERGENCE_BOUND
-        newly = alive & ~ok
-        diverged_at[newly] = k + 1
-        alive = alive & ok
-        y = np.where(alive[:, None], y_next, y)
-        if not alive.any():
-            break
+def _l2(t: FloatArray, v: FloatArray) -> float:
+    return float(np.sqrt(np.trapezoid(np.sum(v * v, axis=1), t))) if t.shape[0] > 1 else 0.0

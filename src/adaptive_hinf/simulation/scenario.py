@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from dataclasses import dataclass
 
 from numpy.typing import ArrayLike
@@ -91,6 +93,22 @@ class Scenario:
         }
         for key, value in values.items():
             object.__setattr__(self, key, value)
+
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with some fields replaced (validated as by the constructor).
+
+        Examples
+        --------
+        >>> Scenario(2.0, [1.0]).replace(theta=[0.5]).theta.size
+        1
+        """
+        fields = ("reference", "disturbance", "theta", "x0", "weights", "ellipsoid", "name")
+        unknown = set(changes) - {"t_final", *fields}
+        if unknown:
+            raise ParameterError(f"Scenario has no field(s) {sorted(unknown)}")
+        values = {k: getattr(self, k) for k in fields}
+        values.update({k: v for k, v in changes.items() if k != "t_final"})
+        return Scenario(changes.get("t_final", self.t_final), **values)
 
 
 def paper_scenario(

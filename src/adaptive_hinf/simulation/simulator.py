@@ -5,8 +5,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
-from enum import Enum
+from dataclasses import dataclass, replace
 from typing import Any, Literal, get_args
 
 import numpy as np
@@ -17,7 +16,28 @@ from ..control import StateFeedbackLaw
 from ..control.actuator_model import DeviationActuator
 from ..control.anti_windup import AntiWindup, IntegratorProtection, compile_anti_windup
 from ..control.sampled import IntegralRule, check_integral_rule
+from ..models import UncertainAffineSystem
 from ..plants.actuator import ActuatorLimits
+from .batch import (
+    BACKENDS,
+    Backend,
+    as_plant_model,
+    kernel_refusal,
+    resolve_backend,
+    simulate_batch,
+)
+from .engine import (
+    DIVERGENCE_FACTOR,
+    MEMORY_LIMIT,
+    STEP_CHECKS,
+    SimulationStatus,
+    StepCheck,
+    check_memory,
+    check_step_size,
+    linear_loop_modes,
+    running_scale,
+    time_grid,
+)
 from .integrators import METHODS, Method, get_integrator
 from .metrics import TrackingMetrics, tracking_metrics
 from .plant import LinearUncertainPlant, PlantModel
@@ -33,6 +53,9 @@ __all__ = [
     "simulate",
 ]
 
+# SimulationStatus is defined in .engine and re-exported here (its historical home).
+SimulationStatus = SimulationStatus
+
 logger = logging.getLogger(__name__)
 
 #: ``"continuous"``: the law is evaluated at every stage of the integrator (the paper's
@@ -47,18 +70,6 @@ ProgressCallback = Callable[[float, float], None]
 
 # Largest number of entries of the tabulated linear dynamics (~ 80 MB of float64).
 _LINEAR_TABLE_LIMIT = 10_000_000
-
-#: A run whose state exceeds this magnitude is stopped as diverged (squares stay finite).
-DIVERGENCE_BOUND = 1e100
-
-
-class SimulationStatus(Enum):
-    """Outcome of a run."""
-
-    SUCCESS = "success"
-    #: The state became non-finite or exceeded ``DIVERGENCE_BOUND`` in magnitude; the
-    #: arrays stop at the last sample inside the bound.
-    DIVERGED = "diverged"
 
 
 @dataclass(frozen=True)
@@ -83,6 +94,12 @@ class SimulationOptions:
         Limits on the absolute input (default ``None``: none), see :func:`simulate`.
     anti_windup : AntiWindup or None
         Protection of the integral state (default ``None``; needs ``actuator``).
+    backend : {"auto", "numba", "numpy"}
+        The engine's back-end (see :func:`simulate`).
+    step_check : {"error", "warn", "off"}
+        The step-size check before the run (see :func:`simulate`).
+    memory_limit : float or None
+        Largest estimated memory of the run in bytes (``None``: no limit).
     """
 
     dt: float = 1e-3
@@ -92,8 +109,16 @@ class SimulationOptions:
     sample_time: float | None = None
     actuator: ActuatorLimits | None = None
     anti_windup: AntiWindup | None = None
+    backend: Backend = "auto"
+    step_check: StepCheck = "error"
+    memory_limit: float | None = MEMORY_LIMIT
 
     def __post_init__(self) -> None:
+        if self.backend not in BACKENDS:
+            raise ParameterError(f"backend must be one of {BACKENDS}; got {self.backend!r}")
+        if self.step_check not in STEP_CHECKS:
+            raise ParameterError(
+                f"step_check must be one of {STEP_CHECKS}; got {self.step_check!r}")
         if self.actuator is not None and not isinstance(self.actuator, ActuatorLimits):
             raise ParameterError(
                 f"actuator must be an ActuatorLimits or None; got {type(self.actuator).__name__}")
@@ -201,6 +226,12 @@ class SimulationResult:
         """Whether the run reached ``t_final``."""
         return self.status is SimulationStatus.SUCCESS
 
+    def relabel(self, status: SimulationStatus, message: str | None = None
+                ) -> SimulationResult:
+        """The same result with another status (and message)."""
+        return replace(self, status=status,
+                       message=self.message if message is None else message)
+
 
 def _signal_or_zero(sig: Signal | None, size: int) -> Signal:
     return Signal.constant(np.zeros(size)) if sig is None else sig
@@ -260,7 +291,7 @@ def _linear_tables(
 
 
 def simulate(
-    plant: PlantModel,
+    plant: PlantModel | UncertainAffineSystem,
     law: StateFeedbackLaw,
     scenario: Scenario,
     *,
@@ -272,6 +303,9 @@ def simulate(
     actuator: ActuatorLimits | None = None,
     anti_windup: AntiWindup | None = None,
     progress: ProgressCallback | None = None,
+    backend: Backend = "auto",
+    step_check: StepCheck = "error",
+    memory_limit: float | None = MEMORY_LIMIT,
 ) -> SimulationResult:
     r"""Simulate the closed loop ``u = u_trim + law(x̄)`` with ``x̄ = [∫e; x - x_trim]``.
 
@@ -281,8 +315,10 @@ def simulate(
 
     Parameters
     ----------
-    plant : PlantModel
-        :class:`LinearUncertainPlant` or :class:`NonlinearPlant`.
+    plant : PlantModel or UncertainAffineSystem
+        :class:`LinearUncertainPlant` or :class:`NonlinearPlant`; an
+        :class:`~adaptive_hinf.models.UncertainAffineSystem` is wrapped in
+        :class:`LinearUncertainPlant`.
     law : StateFeedbackLaw
         :class:`~adaptive_hinf.control.AdaptiveLaw` or
         :class:`~adaptive_hinf.control.FixedGainLaw`.
@@ -331,12 +367,34 @@ def simulate(
         :class:`~adaptive_hinf.control.SampledController`.
     progress : callable, optional
         ``progress(t, t_final)``.
+    backend : {"auto", "numba", "numpy"}, optional
+        ``"numba"``: the compiled kernel of :func:`simulate_batch` (the linear plant, a
+        :class:`~adaptive_hinf.control.AdaptiveLaw` or
+        :class:`~adaptive_hinf.control.FixedGainLaw`, ``"continuous"`` mode, no actuator);
+        ``"numpy"``: the NumPy stepping core (every plant, mode and option);
+        ``"auto"`` (default): numba where it applies and is installed, NumPy otherwise.
+        The two agree to rounding (where law (17) switches, an estimate may flip one
+        step apart; the tests state the tolerances).
+    step_check : {"error", "warn", "off"}, optional
+        Before running, the frozen loops (the linear plant at the samples of ``θ(t)``
+        under ``K0`` and under the gains at the corners of the law's ellipsoid) are held
+        against the integrator's stability region
+        (:func:`~adaptive_hinf.simulation.engine.check_step_size`): ``"error"`` (default)
+        refuses a ``dt`` with which the integration itself would blow up (the message
+        gives the largest safe ``dt``), ``"warn"`` warns and runs (a run that then leaves
+        the bound is ``NUMERICALLY_UNSTABLE``), ``"off"`` skips the check. Nonlinear
+        plants are not checked.
+    memory_limit : float or None, optional
+        Refuse a run whose arrays would need more than this many bytes (default 2 GiB,
+        e.g. ``t_final/dt > ~10⁷`` for the paper's sizes); ``None`` lifts the limit.
 
     Returns
     -------
     SimulationResult
         With ``status`` ``DIVERGED`` (arrays truncated) if the state becomes non-finite
-        or exceeds ``DIVERGENCE_BOUND = 1e100`` in magnitude.
+        or exceeds ``DIVERGENCE_FACTOR = 1e8`` times the scale of the scenario
+        (``max(1, |x0|, |x_trim|, |u_trim|)`` and the largest ``|r_d|``, ``|ω|`` so far),
+        ``NUMERICALLY_UNSTABLE`` instead when the step-size check had flagged ``dt``.
 
     Raises
     ------
@@ -361,14 +419,81 @@ def simulate(
     """
     opts = SimulationOptions(dt=dt, method=method, controller_update=controller_update,
                              integral_rule=integral_rule, sample_time=sample_time,
-                             actuator=actuator, anti_windup=anti_windup)
+                             actuator=actuator, anti_windup=anti_windup, backend=backend,
+                             step_check=step_check, memory_limit=memory_limit)
+    plant = as_plant_model(plant)
     setup = _prepare(plant, law, scenario)
+    why = kernel_refusal(plant, law, method=opts.method,
+                         continuous=opts.controller_update == "continuous",
+                         actuator=opts.actuator)
+    if resolve_backend(opts.backend, compiled_ok=not why, why=why) == "numba":
+        return _simulate_compiled(plant, law, scenario, setup, opts, progress)
+    unstable = _check_before_run(plant, law, scenario, setup, opts)
     grid = _tabulate(plant, scenario, setup, opts)
-    if opts.actuator is None:
-        run = _integrate(plant, law, setup, grid, opts, progress)
-    else:
-        run = _integrate_limited(plant, law, setup, grid, opts, progress)
+    run = _integrate(plant, law, setup, grid, opts, progress, unstable)
     return _assemble(setup, grid, run, opts)
+
+
+def _check_before_run(plant: PlantModel, law: StateFeedbackLaw, scenario: Scenario,
+                      setup: _Setup, opts: SimulationOptions) -> bool:
+    """The size and step-size checks of :func:`simulate`; ``True`` if the step is unsafe."""
+    grid = time_grid(scenario.t_final, opts.dt)
+    stages = len(get_integrator(opts.method).nodes)
+    width = (2 * setup.nbar + 3 * setup.m + 3 * setup.p + 2 * setup.l + 2 * setup.big_n
+             + setup.wc.shape[0] + stages * (setup.p + setup.l + setup.big_n))
+    if isinstance(plant, LinearUncertainPlant):
+        width += stages * min(setup.nbar * (setup.nbar + setup.m + 1),
+                              _LINEAR_TABLE_LIMIT // max(1, grid.n_steps * stages))
+    check_memory(8.0 * (grid.n_steps + 1) * width, opts.memory_limit,
+                 f"simulate over {scenario.t_final:g} s at dt = {opts.dt:g} "
+                 f"({grid.n_steps} steps)")
+    if opts.step_check == "off" or not isinstance(plant, LinearUncertainPlant):
+        return False
+    sample_t = grid.t[:: max(1, grid.n_steps // 64)]
+    thetas = setup.theta.sample(sample_t, name="theta")
+    try:
+        arrays = law.law_arrays()
+    except ParameterError:
+        arrays = None
+    modes = linear_loop_modes(plant.system, arrays, thetas,
+                              sampled=opts.controller_update == "sampled")
+    report = check_step_size(get_integrator(opts.method), modes, grid, check=opts.step_check)
+    return not report.safe
+
+
+def _simulate_compiled(plant: PlantModel, law: StateFeedbackLaw, scenario: Scenario,
+                       setup: _Setup, opts: SimulationOptions,
+                       progress: ProgressCallback | None) -> SimulationResult:
+    """The ``"numba"`` back-end: one run of :func:`simulate_batch`, recorded everywhere."""
+    sc = scenario if scenario.x0 is not None else scenario.replace(x0=setup.x0)
+    res = simulate_batch(plant, law, [sc], dt=opts.dt, method=opts.method, record_every=1,
+                         backend="numba", step_check=opts.step_check,
+                         memory_limit=opts.memory_limit)
+    last = int(res.last[0])
+    keep = slice(0, last + 1)
+    status = res.status[0]
+    message = "reached t_final"
+    if status is not SimulationStatus.SUCCESS:
+        message = _diverged_message(status, float(res.t[min(last + 1, res.n_steps)]),
+                                    float(res.t[last]))
+    grid = _Grid(t=res.t, h=float(res.t[1] - res.t[0]), reference=res.reference[0],
+                 disturbance=res.disturbance[0], theta=res.theta[0], stages=[],
+                 linear_stages=None)
+    run = _Run(xbar=res.xbar[0, keep], u_dev=res.u[0, keep], theta_hat=res.theta_hat[0, keep],
+               last=last, status=status, message=message)
+    if progress is not None:
+        progress(float(res.t[last]), float(res.t[-1]))
+    return _assemble(setup, grid, run, opts)
+
+
+def _diverged_message(status: SimulationStatus, t_out: float, t_last: float) -> str:
+    what = ("the integration is numerically unstable with this dt (see the step-size "
+            "warning); the numbers say nothing about the system"
+            if status is SimulationStatus.NUMERICALLY_UNSTABLE else "the state diverged")
+    msg = (f"{what}: |x̄| > {DIVERGENCE_FACTOR:g} × the scenario's scale, or non-finite, at "
+           f"t = {t_out:.6g} s; arrays stop at t = {t_last:.6g} s")
+    logger.warning("simulation stopped: %s", msg)
+    return msg
 
 
 @dataclass(frozen=True, eq=False)
@@ -541,183 +666,99 @@ def _derivative_function(
     return general
 
 
-def _integrate(plant: PlantModel, law: StateFeedbackLaw, setup: _Setup, grid: _Grid,
-               opts: SimulationOptions, progress: ProgressCallback | None) -> _Run:
-    """The time loop. The closures read ``k``, ``memory`` and ``u_k`` of this frame."""
-    integrator = get_integrator(opts.method)
-    p, m, nbar, c1 = setup.p, setup.m, setup.nbar, setup.c1
-    t, h = grid.t, grid.h
-    n_steps = t.shape[0] - 1
-    stage_c = integrator.nodes
-    law_eval = law._evaluate
-    shift = np.concatenate([np.zeros(p), setup.x_trim])
-    sampled = opts.controller_update == "sampled"
-    trapezoid = opts.integral_rule == "trapezoid"
-    xs = np.empty((n_steps + 1, nbar))
-    us = np.empty((n_steps + 1, m))
-    ths = np.empty((n_steps + 1, law.n_params))
-    theta_hat_of = law.theta_hat
-    r_grid = grid.reference
+@dataclass
+class _Loop:
+    """The moving parts of the NumPy time loop at grid sample ``k``.
 
-    k = 0
-    memory = law.initial_memory()
-    u_k = np.zeros(m)
-
-    step = [0]  # the current step index, read by ``derivative``
-    derivative = _derivative_function(plant, setup, grid, stage_c, sampled, step)
-
-    def stage(j: int, ys: FloatArray) -> FloatArray:
-        if sampled:
-            return derivative(j, ys, u_k)
-        return derivative(j, ys, law_eval(ys - shift, memory)[0])
-
-    y = np.concatenate([np.zeros(p), setup.x0])
-    status, message = SimulationStatus.SUCCESS, "reached t_final"
-    report_every = max(1, n_steps // 100)
-    last = n_steps
-    sub = 1 if opts.sample_time is None else round(opts.sample_time / opts.dt)
-    ts = sub * h  # controller period
-    xi_s = e_s = np.zeros(p)
-    for k in range(n_steps + 1):
-        step[0] = k
-        xbar = y - shift
-        if not sampled or k % sub == 0:
-            u_k, memory = law_eval(xbar, memory)
-            if sampled:
-                xi_s, e_s = y[:p].copy(), r_grid[k] - c1 @ y[p:]
-        xs[k] = xbar
-        us[k] = u_k
-        ths[k] = theta_hat_of(memory)
-        if k == n_steps:
-            break
-        try:
-            y_next = integrator.step(stage, y, h, derivative(0, y, u_k))
-        except (OverflowError, FloatingPointError):
-            # a plant whose right-hand side overflows has diverged: say so, below
-            y_next = np.full_like(y, np.nan)
-        if sampled:
-            if (k + 1) % sub:
-                y_next[:p] = y[:p]  # the discrete integral changes at samples only
-            elif trapezoid:
-                e_next = r_grid[k + 1] - c1 @ y_next[p:]
-                y_next[:p] = xi_s + (0.5 * ts) * (e_s + e_next)
-            else:
-                y_next[:p] = xi_s + ts * e_s
-        if not float(np.max(np.abs(y_next))) <= DIVERGENCE_BOUND:  # also catches NaN
-            status = SimulationStatus.DIVERGED
-            message = (f"the state diverged (|x̄| > {DIVERGENCE_BOUND:g} or non-finite) at "
-                       f"t = {t[k + 1]:.6g} s; arrays stop at t = {t[k]:.6g} s")
-            logger.warning("simulation diverged: %s", message)
-            last = k
-            break
-        y = y_next
-        if progress is not None and k % report_every == 0:
-            progress(float(t[k]), float(t[-1]))
-    if progress is not None:
-        progress(float(t[last]), float(t[-1]))
-    keep = slice(0, last + 1)
-    return _Run(xbar=xs[keep], u_dev=us[keep], theta_hat=ths[keep], last=last,
-                status=status, message=message)
-
-
-def _integrate_limited(plant: PlantModel, law: StateFeedbackLaw, setup: _Setup, grid: _Grid,
-                       opts: SimulationOptions, progress: ProgressCallback | None) -> _Run:
-    """The time loop of :func:`_integrate` with an actuator and optional anti-windup.
-
-    Kept separate so that the loop without an actuator stays exactly as it was. The
-    closures read ``k``, ``memory`` and ``a_k`` (the actuator position at ``t_k``, in
-    deviation coordinates) of this frame.
+    ``memory`` is the law's memory, ``u`` the command and ``a`` the applied input at
+    ``t_k`` (deviation coordinates; ``a`` is ``u`` without an actuator); ``xi``, ``e``,
+    ``c``, ``v`` are the integral, error, command and applied input of the last sample
+    (``"sampled"`` mode).
     """
-    if opts.actuator is None:  # pragma: no cover - the caller checks
-        raise ParameterError("_integrate_limited needs an actuator")
-    integrator = get_integrator(opts.method)
-    p, m, nbar, c1 = setup.p, setup.m, setup.nbar, setup.c1
-    t, h = grid.t, grid.h
-    n_steps = t.shape[0] - 1
-    stage_c = integrator.nodes
-    law_eval = law._evaluate
-    u_trim = setup.u_trim
+
+    memory: FloatArray
+    u: FloatArray
+    a: FloatArray
+    xi: FloatArray
+    e: FloatArray
+    c: FloatArray
+    v: FloatArray
+
+
+def _stage_function(law: StateFeedbackLaw, setup: _Setup, derivative: Any, loop: _Loop,
+                    act: DeviationActuator | None, prot: IntegratorProtection | None,
+                    sampled: bool, nodes: tuple[float, ...], h: float,
+                    ) -> Callable[[int, FloatArray], FloatArray]:
+    """``stage(j, y)``: the law (every stage unless sampled), the actuator, the plant and the
+    anti-windup correction, in this order."""
+    p = setup.p
     shift = np.concatenate([np.zeros(p), setup.x_trim])
-    sampled = opts.controller_update == "sampled"
-    trapezoid = opts.integral_rule == "trapezoid"
-    sub = 1 if opts.sample_time is None else round(opts.sample_time / opts.dt)
-    ts = sub * h  # controller period
-    act = DeviationActuator(opts.actuator, u_trim)
-    has_rate = act.has_rate
-    prot: IntegratorProtection | None = compile_anti_windup(
-        law, p, opts.anti_windup, actuator=opts.actuator, period=ts)
-    xs = np.empty((n_steps + 1, nbar))
-    us = np.empty((n_steps + 1, m))
-    uas = np.empty((n_steps + 1, m))
-    ths = np.empty((n_steps + 1, law.n_params))
-    theta_hat_of = law.theta_hat
-    r_grid = grid.reference
-
-    k = 0
-    memory = law.initial_memory()
-    u_k = np.zeros(m)
-    a_k = np.zeros(m)
-
-    step = [0]  # the current step index, read by ``derivative``
-    derivative = _derivative_function(plant, setup, grid, stage_c, sampled, step)
+    law_eval = law._evaluate
 
     def stage(j: int, ys: FloatArray) -> FloatArray:
         if sampled:
-            return derivative(j, ys, a_k)
-        cmd = law_eval(ys - shift, memory)[0]
+            return derivative(j, ys, loop.a)  # type: ignore[no-any-return]
+        cmd = law_eval(ys - shift, loop.memory)[0]
+        if act is None:
+            return derivative(j, ys, cmd)  # type: ignore[no-any-return]
         target = act.saturate(cmd)
-        applied = act.slew(a_k, target, stage_c[j] * h) if has_rate else target
+        applied = act.slew(loop.a, target, nodes[j] * h) if act.has_rate else target
         out = derivative(j, ys, applied)
         if prot is not None:
             out[:p] = prot.rate(out[:p], cmd, applied)
-        return out
+        return out  # type: ignore[no-any-return]
 
+    return stage
+
+
+def _integrate(plant: PlantModel, law: StateFeedbackLaw, setup: _Setup, grid: _Grid,
+               opts: SimulationOptions, progress: ProgressCallback | None,
+               unstable: bool) -> _Run:
+    """The NumPy time loop: every plant, law, mode, actuator (a no-op without one)."""
+    integrator = get_integrator(opts.method)
+    p, m, nbar, c1 = setup.p, setup.m, setup.nbar, setup.c1
+    t, h = grid.t, grid.h
+    n_steps = t.shape[0] - 1
+    shift = np.concatenate([np.zeros(p), setup.x_trim])
+    sampled = opts.controller_update == "sampled"
+    sub = 1 if opts.sample_time is None else round(opts.sample_time / opts.dt)
+    ts = sub * h  # controller period
+    act = None if opts.actuator is None else DeviationActuator(opts.actuator, setup.u_trim)
+    prot: IntegratorProtection | None = None if act is None else compile_anti_windup(
+        law, p, opts.anti_windup, actuator=opts.actuator, period=ts)
+    xs, us, ths = np.empty((n_steps + 1, nbar)), np.empty((n_steps + 1, m)), \
+        np.empty((n_steps + 1, law.n_params))
+    uas = None if act is None else np.empty((n_steps + 1, m))
+    zero_p, zero_m = np.zeros(p), np.zeros(m)
+    loop = _Loop(law.initial_memory(), zero_m, zero_m, zero_p, zero_p, zero_m, zero_m)
+    step = [0]  # the current step index, read by ``derivative``
+    derivative = _derivative_function(plant, setup, grid, integrator.nodes, sampled, step)
+    stage = _stage_function(law, setup, derivative, loop, act, prot, sampled,
+                            integrator.nodes, h)
+    bound = DIVERGENCE_FACTOR * running_scale(
+        np.array([max(1.0, *np.abs(setup.x0), *np.abs(setup.x_trim), *np.abs(setup.u_trim))]),
+        grid.reference[None], grid.disturbance[None])[0]
     y = np.concatenate([np.zeros(p), setup.x0])
     status, message = SimulationStatus.SUCCESS, "reached t_final"
     report_every = max(1, n_steps // 100)
     last = n_steps
-    xi_s = e_s = np.zeros(p)
-    c_s = v_s = np.zeros(m)
     for k in range(n_steps + 1):
         step[0] = k
-        xbar = y - shift
         if not sampled or k % sub == 0:
-            u_k, memory = law_eval(xbar, memory)
-            target = act.saturate(u_k)
-            a_k = target if k == 0 or not has_rate else act.slew(a_k, target, ts)
-            if sampled:
-                xi_s, e_s = y[:p].copy(), r_grid[k] - c1 @ y[p:]
-                c_s, v_s = u_k, a_k
-        xs[k] = xbar
-        us[k] = u_k
-        uas[k] = a_k
-        ths[k] = theta_hat_of(memory)
+            _update_law(law, loop, y - shift, y, grid.reference[k], c1, act, k, ts, sampled)
+        xs[k], us[k], ths[k] = y - shift, loop.u, law.theta_hat(loop.memory)
+        if uas is not None:
+            uas[k] = loop.a
         if k == n_steps:
             break
-        try:
-            k1 = derivative(0, y, a_k)
-            if prot is not None and not sampled:
-                k1[:p] = prot.rate(k1[:p], u_k, a_k)
-            y_next = integrator.step(stage, y, h, k1)
-        except (OverflowError, FloatingPointError):
-            # a plant whose right-hand side overflows has diverged: say so, below
-            y_next = np.full_like(y, np.nan)
+        y_next = _one_step(integrator, stage, derivative, y, h, loop, prot, sampled, p)
         if sampled:
-            if (k + 1) % sub:
-                y_next[:p] = y[:p]  # the discrete integral changes at samples only
-            else:
-                if trapezoid:
-                    e_next = r_grid[k + 1] - c1 @ y_next[p:]
-                    delta = (0.5 * ts) * (e_s + e_next)
-                else:
-                    delta = ts * e_s
-                y_next[:p] = xi_s + (delta if prot is None
-                                     else prot.increment(delta, c_s, v_s, ts))
-        if not float(np.max(np.abs(y_next))) <= DIVERGENCE_BOUND:  # also catches NaN
-            status = SimulationStatus.DIVERGED
-            message = (f"the state diverged (|x̄| > {DIVERGENCE_BOUND:g} or non-finite) at "
-                       f"t = {t[k + 1]:.6g} s; arrays stop at t = {t[k]:.6g} s")
-            logger.warning("simulation diverged: %s", message)
+            _integral_update(y, y_next, loop, prot, c1, grid.reference[k + 1], ts,
+                             (k + 1) % sub != 0, opts.integral_rule == "trapezoid")
+        if not float(np.max(np.abs(y_next))) <= bound[k + 1]:  # also catches NaN
+            status = (SimulationStatus.NUMERICALLY_UNSTABLE if unstable
+                      else SimulationStatus.DIVERGED)
+            message = _diverged_message(status, float(t[k + 1]), float(t[k]))
             last = k
             break
         y = y_next
@@ -727,7 +768,53 @@ def _integrate_limited(plant: PlantModel, law: StateFeedbackLaw, setup: _Setup, 
         progress(float(t[last]), float(t[-1]))
     keep = slice(0, last + 1)
     return _Run(xbar=xs[keep], u_dev=us[keep], theta_hat=ths[keep], last=last,
-                status=status, message=message, u_applied_dev=uas[keep])
+                status=status, message=message,
+                u_applied_dev=None if uas is None else uas[keep])
+
+
+def _update_law(law: StateFeedbackLaw, loop: _Loop, xbar: FloatArray, y: FloatArray,
+                ref: FloatArray, c1: FloatArray, act: DeviationActuator | None, k: int,
+                ts: float, sampled: bool) -> None:
+    """Evaluate the law at a grid sample (every step, or every controller period)."""
+    loop.u, loop.memory = law._evaluate(xbar, loop.memory)
+    if act is None:
+        loop.a = loop.u
+    else:
+        target = act.saturate(loop.u)
+        loop.a = target if k == 0 or not act.has_rate else act.slew(loop.a, target, ts)
+    if sampled:
+        p = c1.shape[0]
+        loop.xi, loop.e = y[:p].copy(), ref - c1 @ y[p:]
+        loop.c, loop.v = loop.u, loop.a
+
+
+def _one_step(integrator: Any, stage: Callable[[int, FloatArray], FloatArray],
+              derivative: Any, y: FloatArray, h: float, loop: _Loop,
+              prot: IntegratorProtection | None, sampled: bool, p: int) -> FloatArray:
+    """One step of the integrator (NaN if the plant's right-hand side overflows)."""
+    try:
+        k1 = derivative(0, y, loop.a)
+        if prot is not None and not sampled:
+            k1[:p] = prot.rate(k1[:p], loop.u, loop.a)
+        return integrator.step(stage, y, h, k1)  # type: ignore[no-any-return]
+    except (OverflowError, FloatingPointError):
+        # a plant whose right-hand side overflows has diverged: the caller says so
+        return np.full_like(y, np.nan)
+
+
+def _integral_update(y: FloatArray, y_next: FloatArray, loop: _Loop,
+                     prot: IntegratorProtection | None, c1: FloatArray, ref_next: FloatArray,
+                     ts: float, between: bool, trapezoid: bool) -> None:
+    """The discrete integral of ``"sampled"`` mode, in place in ``y_next``."""
+    p = c1.shape[0]
+    if between:
+        y_next[:p] = y[:p]  # the discrete integral changes at samples only
+        return
+    if trapezoid:
+        delta = (0.5 * ts) * (loop.e + (ref_next - c1 @ y_next[p:]))
+    else:
+        delta = ts * loop.e
+    y_next[:p] = loop.xi + (delta if prot is None else prot.increment(delta, loop.c, loop.v, ts))
 
 
 def _assemble(setup: _Setup, grid: _Grid, run: _Run, opts: SimulationOptions

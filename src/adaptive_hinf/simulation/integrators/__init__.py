@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Literal, get_args
 
 from ..._exceptions import ParameterError
+from .base import ButcherTableau as ButcherTableau
 from .base import FixedStepIntegrator as FixedStepIntegrator
 from .base import StageFunction as StageFunction
 from .euler import Euler as Euler
@@ -30,6 +31,7 @@ def get_integrator(method: object) -> FixedStepIntegrator:
 __all__ = [
     "METHODS",
     "RK4",
+    "ButcherTableau",
     "Euler",
     "FixedStepIntegrator",
     "Heun",

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from ..._validation import FloatArray
-from .base import FixedStepIntegrator, StageFunction
+from .base import ButcherTableau, FixedStepIntegrator
 
 __all__ = ["Euler"]
 
@@ -15,7 +14,5 @@ class Euler(FixedStepIntegrator):
 
     name: ClassVar[str] = "euler"
     order: ClassVar[int] = 1
-    nodes: ClassVar[tuple[float, ...]] = (0.0,)
-
-    def step(self, f: StageFunction, y: FloatArray, dt: float, k1: FloatArray) -> FloatArray:
-        return y + dt * k1
+    tableau: ClassVar[ButcherTableau] = ButcherTableau(c=(0.0,), a=((),), weights=(1.0,),
+                                                       denominator=1.0)

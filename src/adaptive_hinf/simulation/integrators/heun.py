@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from ..._validation import FloatArray
-from .base import FixedStepIntegrator, StageFunction
+from .base import ButcherTableau, FixedStepIntegrator
 
 __all__ = ["Heun"]
 
@@ -15,8 +14,5 @@ class Heun(FixedStepIntegrator):
 
     name: ClassVar[str] = "heun"
     order: ClassVar[int] = 2
-    nodes: ClassVar[tuple[float, ...]] = (0.0, 1.0)
-
-    def step(self, f: StageFunction, y: FloatArray, dt: float, k1: FloatArray) -> FloatArray:
-        k2 = f(1, y + dt * k1)
-        return y + (0.5 * dt) * (k1 + k2)
+    tableau: ClassVar[ButcherTableau] = ButcherTableau(
+        c=(0.0, 1.0), a=((), (1.0,)), weights=(1.0, 1.0), denominator=2.0)

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from ..._validation import FloatArray
-from .base import FixedStepIntegrator, StageFunction
+from .base import ButcherTableau, FixedStepIntegrator
 
 __all__ = ["RK4"]
 
@@ -15,11 +14,6 @@ class RK4(FixedStepIntegrator):
 
     name: ClassVar[str] = "rk4"
     order: ClassVar[int] = 4
-    nodes: ClassVar[tuple[float, ...]] = (0.0, 0.5, 0.5, 1.0)
-
-    def step(self, f: StageFunction, y: FloatArray, dt: float, k1: FloatArray) -> FloatArray:
-        half = 0.5 * dt
-        k2 = f(1, y + half * k1)
-        k3 = f(2, y + half * k2)
-        k4 = f(3, y + dt * k3)
-        return y + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+    tableau: ClassVar[ButcherTableau] = ButcherTableau(
+        c=(0.0, 0.5, 0.5, 1.0), a=((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)),
+        weights=(1.0, 2.0, 2.0, 1.0), denominator=6.0)
