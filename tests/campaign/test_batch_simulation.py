@@ -1,18 +1,12 @@
-"""The batched simulator against :func:`adaptive_hinf.simulation.simulate` (the oracle)."""
+"""simulate_batch on the campaign's drawn signals against simulate() (the oracle), and the
+campaign's guarantee that a run does not depend on the batch it is in."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from adaptive_hinf.campaign import (
-    ControllerSpec,
-    RunSignals,
-    batch_law,
-    build_law,
-    paper_campaign_design,
-    simulate_batch,
-)
+from adaptive_hinf.campaign import ControllerSpec, build_law, paper_campaign_design
 from adaptive_hinf.campaign.families import (
     ConstantTheta,
     NoiseDisturbance,
@@ -24,9 +18,18 @@ from adaptive_hinf.campaign.families import (
     SwitchingTheta,
     run_generators,
 )
-from adaptive_hinf.simulation import LinearUncertainPlant, Scenario, simulate
+from adaptive_hinf.simulation import (
+    LinearUncertainPlant,
+    Scenario,
+    SimulationStatus,
+    simulate,
+    simulate_batch,
+)
+from adaptive_hinf.simulation._kernels import have_numba
 
 T_FINAL, DT = 4.0, 2e-3
+BACKENDS = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(
+    not have_numba(), reason="numba is not installed"))]
 
 
 @pytest.fixture(scope="module")
@@ -46,8 +49,10 @@ def runs(design):
     out = []
     for i, (th, w, r) in enumerate(recipes):
         g = run_generators(11, i)
-        out.append(RunSignals(th.draw(g["theta"], ctx), w.draw(g["disturbance"], ctx),
-                              r.draw(g["reference"], ctx)))
+        out.append(Scenario(T_FINAL, r.draw(g["reference"], ctx).as_signal(),
+                            disturbance=w.draw(g["disturbance"], ctx).as_signal(),
+                            theta=th.draw(g["theta"], ctx).as_signal(), x0=[0.0, 0.0],
+                            weights=design.weights, ellipsoid=design.ellipsoid))
     return out
 
 
@@ -58,19 +63,18 @@ def runs(design):
 TOL = {"nominal": (1e-10, 1e-10), "adaptive": (1e-7, 1e-5)}
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("kind", ["nominal", "adaptive"])
 @pytest.mark.parametrize("method", ["rk4", "heun", "euler"])
-def test_batch_equals_simulate(design, runs, kind: str, method: str) -> None:
+def test_batch_equals_simulate(design, runs, kind: str, method: str, backend: str) -> None:
+    # Oracle: simulate() with the NumPy back-end, run by run.
     law = build_law(design, ControllerSpec(kind, kind))  # type: ignore[arg-type]
-    bt = simulate_batch(design.system, batch_law(law), runs, t_final=T_FINAL, dt=DT,
-                        method=method)
+    bt = simulate_batch(design.system, law, runs, dt=DT, method=method, record_every=1,
+                        backend=backend)
     plant = LinearUncertainPlant(design.system)
     rtol_x, tol_th = TOL[kind]
-    for i, rs in enumerate(runs):
-        sc = Scenario(T_FINAL, rs.reference.as_signal(), disturbance=rs.disturbance.as_signal(),
-                      theta=rs.theta.as_signal(), x0=[0.0, 0.0], weights=design.weights,
-                      ellipsoid=design.ellipsoid)
-        res = simulate(plant, law, sc, dt=DT, method=method)
+    for i, sc in enumerate(runs):
+        res = simulate(plant, law, sc, dt=DT, method=method, backend="numpy")
         np.testing.assert_array_equal(bt.t, res.t)
         scale = float(np.max(np.abs(res.xbar)))
         np.testing.assert_allclose(bt.xbar[i], res.xbar, rtol=0, atol=rtol_x * scale)
@@ -80,34 +84,46 @@ def test_batch_equals_simulate(design, runs, kind: str, method: str) -> None:
         np.testing.assert_allclose(bt.theta[i], res.theta, rtol=0, atol=1e-15)
         np.testing.assert_array_equal(bt.reference[i], res.reference)
         np.testing.assert_array_equal(bt.disturbance[i], res.disturbance)
-        assert not bt.diverged[i]
+        assert bt.status[i] is SimulationStatus.SUCCESS
 
 
-def test_divergence_is_flagged_at_the_same_step_as_simulate(design, runs) -> None:
-    """Oracle: simulate's DIVERGED status and truncation; explicit Euler with a huge step."""
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_unstable_step_is_numerically_unstable_at_the_same_step_as_simulate(
+        design, runs, backend) -> None:
+    """Oracle: simulate's truncation; explicit Euler with a step far outside its stability
+    region is refused by default, and with step_check='warn' the run that blows up is
+    NUMERICALLY_UNSTABLE (not DIVERGED, not SUCCESS)."""
+    from adaptive_hinf import ParameterError
     from adaptive_hinf.control import FixedGainLaw
-    from adaptive_hinf.simulation import SimulationStatus
 
     law = FixedGainLaw(design.K0, n_params=3)
-    t_final, dt = 200.0, 0.5
-    bt = simulate_batch(design.system, batch_law(law), runs[:1], t_final=t_final, dt=dt,
-                        method="euler")
-    rs = runs[0]
-    sc = Scenario(t_final, rs.reference.as_signal(), disturbance=rs.disturbance.as_signal(),
-                  theta=rs.theta.as_signal(), x0=[0.0, 0.0])
-    res = simulate(LinearUncertainPlant(design.system), law, sc, dt=dt, method="euler")
-    assert res.status is SimulationStatus.DIVERGED and bool(bt.diverged[0])
+    sc = runs[0].replace(t_final=200.0, weights=None)
+    with pytest.raises(ParameterError, match="too large"):
+        simulate_batch(design.system, law, [sc], dt=0.5, method="euler", backend=backend)
+    with pytest.warns(RuntimeWarning, match="too large"):
+        bt = simulate_batch(design.system, law, [sc], dt=0.5, method="euler",
+                            backend=backend, step_check="warn")
+    with pytest.warns(RuntimeWarning, match="too large"):
+        res = simulate(LinearUncertainPlant(design.system), law, sc, dt=0.5, method="euler",
+                       backend="numpy", step_check="warn")
+    assert res.status is SimulationStatus.NUMERICALLY_UNSTABLE
+    assert bt.status[0] is SimulationStatus.NUMERICALLY_UNSTABLE
     assert int(bt.last[0]) == res.t.shape[0] - 1
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("kind", ["nominal", "adaptive"])
-def test_a_run_does_not_depend_on_its_position_in_the_batch(design, runs, kind: str) -> None:
+def test_a_run_does_not_depend_on_its_position_in_the_batch(design, runs, kind: str,
+                                                             backend: str) -> None:
     """Bit for bit: run i alone, and at another position among other runs (the property
     that makes campaign results independent of the chunk size)."""
-    law = batch_law(build_law(design, ControllerSpec(kind, kind)))  # type: ignore[arg-type]
-    together = simulate_batch(design.system, law, [runs[2], runs[0], runs[1]] * 3,
-                              t_final=1.0, dt=DT)
-    alone = simulate_batch(design.system, law, [runs[0]], t_final=1.0, dt=DT)
+    law = build_law(design, ControllerSpec(kind, kind))  # type: ignore[arg-type]
+    short = [r.replace(t_final=1.0) for r in runs]
+    together = simulate_batch(design.system, law, [short[2], short[0], short[1]] * 3, dt=DT,
+                              record_every=1, backend=backend)
+    alone = simulate_batch(design.system, law, [short[0]], dt=DT, record_every=1,
+                           backend=backend)
     for pos in (1, 4, 7):
         np.testing.assert_array_equal(together.xbar[pos], alone.xbar[0])
         np.testing.assert_array_equal(together.theta_hat[pos], alone.theta_hat[0])
+        np.testing.assert_array_equal(together.metrics.l2_gain[pos], alone.metrics.l2_gain[0])

@@ -5,10 +5,6 @@ search for the worst case (:func:`worst_case_search`) and load the results
 (:func:`load_results`). See ``docs/campaigns.md``.
 """
 
-from .batch_simulation import BatchTrajectories as BatchTrajectories
-from .batch_simulation import RunSignals as RunSignals
-from .batch_simulation import batch_law as batch_law
-from .batch_simulation import simulate_batch as simulate_batch
 from .chunk import METRIC_NAMES as METRIC_NAMES
 from .chunk import ChunkResult as ChunkResult
 from .chunk import compute_chunk as compute_chunk
@@ -49,7 +45,6 @@ from .worst_case import worst_case_search as worst_case_search
 
 __all__ = [
     "METRIC_NAMES",
-    "BatchTrajectories",
     "CampaignDesign",
     "CampaignOutcome",
     "CampaignProgress",
@@ -64,13 +59,11 @@ __all__ = [
     "InProcessExecutor",
     "LazyExecutor",
     "NullProgress",
-    "RunSignals",
     "SignalContext",
     "TextProgressBar",
     "WorstCaseResult",
     "WorstCaseSpec",
     "WorstCaseStatus",
-    "batch_law",
     "build_law",
     "certify_controller",
     "compute_chunk",
@@ -87,6 +80,5 @@ __all__ = [
     "run_scenario",
     "run_worst_cases",
     "save_design_json",
-    "simulate_batch",
     "worst_case_search",
 ]

@@ -15,8 +15,9 @@ from typing import Any
 import numpy as np
 
 from .._validation import FloatArray
-from ..simulation import Scenario, tracking_metrics
-from .batch_simulation import RunSignals, batch_law, simulate_batch
+from ..simulation import Scenario, SimulationStatus, simulate_batch
+from ..simulation.engine import time_grid
+from ..simulation.signals import DrawnSignal
 from .controllers import build_law
 from .design import CampaignDesign
 from .families import SignalContext, draw_run_signals
@@ -64,28 +65,36 @@ def signal_context(spec: CampaignSpec, design: CampaignDesign) -> SignalContext:
 
 def run_scenario(spec: CampaignSpec, design: CampaignDesign, run_index: int) -> Scenario:
     """Run ``run_index`` as a :class:`~adaptive_hinf.simulation.Scenario` for ``simulate``."""
-    th, w, r = draw_run_signals(spec.theta, spec.disturbance, spec.reference,
-                                signal_context(spec, design), seed=spec.seed,
-                                run_index=run_index)
-    return Scenario(spec.t_final, r.as_signal(), disturbance=w.as_signal(),
-                    theta=th.as_signal(), x0=np.zeros(design.system.n_states),
-                    weights=design.weights, ellipsoid=design.ellipsoid,
-                    name=f"{spec.name} run {run_index}")
+    draw = draw_run_signals(spec.theta, spec.disturbance, spec.reference,
+                            signal_context(spec, design), seed=spec.seed, run_index=run_index)
+    return _scenario(spec, design, draw, f"{spec.name} run {run_index}")
 
 
-def _l2(t: FloatArray, v: FloatArray) -> float:
-    return float(np.sqrt(np.trapezoid(np.sum(v * v, axis=1), t))) if t.shape[0] > 1 else 0.0
-
-
-def _downsample(arr: np.ndarray, idx: np.ndarray, last: np.ndarray) -> np.ndarray:
-    """``arr[:, idx]`` as float32, NaN after each run's last valid sample."""
-    out = arr[:, idx].astype(np.float32)
+def _downsample(arr: np.ndarray, last: np.ndarray, stride: int, idx: np.ndarray) -> np.ndarray:
+    """Records at the grid indices ``idx`` as float32, NaN after each run's last sample."""
+    out = arr[:, idx // stride].astype(np.float32)
     out[idx[None, :] > last[:, None]] = np.nan
     return out
 
 
+def _scenario(spec: CampaignSpec, design: CampaignDesign,
+              draw: tuple[DrawnSignal, DrawnSignal, DrawnSignal], name: str) -> Scenario:
+    th, w, r = draw
+    return Scenario(spec.t_final, r.as_signal(), disturbance=w.as_signal(),
+                    theta=th.as_signal(), x0=np.zeros(design.system.n_states),
+                    weights=design.weights, ellipsoid=design.ellipsoid, name=name)
+
+
 def compute_chunk(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> ChunkResult:
     """Simulate chunk ``chunk`` of ``spec`` with every controller.
+
+    Every controller flies all runs of the chunk in one call of
+    :func:`~adaptive_hinf.simulation.simulate_batch` (the compiled back-end when numba is
+    installed); a run's row does not depend on the chunk it is in. The ``status`` column
+    is ``"success"``, ``"diverged"`` (the closed loop left the divergence bound with a
+    step the integrator is stable with: ``l2_gain = inf``) or ``"numerically_unstable"``
+    (the step-size check had flagged ``dt``: the run says nothing about the certificate,
+    its ``l2_gain`` is NaN and it is never counted as a violation).
 
     Returns
     -------
@@ -95,59 +104,38 @@ def compute_chunk(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> Chu
     ctx = signal_context(spec, design)
     draws = [draw_run_signals(spec.theta, spec.disturbance, spec.reference, ctx,
                               seed=spec.seed, run_index=i) for i in runs]
-    signals = [RunSignals(*d) for d in draws]
-    system, w = design.system, design.weights
-    p = system.n_outputs
-    c1 = system.C1
-    sigma_inv = np.linalg.inv(design.ellipsoid.sigma)
-    n_ctrl = len(spec.controllers)
-    n = system.n_states
+    scenarios_in = [_scenario(spec, design, d, f"{spec.name} run {i}")
+                    for d, i in zip(draws, runs, strict=True)]
+    p, n = design.system.n_outputs, design.system.n_states
     f32 = np.float32
     scenarios = [json.dumps({"theta": th.params(), "disturbance": wd.params(),
                              "reference": rd.params()}, sort_keys=True)
                  for th, wd, rd in draws]
-    # One controller at a time: simulate, summarise, downsample, free the full arrays.
-    met_by_ctrl: list[list[dict[str, float]]] = []
-    div_by_ctrl: list[np.ndarray] = []
+    met_by_ctrl: list[dict[str, np.ndarray]] = []
+    status_by_ctrl: list[list[str]] = []
     down_by_ctrl: list[dict[str, np.ndarray]] = []
     shared: dict[str, np.ndarray] = {}
-    t = np.zeros(0)
-    idx = np.zeros(0, dtype=int)
+    n_steps = len(time_grid(spec.t_final, spec.dt).t) - 1
+    idx = np.unique(np.round(np.linspace(0, n_steps, spec.trajectory_samples)).astype(int))
+    steps = np.diff(idx)
+    stride = int(steps[0]) if steps.size and np.all(steps == steps[0]) else 1
     for ctrl in spec.controllers:
-        law = batch_law(build_law(design, ctrl))
-        bt = simulate_batch(system, law, signals, t_final=spec.t_final, dt=spec.dt,
-                            method=spec.method)
-        t = bt.t
-        idx = np.unique(np.round(np.linspace(0, t.shape[0] - 1,
-                                             spec.trajectory_samples)).astype(int))
-        mets = []
-        for r_pos in range(len(runs)):
-            keep = slice(0, int(bt.last[r_pos]) + 1)
-            tt = t[keep]
-            xbar = bt.xbar[r_pos, keep]
-            u = bt.u[r_pos, keep]
-            ref = bt.reference[r_pos, keep]
-            exo = np.hstack([ref, bt.disturbance[r_pos, keep]])
-            y = xbar[:, p:] @ c1.T
-            z = xbar @ w.C.T + u @ w.D.T + exo @ w.Gamma.T
-            met = tracking_metrics(tt, ref, y, u, z=z, exogenous=exo).as_dict()
-            if bt.diverged[r_pos]:
-                met["l2_gain"] = float("inf")
-            met["z_l2"] = _l2(tt, z)
-            met["w_l2"] = _l2(tt, exo)
-            theta = bt.theta[r_pos, keep]
-            met["theta_radius_max"] = float(np.max(np.linalg.norm(theta @ sigma_inv.T,
-                                                                  axis=1)))
-            mets.append(met)
-        met_by_ctrl.append(mets)
-        div_by_ctrl.append(np.array(bt.diverged))
-
-        down_by_ctrl.append({"x": _downsample(bt.xbar[:, :, p:p + n], idx, bt.last),
-                             "u": _downsample(bt.u, idx, bt.last),
-                             "theta_hat": _downsample(bt.theta_hat, idx, bt.last)})
+        bt = simulate_batch(design.system, build_law(design, ctrl), scenarios_in, dt=spec.dt,
+                            method=spec.method, record_every=stride, step_check="warn")
+        met = {name: np.asarray(getattr(bt.metrics, name), dtype=np.float64).copy()
+               for name in METRIC_NAMES if name != "theta_radius_max"}
+        met["theta_radius_max"] = np.asarray(bt.theta_radius_max, dtype=np.float64)
+        diverged = np.array([s is SimulationStatus.DIVERGED for s in bt.status])
+        met["l2_gain"][diverged] = np.inf
+        met_by_ctrl.append(met)
+        status_by_ctrl.append([s.value for s in bt.status])
+        down_by_ctrl.append({"x": _downsample(bt.xbar[:, :, p:p + n], bt.last, stride, idx),
+                             "u": _downsample(bt.u, bt.last, stride, idx),
+                             "theta_hat": _downsample(bt.theta_hat, bt.last, stride, idx)})
         if not shared:
-            shared = {k: getattr(bt, k)[:, idx].astype(f32)
+            shared = {k: getattr(bt, k)[:, idx // stride].astype(f32)
                       for k in ("theta", "reference", "disturbance")}
+        t = bt.t[idx // stride]
         del bt
     cols: dict[str, list[Any]] = {k: [] for k in ("run_index", "controller", "chunk",
                                                    "status", *METRIC_NAMES, "theta_family",
@@ -156,13 +144,13 @@ def compute_chunk(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> Chu
     for r_pos, run in enumerate(runs):
         th_draw, w_draw, r_draw = draws[r_pos]
         for c_pos, ctrl in enumerate(spec.controllers):
-            met = met_by_ctrl[c_pos][r_pos]
+            met = met_by_ctrl[c_pos]
             cols["run_index"].append(run)
             cols["controller"].append(ctrl.name)
             cols["chunk"].append(chunk)
-            cols["status"].append("diverged" if div_by_ctrl[c_pos][r_pos] else "success")
+            cols["status"].append(status_by_ctrl[c_pos][r_pos])
             for name in METRIC_NAMES:
-                cols[name].append(met[name])
+                cols[name].append(float(met[name][r_pos]))
             cols["theta_family"].append(th_draw.family)
             cols["disturbance_family"].append(w_draw.family)
             cols["reference_family"].append(r_draw.family)
@@ -177,11 +165,11 @@ def compute_chunk(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> Chu
                                                           "reference_family", "scenario")},
     }
     traj = {
-        "t": t[idx],
+        "t": t,
         "run_index": np.asarray(runs, dtype=np.int64),
         "controllers": np.asarray([c.name for c in spec.controllers]),
         **{k: np.stack([d[k] for d in down_by_ctrl]) for k in ("x", "u", "theta_hat")},
         **shared,
     }
-    assert traj["x"].shape[0] == n_ctrl
+    assert traj["x"].shape[0] == len(spec.controllers)
     return ChunkResult(chunk=chunk, columns=columns, trajectories=traj)

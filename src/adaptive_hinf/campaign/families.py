@@ -30,13 +30,19 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
 import numpy as np
 
 from .._validation import FloatArray
-from ..simulation import Signal
+from ..simulation.signals import (
+    DrawnSignal,
+    PiecewiseConstant,
+    PiecewiseLinear,
+    Sinusoids,
+    Window,
+)
 from ._schema import TableReader
 
 __all__ = [
@@ -100,30 +106,6 @@ class SignalContext:
         return int(self.sigma.shape[0])
 
 
-class DrawnSignal(ABC):
-    """One drawn signal: vectorised values and the parameters that fix it."""
-
-    family: str
-
-    @property
-    @abstractmethod
-    def size(self) -> int:
-        """Number of channels."""
-
-    @abstractmethod
-    def values(self, t: FloatArray) -> FloatArray:
-        """Values at the times ``t`` (shape ``(T,)``), shape ``(T, size)``."""
-
-    @abstractmethod
-    def params(self) -> dict[str, Any]:
-        """The drawn parameters, JSON-serialisable."""
-
-    def as_signal(self) -> Signal:
-        """The same signal as a :class:`~adaptive_hinf.simulation.Signal` (for ``simulate``)."""
-        return Signal(self.size, lambda t: self.values(np.asarray(t, dtype=np.float64)),
-                      f"{self.family} {self.params()}")
-
-
 def _uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
     lo, hi = bounds
     return float(lo) if lo == hi else float(rng.uniform(lo, hi))
@@ -147,94 +129,6 @@ def _unit_points(rng: np.random.Generator, sampling: str, dim: int, count: int) 
     if sampling == "uniform":
         g *= rng.random((count, 1)) ** (1.0 / dim)
     return g
-
-
-# ====================================================================== drawn signals
-@dataclass(frozen=True, eq=False)
-class PiecewiseConstant(DrawnSignal):
-    """``values[j]`` on ``times[j] <= t < times[j+1]`` (``times[0] = 0``)."""
-
-    family: str
-    times: FloatArray
-    levels: FloatArray
-    extra: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def size(self) -> int:
-        return int(self.levels.shape[1])
-
-    def values(self, t: FloatArray) -> FloatArray:
-        # times[0] = 0 <= t, so the index is in range for t >= 0
-        idx = np.maximum(np.searchsorted(self.times, t, side="right") - 1, 0)
-        return self.levels[idx]
-
-    def params(self) -> dict[str, Any]:
-        return {**self.extra, "times": self.times.tolist(), "levels": self.levels.tolist()}
-
-
-@dataclass(frozen=True, eq=False)
-class PiecewiseLinear(DrawnSignal):
-    """Linear interpolation through ``levels`` at ``times``, held outside."""
-
-    family: str
-    times: FloatArray
-    levels: FloatArray
-
-    @property
-    def size(self) -> int:
-        return int(self.levels.shape[1])
-
-    def values(self, t: FloatArray) -> FloatArray:
-        return np.stack([np.interp(t, self.times, self.levels[:, j])
-                         for j in range(self.levels.shape[1])], axis=1)
-
-    def params(self) -> dict[str, Any]:
-        return {"times": self.times.tolist(), "levels": self.levels.tolist()}
-
-
-@dataclass(frozen=True, eq=False)
-class Sinusoids(DrawnSignal):
-    r"""``offset + matrix · (a ⊙ sin(2π f t + φ))``."""
-
-    family: str
-    matrix: FloatArray  # (size, k)
-    amplitudes: FloatArray  # (k,)
-    frequencies: FloatArray  # (k,) Hz
-    phases: FloatArray  # (k,)
-
-    @property
-    def size(self) -> int:
-        return int(self.matrix.shape[0])
-
-    def values(self, t: FloatArray) -> FloatArray:
-        s = self.amplitudes * np.sin(2.0 * np.pi * t[:, None] * self.frequencies + self.phases)
-        return np.asarray(s @ self.matrix.T, dtype=np.float64)
-
-    def params(self) -> dict[str, Any]:
-        return {"amplitudes": self.amplitudes.tolist(),
-                "frequencies": self.frequencies.tolist(), "phases": self.phases.tolist()}
-
-
-@dataclass(frozen=True, eq=False)
-class Window(DrawnSignal):
-    """``amplitude · direction`` on ``start <= t <= end`` (closed, as ``pulse_signal``)."""
-
-    family: str
-    direction: FloatArray
-    amplitude: float
-    start: float
-    end: float
-
-    @property
-    def size(self) -> int:
-        return int(self.direction.shape[0])
-
-    def values(self, t: FloatArray) -> FloatArray:
-        on = (t >= np.float64(self.start)) & (t <= np.float64(self.end))
-        return np.outer(np.where(on, np.float64(self.amplitude), 0.0), self.direction)
-
-    def params(self) -> dict[str, Any]:
-        return {"amplitude": self.amplitude, "start": self.start, "end": self.end}
 
 
 # ====================================================================== families

@@ -31,10 +31,10 @@ from typing import Any
 import numpy as np
 
 from .._validation import FloatArray
-from .batch_simulation import RunSignals, batch_law, simulate_batch
+from ..simulation import Scenario, SimulationStatus, simulate_batch
+from ..simulation.signals import PiecewiseConstant
 from .controllers import ControllerCertificate, ControllerSpec, build_law
 from .design import CampaignDesign
-from .families import PiecewiseConstant
 from .spec import WorstCaseSpec
 
 __all__ = ["WorstCaseResult", "WorstCaseStatus", "worst_case_search"]
@@ -174,7 +174,7 @@ class _Decoder:
         dist = x[c:].reshape(d, self.l)
         return times, levels, ref, dist
 
-    def signals(self, x: FloatArray) -> RunSignals:
+    def scenario(self, x: FloatArray, design: CampaignDesign) -> Scenario:
         times, levels, ref, dist = self.decode(x)
         big_t, d = self.spec.t_final, self.spec.disturbance_segments
         theta = PiecewiseConstant("worst_case", times, levels)
@@ -183,18 +183,20 @@ class _Decoder:
         q = self.spec.reference_segments
         r = PiecewiseConstant("worst_case", np.arange(q, dtype=np.float64) * (big_t / q),
                               np.repeat(ref, self.p, axis=1))
-        return RunSignals(theta, w, r)
+        # θ is on the boundary of Δ by construction (no ellipsoid check needed)
+        return Scenario(big_t, r.as_signal(), disturbance=w.as_signal(),
+                        theta=theta.as_signal(), x0=np.zeros(design.system.n_states),
+                        weights=design.weights)
 
 
-def _gains(design: CampaignDesign, bt: Any) -> FloatArray:
-    w = design.weights
-    t = bt.t
-    exo = np.concatenate([bt.reference, bt.disturbance], axis=2)
-    z = bt.xbar @ w.C.T + bt.u @ w.D.T + exo @ w.Gamma.T
-    num = np.trapezoid(np.sum(z * z, axis=2), t, axis=1)
-    den = np.trapezoid(np.sum(exo * exo, axis=2), t, axis=1)
-    gain = np.where(den > 0, np.sqrt(num / np.where(den > 0, den, 1.0)), 0.0)
-    return np.asarray(np.where(bt.diverged, np.inf, gain), dtype=np.float64)
+def _gains(bt: Any) -> FloatArray:
+    """Empirical L2 gains: ``inf`` for a run that diverged, 0 for a numerically unstable
+    one (it says nothing about the certificate, so the search does not chase it)."""
+    gain = np.nan_to_num(np.asarray(bt.metrics.l2_gain, dtype=np.float64), nan=0.0)
+    status = bt.status
+    gain = np.where([s is SimulationStatus.DIVERGED for s in status], np.inf, gain)
+    return np.asarray(np.where([s is SimulationStatus.NUMERICALLY_UNSTABLE for s in status],
+                               0.0, gain), dtype=np.float64)
 
 
 def worst_case_search(
@@ -227,17 +229,17 @@ def worst_case_search(
     from scipy.optimize import differential_evolution
 
     dec = _Decoder(spec, design)
-    law = batch_law(build_law(design, controller))
+    law = build_law(design, controller)
     history: list[float] = []
     evaluations = 0
 
     def objective(xs: FloatArray) -> FloatArray:
         nonlocal evaluations
         pop = np.atleast_2d(xs.T)
-        bt = simulate_batch(design.system, law, [dec.signals(x) for x in pop],
-                            t_final=spec.t_final, dt=spec.dt, method=method)
+        bt = simulate_batch(design.system, law, [dec.scenario(x, design) for x in pop],
+                            dt=spec.dt, method=method, step_check="warn")  # type: ignore[arg-type]
         evaluations += pop.shape[0]
-        gains = _gains(design, bt)
+        gains = _gains(bt)
         history.append(float(np.max(gains)) if not history
                        else max(history[-1], float(np.max(gains))))
         return -gains
@@ -254,9 +256,9 @@ def worst_case_search(
                                  polish=False, vectorized=True, updating="deferred", tol=0.0,
                                  x0=x0, init="latinhypercube")
     best = np.asarray(res.x)
-    bt = simulate_batch(design.system, law, [dec.signals(best)], t_final=spec.t_final,
-                        dt=spec.dt, method=method)
-    gain = float(_gains(design, bt)[0])
+    bt = simulate_batch(design.system, law, [dec.scenario(best, design)], dt=spec.dt,
+                        method=method, record_every=1, step_check="warn")  # type: ignore[arg-type]
+    gain = float(_gains(bt)[0])
     times, levels, ref, dist = dec.decode(best)
     gamma = certificate.gamma
     if not certificate.certified:

@@ -24,7 +24,12 @@ from .saturation_study import paper_saturation_study as paper_saturation_study
 from .saturation_study import saturation_study as saturation_study
 from .scenario import Scenario as Scenario
 from .scenario import paper_scenario as paper_scenario
+from .signals import DrawnSignal as DrawnSignal
+from .signals import PiecewiseConstant as PiecewiseConstant
+from .signals import PiecewiseLinear as PiecewiseLinear
 from .signals import Signal as Signal
+from .signals import Sinusoids as Sinusoids
+from .signals import Window as Window
 from .signals import as_signal as as_signal
 from .signals import ellipsoid_trajectory as ellipsoid_trajectory
 from .signals import pulse_signal as pulse_signal
@@ -43,12 +48,15 @@ __all__ = [
     "BatchSimulationResult",
     "ButcherTableau",
     "ControllerUpdate",
+    "DrawnSignal",
     "Euler",
     "FixedStepIntegrator",
     "Heun",
     "LinearUncertainPlant",
     "NonlinearPlant",
     "ParameterPaths",
+    "PiecewiseConstant",
+    "PiecewiseLinear",
     "PlantModel",
     "SaturationCase",
     "SaturationStudy",
@@ -57,8 +65,10 @@ __all__ = [
     "SimulationOptions",
     "SimulationResult",
     "SimulationStatus",
+    "Sinusoids",
     "StepCheck",
     "TrackingMetrics",
+    "Window",
     "as_signal",
     "ellipsoid_trajectory",
     "paper_saturation_study",

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Literal, get_args
+from dataclasses import dataclass, field
+from typing import Any, Literal, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -14,6 +15,11 @@ from .._validation import FloatArray, as_finite_array, as_positive_scalar, as_ve
 from ..models import Ellipsoid
 
 __all__ = [
+    "DrawnSignal",
+    "PiecewiseConstant",
+    "PiecewiseLinear",
+    "Sinusoids",
+    "Window",
     "Interpolation",
     "Signal",
     "SignalLike",
@@ -293,3 +299,115 @@ def ellipsoid_trajectory(
         return np.asarray(v @ sigma.T, dtype=np.float64)
 
     return Signal(big_n, batch, f"Σ·v(t), ‖v‖ <= {rad:g}, ω = {om.tolist()}")
+
+
+# ====================================================================== drawn signals
+class DrawnSignal(ABC):
+    """One drawn signal: vectorised values and the parameters that fix it."""
+
+    family: str
+
+    @property
+    @abstractmethod
+    def size(self) -> int:
+        """Number of channels."""
+
+    @abstractmethod
+    def values(self, t: FloatArray) -> FloatArray:
+        """Values at the times ``t`` (shape ``(T,)``), shape ``(T, size)``."""
+
+    @abstractmethod
+    def params(self) -> dict[str, Any]:
+        """The drawn parameters, JSON-serialisable."""
+
+    def as_signal(self) -> Signal:
+        """The same signal as a :class:`~adaptive_hinf.simulation.Signal` (for ``simulate``)."""
+        return Signal(self.size, lambda t: self.values(np.asarray(t, dtype=np.float64)),
+                      f"{self.family} {self.params()}")
+
+
+@dataclass(frozen=True, eq=False)
+class PiecewiseConstant(DrawnSignal):
+    """``values[j]`` on ``times[j] <= t < times[j+1]`` (``times[0] = 0``)."""
+
+    family: str
+    times: FloatArray
+    levels: FloatArray
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def size(self) -> int:
+        return int(self.levels.shape[1])
+
+    def values(self, t: FloatArray) -> FloatArray:
+        # times[0] = 0 <= t, so the index is in range for t >= 0
+        idx = np.maximum(np.searchsorted(self.times, t, side="right") - 1, 0)
+        return self.levels[idx]
+
+    def params(self) -> dict[str, Any]:
+        return {**self.extra, "times": self.times.tolist(), "levels": self.levels.tolist()}
+
+
+@dataclass(frozen=True, eq=False)
+class PiecewiseLinear(DrawnSignal):
+    """Linear interpolation through ``levels`` at ``times``, held outside."""
+
+    family: str
+    times: FloatArray
+    levels: FloatArray
+
+    @property
+    def size(self) -> int:
+        return int(self.levels.shape[1])
+
+    def values(self, t: FloatArray) -> FloatArray:
+        return np.stack([np.interp(t, self.times, self.levels[:, j])
+                         for j in range(self.levels.shape[1])], axis=1)
+
+    def params(self) -> dict[str, Any]:
+        return {"times": self.times.tolist(), "levels": self.levels.tolist()}
+
+
+@dataclass(frozen=True, eq=False)
+class Sinusoids(DrawnSignal):
+    r"""``offset + matrix · (a ⊙ sin(2π f t + φ))``."""
+
+    family: str
+    matrix: FloatArray  # (size, k)
+    amplitudes: FloatArray  # (k,)
+    frequencies: FloatArray  # (k,) Hz
+    phases: FloatArray  # (k,)
+
+    @property
+    def size(self) -> int:
+        return int(self.matrix.shape[0])
+
+    def values(self, t: FloatArray) -> FloatArray:
+        s = self.amplitudes * np.sin(2.0 * np.pi * t[:, None] * self.frequencies + self.phases)
+        return np.asarray(s @ self.matrix.T, dtype=np.float64)
+
+    def params(self) -> dict[str, Any]:
+        return {"amplitudes": self.amplitudes.tolist(),
+                "frequencies": self.frequencies.tolist(), "phases": self.phases.tolist()}
+
+
+@dataclass(frozen=True, eq=False)
+class Window(DrawnSignal):
+    """``amplitude · direction`` on ``start <= t <= end`` (closed, as ``pulse_signal``)."""
+
+    family: str
+    direction: FloatArray
+    amplitude: float
+    start: float
+    end: float
+
+    @property
+    def size(self) -> int:
+        return int(self.direction.shape[0])
+
+    def values(self, t: FloatArray) -> FloatArray:
+        on = (t >= np.float64(self.start)) & (t <= np.float64(self.end))
+        return np.outer(np.where(on, np.float64(self.amplitude), 0.0), self.direction)
+
+    def params(self) -> dict[str, Any]:
+        return {"amplitude": self.amplitude, "start": self.start, "end": self.end}
