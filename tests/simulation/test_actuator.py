@@ -75,9 +75,9 @@ DIGEST_NUMPY = "2.4.6"
 @pytest.mark.parametrize("mode", ["continuous", "sampled"])
 def test_paper_run_without_actuator_is_bitwise_as_before(kind, mode):
     # Oracle: the trajectories of the simulator before this feature (digest of the raw
-    # bytes; exact equality).
+    # bytes; exact equality), with the back-end that recorded them (the NumPy core).
     res = simulate(LinearUncertainPlant(paper_yaw_system()), make_law(kind),
-                   paper_scenario(time_varying=True), **mode_options(mode))
+                   paper_scenario(time_varying=True), backend="numpy", **mode_options(mode))
     h = hashlib.sha256()
     for f in ("t", "x", "xbar", "u", "theta_hat", "z"):
         h.update(np.ascontiguousarray(getattr(res, f)).tobytes())
@@ -100,7 +100,7 @@ def test_limits_that_never_bind_change_nothing(kind, mode, limits, aw):
     # returns its input bit for bit, and so does the anti-windup correction).
     plant = LinearUncertainPlant(paper_yaw_system())
     scen = paper_scenario(time_varying=True, t_final=2.0)
-    free = simulate(plant, make_law(kind), scen, **mode_options(mode))
+    free = simulate(plant, make_law(kind), scen, backend="numpy", **mode_options(mode))
     lim = simulate(plant, make_law(kind), scen, actuator=limits, anti_windup=aw,
                    **mode_options(mode))
     assert np.max(np.abs(free.u)) < 50.0

@@ -209,7 +209,7 @@ def test_progress_is_reported():
     calls = []
     simulate(LinearUncertainPlant(paper_yaw_system()),
              FixedGainLaw([[39.18, -22.72, -1.29]]), paper_scenario(t_final=1.0),
-             progress=lambda t, t_final: calls.append((t, t_final)))
+             progress=lambda t, t_final: calls.append((t, t_final)), backend="numpy")
     times = [c[0] for c in calls]
     assert len(calls) >= 10 and times == sorted(times)
     assert calls[-1] == (1.0, 1.0)
@@ -218,7 +218,7 @@ def test_progress_is_reported():
 def test_grid_is_uniform_and_ends_at_t_final():
     res = simulate(LinearUncertainPlant(paper_yaw_system()),
                    FixedGainLaw([[39.18, -22.72, -1.29]]), paper_scenario(t_final=1.0),
-                   dt=0.3)
+                   dt=0.3, step_check="off")
     np.testing.assert_allclose(res.t, [0.0, 0.25, 0.5, 0.75, 1.0], rtol=1e-15)
 
 
@@ -259,7 +259,7 @@ def _good():
          "sample_time is only meaningful with controller_update='sampled'"),
         ({"scenario": "paper"}, {}, ParameterError, "scenario must be a Scenario"),
         ({"law": np.eye(3)}, {}, ParameterError, "law must be a StateFeedbackLaw"),
-        ({"plant": paper_yaw_system()}, {}, ParameterError, "plant must implement"),
+        ({"plant": "yaw"}, {}, ParameterError, "plant must be a PlantModel"),
     ],
 )
 def test_bad_input_is_rejected(override, options, error, message):

@@ -64,9 +64,9 @@ BACKENDS: tuple[str, ...] = get_args(Backend)
 _BAND, _FINAL_FRACTION = 0.02, 0.1
 #: Grid steps per kernel call (signals are sampled per block; a constant, so that a run's
 #: arithmetic does not depend on the batch).
-_BLOCK = 2048
+_BLOCK = 4096
 #: Runs per kernel call (memory of the signal tables only; runs are independent).
-_GROUP = 512
+_GROUP = 256
 _METRIC_NAMES = ("ise", "iae", "overshoot_percent", "settling_time", "steady_state_error",
                  "peak_input", "rms_input", "l2_gain")
 
@@ -399,19 +399,27 @@ def _check_sizes(plant: PlantModel, law: StateFeedbackLaw, sc: Scenario) -> None
         raise DimensionError(f"x0 must have shape ({n},); got {np.shape(sc.x0)}")
 
 
-def _radius(sc: Scenario, theta: FloatArray) -> float:
+def _radius(sc: Scenario, times: FloatArray, theta: FloatArray,
+            inverses: dict[int, FloatArray]) -> float:
     """Largest ``sqrt(θᵀΣ⁻²θ)`` of ``theta`` rows (NaN without an ellipsoid); raises as
-    ``simulate`` does if ``θ`` leaves the ellipsoid."""
+    ``simulate`` does if ``θ`` leaves the ellipsoid (``inverses`` caches ``Σ⁻¹``)."""
     ell = sc.ellipsoid
     if ell is None or theta.shape[0] == 0:
         return math.nan
-    radius = np.linalg.norm(np.linalg.solve(ell.sigma, theta.T), axis=0)
+    inv = inverses.get(id(ell))
+    if inv is None:
+        inv = inverses[id(ell)] = np.linalg.inv(ell.sigma)
+    v = theta @ inv.T
+    radius = np.sqrt(np.einsum("ti,ti->t", v, v))
     worst = float(np.max(radius))
     if worst > 1.0 + 1e-9:
+        bad = np.nonzero(radius > 1.0 + 1e-9)[0]
+        first = int(bad[np.argmin(times[bad])])
         raise ParameterError(
-            f"theta(t) of scenario {sc.name!r} leaves the ellipsoid: sqrt(θᵀΣ⁻²θ) = "
-            f"{worst:.6g} > 1. Theorem 1 covers θ ∈ Δ only; pass ellipsoid=None to the "
-            "Scenario to simulate outside the set on purpose.")
+            f"theta(t) of scenario {sc.name!r} leaves the ellipsoid at t = "
+            f"{times[first]:.6g} s: sqrt(θᵀΣ⁻²θ) = {radius[first]:.6g} > 1. Theorem 1 covers "
+            "θ ∈ Δ only; pass ellipsoid=None to the Scenario to simulate outside the set on "
+            "purpose.")
     return worst
 
 
@@ -470,13 +478,13 @@ def _compiled_group(plant: LinearUncertainPlant, law: StateFeedbackLaw,
     recs = np.full((n_b, max(n_rec, 1), nbar + m + big_n), np.nan)
     sizes = (p, l, big_n)
     t = grid.t
-    end = [_signal_block(sc, t[-1:], sizes)[0, :p] for sc in scenarios]
-    r_final = np.ascontiguousarray(np.array(end).reshape(n_b, p))
+    r_final = np.zeros((n_b, p))
     y_start = np.ascontiguousarray(x0 @ system.C1.T)
     final_start = int(np.searchsorted(t, t[-1] - _FINAL_FRACTION * float(t[-1] - t[0]),
                                       side="left"))
     scale = np.maximum(1.0, np.max(np.abs(x0), axis=1, initial=0.0))
     radius = np.full(n_b, -np.inf)
+    inverses: dict[int, FloatArray] = {}
     for k0 in range(0, grid.n_steps + 1, _BLOCK):
         k1 = min(grid.n_steps + 1, k0 + _BLOCK)
         rows = t[k0:min(k1 + 1, grid.n_steps + 1)]
@@ -487,10 +495,15 @@ def _compiled_group(plant: LinearUncertainPlant, law: StateFeedbackLaw,
                 mids.shape[0], len(interior), -1) for sc in scenarios])
         else:
             sig_mid = np.zeros((n_b, 1, 1, p + l + big_n))
+        both = np.concatenate([rows, mids.ravel()]) if len(interior) else rows
         for b, sc in enumerate(scenarios):
-            radius[b] = max(radius[b], _radius(sc, sig_grid[b, :, p + l:]))
-            if sig_mid.shape[1] > 0 and len(interior):
-                _radius(sc, sig_mid[b, :, :, p + l:].reshape(-1, big_n))
+            th_b = sig_grid[b, :, p + l:]
+            if len(interior) and mids.shape[0]:
+                th_b = np.vstack([th_b, sig_mid[b, :, :, p + l:].reshape(-1, big_n)])
+            radius[b] = max(radius[b], _radius(sc, both[:th_b.shape[0]], th_b, inverses))
+        if k0 == 0:
+            end = [_signal_block(sc, t[-1:], sizes)[0, :p] for sc in scenarios]
+            r_final = np.ascontiguousarray(np.array(end).reshape(n_b, p))
         run_scale = running_scale(scale, sig_grid[:, :, :p], sig_grid[:, :, p:p + l])
         scale = run_scale[:, -1]
         bound = DIVERGENCE_FACTOR * run_scale

@@ -166,9 +166,8 @@ class Signal:
         if out.shape != (tt.shape[0], self.size):
             raise DimensionError(
                 f"{name} must evaluate to shape ({tt.shape[0]}, {self.size}); got {out.shape}")
-        bad = ~np.all(np.isfinite(out), axis=1)
-        if np.any(bad):
-            k = int(np.argmax(bad))
+        if not np.isfinite(out).all():
+            k = int(np.argmax(~np.all(np.isfinite(out), axis=1)))
             raise NonFiniteError(f"{name} is not finite at t = {tt[k]:.6g}: {out[k]}")
         return out
 
