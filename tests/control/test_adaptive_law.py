@@ -280,3 +280,40 @@ def test_both_laws_share_the_interface():
     for law in (adaptive, nominal):
         assert isinstance(law, StateFeedbackLaw)
         assert (law.n_states, law.n_inputs, law.n_params) == (3, 1, 3)
+
+
+@given(seeds, st.booleans(), st.sampled_from([1e-150, 1e-60, 1e-3, 1.0, 1e3, 1e60, 1e150]),
+       st.sampled_from([0.0, 0.2]))
+@settings(max_examples=80, deadline=None)
+def test_array_form_of_the_law_equals_the_class(seed, full, scale, layer):
+    # Oracle: AdaptiveLaw itself (hold rule, scaled fallback, boundary layer). The loop
+    # form sums in another order: θ̂ and u agree to 1e-12 relative (away from the hold
+    # threshold, which random states do not hit).
+    from adaptive_hinf.control import evaluate_variable_gain_law
+
+    rng, aug, ell, K0, K, P, _ = random_problem(seed, full)
+    law = AdaptiveLaw(aug, ell, K0, K, P, boundary_layer=layer)
+    a = law.law_arrays()
+    xbar = rng.standard_normal(aug.n_states) * scale
+    prev = law.initial_memory()
+    u, th = law._evaluate(xbar, prev)
+    th2, u2 = np.empty(aug.n_params), np.empty(aug.n_inputs)
+    g, sg = np.empty(aug.n_params), np.empty(aug.n_params)
+    evaluate_variable_gain_law(xbar, prev, a.adaptive, a.G, a.Kall, a.sigma, a.hold_factor,
+                               a.layer_factor, th2, u2, g, sg)
+    np.testing.assert_allclose(th2, th, rtol=1e-12, atol=1e-12 * np.max(np.abs(th)))
+    np.testing.assert_allclose(u2, u, rtol=1e-12, atol=1e-12 * np.max(np.abs(u)))
+
+
+def test_array_form_of_a_fixed_gain_is_k0():
+    # Oracle: FixedGainLaw (u = K0 x̄, θ̂ unchanged); exact.
+    from adaptive_hinf.control import evaluate_variable_gain_law
+
+    law = FixedGainLaw([[2.0, -1.0, 0.5]], n_params=2)
+    a = law.law_arrays()
+    x = np.array([1.0, 3.0, -2.0])
+    th, u, g, sg = np.empty(2), np.empty(1), np.empty(2), np.empty(2)
+    evaluate_variable_gain_law(x, a.theta_hat0, a.adaptive, a.G, a.Kall, a.sigma, 0.0, 0.0,
+                               th, u, g, sg)
+    assert u.tolist() == law(x, law.initial_memory())[0].tolist()
+    assert th.tolist() == [0.0, 0.0]

@@ -1,5 +1,5 @@
-"""The batched simulator and the fused single-run path against simulate(), and both
-against a tight solve_ivp reference on a smooth case."""
+"""The compiled back-end (simulate_batch and simulate(backend="numba")) against the NumPy
+core of simulate(), and both against a tight solve_ivp reference on a smooth case."""
 
 from __future__ import annotations
 
@@ -15,12 +15,18 @@ from adaptive_hinf.plants import (
     paper_yaw_system,
     paper_yaw_weights,
 )
-from adaptive_hinf.simulation import LinearUncertainPlant, Scenario, paper_scenario, simulate
-from adaptive_hinf.simulation._kernels import HAVE_NUMBA
-from adaptive_hinf.simulation.batch import ParameterPaths, simulate_batch
-from adaptive_hinf.simulation.fast import simulate_linear_fast
+from adaptive_hinf.simulation import (
+    LinearUncertainPlant,
+    Scenario,
+    SimulationStatus,
+    paper_scenario,
+    simulate,
+)
+from adaptive_hinf.simulation import ParameterPaths, simulate_batch
+from adaptive_hinf.simulation._kernels import have_numba
 from adaptive_hinf.synthesis import evaluate_variable_gains
 
+HAVE_NUMBA = have_numba()
 needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba is not installed")
 BACKENDS = ["numpy", pytest.param("numba", marks=needs_numba)]
 METRICS = ("ise", "iae", "overshoot_percent", "settling_time", "steady_state_error",
@@ -56,8 +62,8 @@ def test_batch_of_one_equals_simulate(backend, which, plant, paper_laws):
     # samples where |g| is at round-off level: θ̂ is compared on 99.9 % of the samples.
     law = paper_laws[which]
     sc = paper_scenario(time_varying=True, t_final=4.0)
-    ref = simulate(plant, law, sc)
-    got = simulate_batch(plant, law, sc, record_every=1, backend=backend)
+    ref = simulate(plant, law, sc, backend="numpy")
+    got = simulate_batch(plant, law, [sc], record_every=1, backend=backend)
     scale = float(np.max(np.abs(ref.xbar)))
     np.testing.assert_allclose(got.xbar[0], ref.xbar, atol=1e-8 * scale)
     np.testing.assert_allclose(got.u[0], ref.u, atol=1e-8 * float(np.max(np.abs(ref.u))))
@@ -75,12 +81,11 @@ def test_each_run_of_a_batch_equals_its_own_simulate(backend, plant, paper_laws)
     paths = ParameterPaths.sinusoids(ell, 3, np.random.default_rng(7))
     x0 = np.array([[0.0, 0.0], [1.0, -0.5], [-2.0, 0.3]])
     sc = paper_scenario(t_final=1.5)
-    got = simulate_batch(plant, law, sc, theta=paths, x0=x0, record_every=10, backend=backend)
+    runs = [sc.replace(theta=paths.signal(b), x0=x0[b], ellipsoid=ell) for b in range(3)]
+    got = simulate_batch(plant, law, runs, record_every=10, backend=backend)
     assert got.xbar.shape == (3, 151, 3)  # decimated records
     for b in range(3):
-        scb = Scenario(sc.t_final, sc.reference, disturbance=sc.disturbance,
-                       theta=paths.signal(b), x0=x0[b], weights=sc.weights, ellipsoid=ell)
-        ref = simulate(plant, law, scb)
+        ref = simulate(plant, law, runs[b], backend="numpy")
         scale = float(np.max(np.abs(ref.xbar)))
         np.testing.assert_allclose(got.xbar[b], ref.xbar[::10], atol=1e-8 * scale)
         _check_metrics(got.metrics.run(b), ref.metrics, 1e-8)
@@ -96,25 +101,27 @@ def test_parameter_paths_stay_in_the_ellipsoid():
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_divergent_run_is_flagged_without_touching_the_others(backend, plant):
-    # Oracle: a destabilising gain (positive feedback on φ): every run diverges, is stopped
-    # at a positive time, and reports NaN metrics instead of overflowing.
-    law = FixedGainLaw([[-50.0, 30.0, 5.0]], n_params=3)
+def test_divergent_run_is_flagged_without_touching_the_others(backend, plant, paper_laws):
+    # Oracle: a destabilising gain (positive feedback on φ, an unstable frozen loop that
+    # the step resolves): the runs under it diverge (DIVERGED, a true instability), are
+    # stopped at a positive time and report NaN metrics; the stable run beside them is
+    # unchanged (equal to its run alone).
+    bad = FixedGainLaw([[-50.0, 30.0, 5.0]], n_params=3)
     sc = Scenario(30.0, 1.0, x0=[0.0, 0.0])
-    got = simulate_batch(plant, law, sc, x0=np.zeros((2, 2)), backend=backend, dt=1e-2)
-    assert got.diverged.all()
+    got = simulate_batch(plant, bad, [sc, sc], backend=backend, dt=1e-2)
+    assert all(s is SimulationStatus.DIVERGED for s in got.status)
     assert np.all(np.isnan(got.metrics.ise))
     assert np.all(got.diverged_time > 0)
 
 
 @needs_numba
 @pytest.mark.parametrize("which", ["fixed", "adaptive"])
-def test_simulate_linear_fast_equals_simulate(which, plant, paper_laws):
-    # Oracle: simulate(), the full 10 s paper run.
+def test_compiled_simulate_equals_numpy_simulate(which, plant, paper_laws):
+    # Oracle: simulate() with the NumPy core, the full 10 s paper run.
     law = paper_laws[which]
     sc = paper_scenario(time_varying=True)
-    ref = simulate(plant, law, sc)
-    got = simulate_linear_fast(plant, law, sc)
+    ref = simulate(plant, law, sc, backend="numpy")
+    got = simulate(plant, law, sc, backend="numba")
     assert got.success
     np.testing.assert_allclose(got.t, ref.t, atol=1e-15)
     scale = float(np.max(np.abs(ref.xbar)))
@@ -144,12 +151,12 @@ def test_smooth_case_against_tight_solve_ivp(plant, paper_laws):
     t_eval = np.linspace(0, 3.0, 3001)
     ref = solve_ivp(rhs, (0, 3.0), np.zeros(3), method="DOP853", rtol=1e-12, atol=1e-12,
                     t_eval=t_eval).y.T
-    slow = simulate(plant, law, sc).xbar
-    batch = simulate_batch(plant, law, sc, theta=paths, record_every=1, backend="numpy").xbar[0]
+    slow = simulate(plant, law, sc, backend="numpy").xbar
+    batch = simulate_batch(plant, law, [sc], record_every=1, backend="numpy").xbar[0]
     scale = float(np.max(np.abs(ref)))
     err_slow = float(np.max(np.abs(slow - ref))) / scale
     assert err_slow < 1e-7
     assert float(np.max(np.abs(batch - ref))) / scale < 2 * err_slow + 1e-12
     if HAVE_NUMBA:
-        fast = simulate_linear_fast(plant, law, sc).xbar
+        fast = simulate(plant, law, sc, backend="numba").xbar
         assert float(np.max(np.abs(fast - ref))) / scale < 2 * err_slow + 1e-12

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._exceptions import DimensionError, ParameterError
-from .._validation import FloatArray, as_finite_array
+from .._validation import FloatArray, as_finite_array, as_positive_scalar
 from ..control import StateFeedbackLaw
 from ..models import Ellipsoid, UncertainAffineSystem
 from . import _kernels
@@ -35,6 +35,7 @@ from .engine import (
     corner_points,
     linear_loop_modes,
     running_scale,
+    step_count,
     time_grid,
 )
 from .integrators import METHODS, Method, get_integrator
@@ -329,15 +330,18 @@ def simulate_batch(
     get_integrator(method)
     why = kernel_refusal(plant, law, method=method, continuous=True, actuator=None)
     chosen = resolve_backend(backend, compiled_ok=not why, why=why)
-    grid = time_grid(t_final, float(dt))
+    n_steps = step_count(t_final, as_positive_scalar(dt, "dt"))
     rec = 0 if record_every is None else int(record_every)
     if rec < 0:
         raise ParameterError(f"record_every must be a positive integer; got {record_every}")
-    n_rec = grid.n_steps // rec + 1 if rec else 0
+    n_rec = n_steps // rec + 1 if rec else 0
     width = plant.n_outputs + plant.n_states + 2 * plant.n_inputs + 2 * plant.n_params + \
         plant.n_outputs + plant.n_disturbances
     check_memory(8.0 * len(scenarios) * max(n_rec, 1) * width, memory_limit,
                  f"simulate_batch of {len(scenarios)} runs with {n_rec} records each")
+    check_memory(8.0 * min(len(scenarios), _GROUP) * (min(n_steps, _BLOCK) + 1) * 3 * width,
+                 memory_limit, f"simulate_batch's signal tables ({n_steps} steps)")
+    grid = time_grid(t_final, float(dt))
     unstable = _step_unsafe(plant, law, scenarios, grid, method, step_check)
     t0 = time.perf_counter()
     if chosen == "numba":

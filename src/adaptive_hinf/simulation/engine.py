@@ -40,6 +40,7 @@ __all__ = [
     "corner_points",
     "linear_loop_modes",
     "running_scale",
+    "step_count",
     "time_grid",
 ]
 
@@ -100,9 +101,14 @@ class TimeGrid:
         return interior, times
 
 
+def step_count(t_final: float, dt: float) -> int:
+    """``max(1, ceil(t_final/dt))``: the number of steps of :func:`time_grid` (no arrays)."""
+    return max(1, math.ceil(t_final / dt - 1e-9))
+
+
 def time_grid(t_final: float, dt: float) -> TimeGrid:
-    """The grid of every simulation: ``max(1, ceil(t_final/dt))`` uniform steps."""
-    n_steps = max(1, math.ceil(t_final / dt - 1e-9))
+    """The grid of every simulation: :func:`step_count` uniform steps."""
+    n_steps = step_count(t_final, dt)
     h = t_final / n_steps
     t = np.arange(n_steps + 1, dtype=np.float64) * h
     t[-1] = t_final

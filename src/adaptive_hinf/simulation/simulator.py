@@ -36,6 +36,7 @@ from .engine import (
     check_step_size,
     linear_loop_modes,
     running_scale,
+    step_count,
     time_grid,
 )
 from .integrators import METHODS, Method, get_integrator
@@ -426,28 +427,30 @@ def simulate(
     why = kernel_refusal(plant, law, method=opts.method,
                          continuous=opts.controller_update == "continuous",
                          actuator=opts.actuator)
-    if resolve_backend(opts.backend, compiled_ok=not why, why=why) == "numba":
+    compiled = resolve_backend(opts.backend, compiled_ok=not why, why=why) == "numba"
+    unstable = _check_before_run(plant, law, scenario, setup, opts, check_step=not compiled)
+    if compiled:  # simulate_batch runs the step-size check itself
         return _simulate_compiled(plant, law, scenario, setup, opts, progress)
-    unstable = _check_before_run(plant, law, scenario, setup, opts)
     grid = _tabulate(plant, scenario, setup, opts)
     run = _integrate(plant, law, setup, grid, opts, progress, unstable)
     return _assemble(setup, grid, run, opts)
 
 
 def _check_before_run(plant: PlantModel, law: StateFeedbackLaw, scenario: Scenario,
-                      setup: _Setup, opts: SimulationOptions) -> bool:
+                      setup: _Setup, opts: SimulationOptions, *, check_step: bool) -> bool:
     """The size and step-size checks of :func:`simulate`; ``True`` if the step is unsafe."""
-    grid = time_grid(scenario.t_final, opts.dt)
+    n_steps = step_count(scenario.t_final, opts.dt)
     stages = len(get_integrator(opts.method).nodes)
     width = (2 * setup.nbar + 3 * setup.m + 3 * setup.p + 2 * setup.l + 2 * setup.big_n
              + setup.wc.shape[0] + stages * (setup.p + setup.l + setup.big_n))
     if isinstance(plant, LinearUncertainPlant):
         width += stages * min(setup.nbar * (setup.nbar + setup.m + 1),
-                              _LINEAR_TABLE_LIMIT // max(1, grid.n_steps * stages))
-    check_memory(8.0 * (grid.n_steps + 1) * width, opts.memory_limit,
+                              _LINEAR_TABLE_LIMIT // max(1, n_steps * stages))
+    check_memory(8.0 * (n_steps + 1) * width, opts.memory_limit,
                  f"simulate over {scenario.t_final:g} s at dt = {opts.dt:g} "
-                 f"({grid.n_steps} steps)")
-    if opts.step_check == "off" or not isinstance(plant, LinearUncertainPlant):
+                 f"({n_steps} steps)")
+    grid = time_grid(scenario.t_final, opts.dt)
+    if not check_step or opts.step_check == "off" or not isinstance(plant, LinearUncertainPlant):
         return False
     sample_t = grid.t[:: max(1, grid.n_steps // 64)]
     thetas = setup.theta.sample(sample_t, name="theta")
