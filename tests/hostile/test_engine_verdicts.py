@@ -96,6 +96,18 @@ def test_an_absurd_horizon_is_refused_with_the_numbers_and_can_be_forced():
                    "decorates with numba cache=True at import; remove this mark when it "
                    "compiles lazily too")
 def test_import_and_simulate_on_a_read_only_install(tmp_path: Path):
+    """The whole package on a read-only install (see _read_only_run)."""
+    _read_only_run(tmp_path, isolate_engine=False)
+
+
+def test_the_engine_on_a_read_only_install(tmp_path: Path):
+    """The engine alone: as above, with the copy's other at-import numba cache (in
+    identification/_fast.py) switched off, so that only the engine's lazy compile is
+    under test."""
+    _read_only_run(tmp_path, isolate_engine=True)
+
+
+def _read_only_run(tmp_path: Path, *, isolate_engine: bool) -> None:
     """numba cannot cache (no writable cache location: NUMBA_CACHE_DIR, HOME and the
     package's __pycache__ all unusable): import works, and the first compiled run warns
     once and compiles in memory. Runs in a subprocess on a copy of the package."""
@@ -107,6 +119,9 @@ def test_import_and_simulate_on_a_read_only_install(tmp_path: Path):
     site = tmp_path / "site"
     shutil.copytree(src, site / "adaptive_hinf",
                     ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    if isolate_engine:
+        other = site / "adaptive_hinf" / "identification" / "_fast.py"
+        other.write_text(other.read_text().replace("cache=True", "cache=False"))
     blocker = tmp_path / "not-a-dir"
     blocker.write_text("a file, so nothing can be created below it (even as root)")
     for d in (site / "adaptive_hinf").rglob("*"):
