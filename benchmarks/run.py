@@ -396,13 +396,13 @@ def paper_law() -> tuple[Any, Any, Any]:
 
 
 def bench_single(repeat: int) -> dict[str, Any]:
+    from adaptive_hinf.simulation.fast import simulate_linear_fast
     from scipy.integrate import solve_ivp
 
     from adaptive_hinf.control import FixedGainLaw
     from adaptive_hinf.plants import paper_yaw_ellipsoid, paper_yaw_weights
     from adaptive_hinf.simulation import Scenario, paper_scenario, simulate
     from adaptive_hinf.simulation.batch import ParameterPaths
-    from adaptive_hinf.simulation.fast import simulate_linear_fast
     from benchmarks.baselines.pc_closed_loop import input_output_run
 
     system, plant, law = paper_law()
@@ -492,10 +492,11 @@ def single_section(s: dict[str, Any]) -> str:
 
 # ---------------------------------------------------------------------------- 5 batch
 def bench_batch(n_runs: int) -> dict[str, Any]:
+    from adaptive_hinf.simulation.fast import simulate_linear_fast
+
     from adaptive_hinf.plants import paper_yaw_ellipsoid
     from adaptive_hinf.simulation import paper_scenario, simulate
     from adaptive_hinf.simulation.batch import ParameterPaths, simulate_batch
-    from adaptive_hinf.simulation.fast import simulate_linear_fast
 
     _, plant, law = paper_law()
     sc = paper_scenario(time_varying=True)

@@ -17,12 +17,13 @@ from adaptive_hinf.plants import (
 )
 from adaptive_hinf.simulation import (
     LinearUncertainPlant,
+    ParameterPaths,
     Scenario,
     SimulationStatus,
     paper_scenario,
     simulate,
+    simulate_batch,
 )
-from adaptive_hinf.simulation import ParameterPaths, simulate_batch
 from adaptive_hinf.simulation._kernels import have_numba
 from adaptive_hinf.synthesis import evaluate_variable_gains
 

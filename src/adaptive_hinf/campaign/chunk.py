@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import FloatArray
 from ..simulation import Scenario, SimulationStatus, simulate_batch
 from ..simulation.engine import time_grid
 from ..simulation.signals import DrawnSignal
@@ -121,7 +120,8 @@ def compute_chunk(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> Chu
     stride = int(steps[0]) if steps.size and np.all(steps == steps[0]) else 1
     for ctrl in spec.controllers:
         bt = simulate_batch(design.system, build_law(design, ctrl), scenarios_in, dt=spec.dt,
-                            method=spec.method, record_every=stride, step_check="warn")
+                            method=spec.method, record_every=stride,  # type: ignore[arg-type]
+                            step_check="warn")
         met = {name: np.asarray(getattr(bt.metrics, name), dtype=np.float64).copy()
                for name in METRIC_NAMES if name != "theta_radius_max"}
         met["theta_radius_max"] = np.asarray(bt.theta_radius_max, dtype=np.float64)

@@ -48,7 +48,7 @@ def have_numba() -> bool:
     return bool(_STATE["have"])
 
 
-def _derivative(y, u, sig, F0, Fd, C1, p, n, m, l, out):  # type: ignore[no-untyped-def]
+def _derivative(y, u, sig, F0, Fd, C1, p, n, m, l, out):
     """``[r - C1 x; (F0 + Σ θ_k F_k) [x; u; ω]]`` with ``sig = [r; ω; θ]``."""
     big_n = Fd.shape[0]
     for i in range(p):
@@ -72,7 +72,7 @@ def _derivative(y, u, sig, F0, Fd, C1, p, n, m, l, out):  # type: ignore[no-unty
 
 
 def _rk_step(y, y_next, mem, law, plant, sig_grid, sig_mid, row, h, tab, ks, ys, us, ths, g,
-             sg):  # type: ignore[no-untyped-def]
+             sg):
     """One explicit RK step from ``y`` (``ks[0]`` holds ``k1``) into ``y_next``."""
     adaptive, G, Kall, sigma, hold, layer = law
     F0, Fd, C1, p, n, m, l = plant
@@ -105,7 +105,7 @@ def _rk_step(y, y_next, mem, law, plant, sig_grid, sig_mid, row, h, tab, ks, ys,
 
 
 def _metrics(b, k, n_steps, h, y, u, sig, W, C1, p, n, m, l, band, final_start, r_final,
-             y_start, sums, over, lastout, esum):  # type: ignore[no-untyped-def]
+             y_start, sums, over, lastout, esum):
     """Add grid sample ``k`` to the running metric sums of run ``b`` (trapezoid)."""
     wk = 0.5 * h if (k == 0 or k == n_steps) else h
     e2 = 0.0
@@ -157,7 +157,7 @@ def _metrics(b, k, n_steps, h, y, u, sig, W, C1, p, n, m, l, band, final_start, 
 
 def _advance(k0, k1, n_steps, h, law, plant, tab, sig_grid, sig_mid, W, band, final_start,
              r_final, y_start, bound_grid, record_every, y_all, mem_all, diverged_at, sums, over,
-             lastout, esum, rec):  # type: ignore[no-untyped-def]
+             lastout, esum, rec):
     """Advance every live run over the grid samples ``k0 <= k < k1`` (records, metrics)."""
     adaptive, G, Kall, sigma, hold, layer = law
     F0, Fd, C1, p, n, m, l = plant
@@ -232,7 +232,7 @@ def _compile(cache: bool) -> Callable[..., Any]:
     advance = numba.njit(parallel=True, **opts)(_advance)
     globals().update(compiled)
     _law, _prange = law, numba.prange
-    return advance  # type: ignore[no-any-return]
+    return advance
 
 
 def compiled_kernel() -> Callable[..., Any] | None:
@@ -243,7 +243,7 @@ def compiled_kernel() -> Callable[..., Any] | None:
     ``NUMBA_CACHE_DIR``, nor the home directory is writable).
     """
     if "kernel" in _STATE:
-        return _STATE["kernel"]  # type: ignore[no-any-return]
+        return _STATE["kernel"]
     kernel: Callable[..., Any] | None = None
     if have_numba():
         try:
@@ -256,7 +256,7 @@ def compiled_kernel() -> Callable[..., Any] | None:
                 warnings.warn(msg, RuntimeWarning, stacklevel=2)
                 logger.warning("%s", msg)
                 kernel = _compile(cache=False)
-        except Exception as err:  # noqa: BLE001 - any numba failure falls back to NumPy
+        except Exception as err:
             msg = f"numba could not compile the simulation kernel ({err}); using NumPy"
             warnings.warn(msg, RuntimeWarning, stacklevel=2)
             logger.warning("%s", msg)

@@ -247,7 +247,8 @@ def kernel_refusal(plant: PlantModel, law: StateFeedbackLaw, *, method: str,
     if not isinstance(plant, LinearUncertainPlant):
         return "the compiled kernel covers the linear plant (7) only"
     if not continuous:
-        return "the compiled kernel evaluates the law at every stage (controller_update='continuous')"
+        return ("the compiled kernel evaluates the law at every stage "
+                "(controller_update='continuous')")
     if actuator is not None:
         return "the compiled kernel has no actuator model"
     if method not in METHODS:
@@ -260,7 +261,7 @@ def kernel_refusal(plant: PlantModel, law: StateFeedbackLaw, *, method: str,
 
 
 def as_plant_model(plant: PlantModel | UncertainAffineSystem) -> PlantModel:
-    """``plant`` itself, or an ``UncertainAffineSystem`` wrapped in :class:`LinearUncertainPlant`."""
+    """``plant``, or an ``UncertainAffineSystem`` wrapped in :class:`LinearUncertainPlant`."""
     if isinstance(plant, UncertainAffineSystem):
         return LinearUncertainPlant(plant)
     if not isinstance(plant, PlantModel):
@@ -344,7 +345,7 @@ def simulate_batch(
     grid = time_grid(t_final, float(dt))
     unstable = _step_unsafe(plant, law, scenarios, grid, method, step_check)
     t0 = time.perf_counter()
-    if chosen == "numba":
+    if chosen == "numba" and isinstance(plant, LinearUncertainPlant):
         out = _compiled_batch(plant, law, scenarios, grid, method, rec, unstable)
     else:
         out = _numpy_batch(plant, law, scenarios, grid, method, rec, unstable, step_check)
@@ -410,10 +411,9 @@ def _radius(sc: Scenario, times: FloatArray, theta: FloatArray,
     ell = sc.ellipsoid
     if ell is None or theta.shape[0] == 0:
         return math.nan
-    inv = inverses.get(id(ell))
-    if inv is None:
-        inv = inverses[id(ell)] = np.linalg.inv(ell.sigma)
-    v = theta @ inv.T
+    if id(ell) not in inverses:
+        inverses[id(ell)] = np.asarray(np.linalg.inv(ell.sigma), dtype=np.float64)
+    v = theta @ inverses[id(ell)].T
     radius = np.sqrt(np.einsum("ti,ti->t", v, v))
     worst = float(np.max(radius))
     if worst > 1.0 + 1e-9:
@@ -446,6 +446,8 @@ def _compiled_group(plant: LinearUncertainPlant, law: StateFeedbackLaw,
                     scenarios: list[Scenario], grid: TimeGrid, method: str, rec: int,
                     unstable: bool) -> dict[str, Any]:
     kernel = _kernels.compiled_kernel()
+    if kernel is None:  # pragma: no cover - resolve_backend checked
+        raise ParameterError("the compiled kernel is not available")
     system = plant.system
     n, m, p = system.n_states, system.n_inputs, system.n_outputs
     l, big_n, nbar = system.n_disturbances, system.n_params, p + n
@@ -583,7 +585,7 @@ def _metrics_from_sums(sums: FloatArray, over: FloatArray, lastout: np.ndarray,
 
 
 def _numpy_batch(plant: PlantModel, law: StateFeedbackLaw, scenarios: list[Scenario],
-                 grid: TimeGrid, method: str, rec: int, unstable: bool,
+                 grid: TimeGrid, method: Method, rec: int, unstable: bool,
                  step_check: StepCheck) -> dict[str, Any]:
     """The ``"numpy"`` back-end: the NumPy stepping core of ``simulate``, run by run."""
     from .simulator import simulate

@@ -220,7 +220,7 @@ class StepSizeReport:
     dt_max: float
 
 
-def _stable_step(integrator: FixedStepIntegrator, modes: FloatArray) -> float:
+def _stable_step(integrator: FixedStepIntegrator, modes: np.ndarray) -> float:
     """Largest ``h`` with ``|R(hλ)| <= 1`` for all ``λ`` in ``modes`` (bisection)."""
     if modes.size == 0:
         return math.inf
@@ -269,8 +269,8 @@ def check_step_size(integrator: FixedStepIntegrator, modes: FloatArray, grid: Ti
     """
     if check not in STEP_CHECKS:
         raise ParameterError(f"step_check must be one of {STEP_CHECKS}; got {check!r}")
-    modes = np.asarray(modes, dtype=np.complex128).ravel()
-    stable = modes[modes.real <= 0.0]
+    eigs = np.asarray(modes, dtype=np.complex128).ravel()
+    stable = eigs[eigs.real <= 0.0]
     if check == "off" or stable.size == 0:
         return StepSizeReport(True, 1.0, 0j, math.inf)
     h = grid.h

@@ -16,13 +16,13 @@ from ..models import Ellipsoid
 
 __all__ = [
     "DrawnSignal",
+    "Interpolation",
     "PiecewiseConstant",
     "PiecewiseLinear",
-    "Sinusoids",
-    "Window",
-    "Interpolation",
     "Signal",
     "SignalLike",
+    "Sinusoids",
+    "Window",
     "as_signal",
     "ellipsoid_trajectory",
     "pulse_signal",

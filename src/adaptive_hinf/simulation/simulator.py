@@ -700,16 +700,16 @@ def _stage_function(law: StateFeedbackLaw, setup: _Setup, derivative: Any, loop:
 
     def stage(j: int, ys: FloatArray) -> FloatArray:
         if sampled:
-            return derivative(j, ys, loop.a)  # type: ignore[no-any-return]
+            return derivative(j, ys, loop.a)
         cmd = law_eval(ys - shift, loop.memory)[0]
         if act is None:
-            return derivative(j, ys, cmd)  # type: ignore[no-any-return]
+            return derivative(j, ys, cmd)
         target = act.saturate(cmd)
         applied = act.slew(loop.a, target, nodes[j] * h) if act.has_rate else target
         out = derivative(j, ys, applied)
         if prot is not None:
             out[:p] = prot.rate(out[:p], cmd, applied)
-        return out  # type: ignore[no-any-return]
+        return out
 
     return stage
 
@@ -799,7 +799,7 @@ def _one_step(integrator: Any, stage: Callable[[int, FloatArray], FloatArray],
         k1 = derivative(0, y, loop.a)
         if prot is not None and not sampled:
             k1[:p] = prot.rate(k1[:p], loop.u, loop.a)
-        return integrator.step(stage, y, h, k1)  # type: ignore[no-any-return]
+        return integrator.step(stage, y, h, k1)
     except (OverflowError, FloatingPointError):
         # a plant whose right-hand side overflows has diverged: the caller says so
         return np.full_like(y, np.nan)

@@ -70,7 +70,7 @@ class ButcherTableau:
                 runs.append((w, j, j + 1))
         return tuple(runs)
 
-    def stability_function(self, z: complex | FloatArray) -> FloatArray:
+    def stability_function(self, z: complex | np.ndarray) -> np.ndarray:
         r"""``R(z) = 1 + z bᵀ (I - zA)⁻¹ 1``: one step on ``ẏ = λy`` multiplies by ``R(hλ)``.
 
         For an explicit method ``A`` is nilpotent, so ``R(z) = 1 + Σ_k z^k bᵀ A^{k-1} 1``.
