@@ -396,13 +396,11 @@ def paper_law() -> tuple[Any, Any, Any]:
 
 
 def bench_single(repeat: int) -> dict[str, Any]:
-    from adaptive_hinf.simulation.fast import simulate_linear_fast
     from scipy.integrate import solve_ivp
 
     from adaptive_hinf.control import FixedGainLaw
     from adaptive_hinf.plants import paper_yaw_ellipsoid, paper_yaw_weights
-    from adaptive_hinf.simulation import Scenario, paper_scenario, simulate
-    from adaptive_hinf.simulation.batch import ParameterPaths
+    from adaptive_hinf.simulation import ParameterPaths, Scenario, paper_scenario, simulate
     from benchmarks.baselines.pc_closed_loop import input_output_run
 
     system, plant, law = paper_law()
@@ -415,10 +413,10 @@ def bench_single(repeat: int) -> dict[str, Any]:
         return theta_sig.batch(np.array([tt]))[0]
 
     fixed_step = {"max_step": 1e-3, "first_step": 1e-3, "rtol": 1e10, "atol": 1e10}
-    simulate_linear_fast(plant, law, paper_scenario(t_final=0.01))  # compile / load
+    simulate(plant, law, paper_scenario(t_final=0.01))  # compile / load
     res = interleaved({
-        "fast": lambda: simulate_linear_fast(plant, law, sc),
-        "simulate": lambda: simulate(plant, law, sc),
+        "fast": lambda: simulate(plant, law, sc),  # the default call (backend="auto")
+        "simulate": lambda: simulate(plant, law, sc, backend="numpy"),
     }, repeat)
     t_pc, pc = median_time(lambda: input_output_run(system, law, th_of_t, t, r, wd,
                                                     **fixed_step), 1)
@@ -438,8 +436,8 @@ def bench_single(repeat: int) -> dict[str, Any]:
 
     ref = solve_ivp(rhs, (0, 3.0), np.zeros(3), method="DOP853", rtol=1e-12, atol=1e-12,
                     t_eval=ts).y.T
-    sm_fast = simulate_linear_fast(plant, law_fg, sm).xbar
-    sm_slow = simulate(plant, law_fg, sm).xbar
+    sm_fast = simulate(plant, law_fg, sm).xbar
+    sm_slow = simulate(plant, law_fg, sm, backend="numpy").xbar
     import control
 
     def fg_updfcn(tt: float, x: np.ndarray, u: np.ndarray, params: Any) -> np.ndarray:
@@ -465,15 +463,15 @@ def single_section(s: dict[str, Any]) -> str:
     r = s["t_pc"] / s["t_fast"]
     rows = [["python-control `input_output_response` (nlsys, 1 ms fixed-step RK45)",
              fmt(s["t_pc"]), "1", fmt(s["diff_pc_sim"]), f"{s['smooth_pc']:.1e}"],
-            ["`simulate()` (library reference loop)", fmt(s["t_simulate"]),
+            ["`simulate(backend='numpy')` (the NumPy stepping core)", fmt(s["t_simulate"]),
              fmt(s["t_pc"] / s["t_simulate"]), "0", f"{s['smooth_sim']:.1e}"],
-            ["**`simulate_linear_fast()`** (compiled fused RK4)", fmt(s["t_fast"]),
+            ["**`simulate()`** (default: the compiled kernel)", fmt(s["t_fast"]),
              f"**{r:.0f}**", fmt(s["diff_fast_sim"]), f"{s['smooth_fast']:.1e}"]]
     return "\n".join([
         "### One 10 s paper run at 1 kHz with the adaptive law (issue item 4)",
         "",
         table(["path", "median s", "speed-up vs python-control",
-               "max |x̄ − x̄_simulate| (paper run)", "smooth case: max rel. error vs DOP853 "
+               "max |x̄ − x̄_numpy| (paper run)", "smooth case: max rel. error vs DOP853 "
                "(rtol 1e-12)"], rows),
         "",
         f"- Goal ≥ 100× faster than python-control: **{r:.0f}×** — "
@@ -483,7 +481,7 @@ def single_section(s: dict[str, Any]) -> str:
         "sign of g ≈ 0) and the step size collapses. The baseline therefore forces RK45 to "
         "the same 1 ms grid (`max_step = first_step = 1e-3` with tolerances that accept "
         "every step), which is the fair like-for-like comparison.",
-        f"- Empirical L2 gain of the run: fast {s['gain_fast']:.9f}, simulate "
+        f"- Empirical L2 gain of the run: default {s['gain_fast']:.9f}, numpy "
         f"{s['gain_sim']:.9f}.",
         "- Smooth case (fixed gain, constant command, smooth θ(t), no pulse, 3 s): all three "
         "against a DOP853 solution at rtol = atol = 1e-12.",
@@ -492,28 +490,25 @@ def single_section(s: dict[str, Any]) -> str:
 
 # ---------------------------------------------------------------------------- 5 batch
 def bench_batch(n_runs: int) -> dict[str, Any]:
-    from adaptive_hinf.simulation.fast import simulate_linear_fast
-
     from adaptive_hinf.plants import paper_yaw_ellipsoid
-    from adaptive_hinf.simulation import paper_scenario, simulate
-    from adaptive_hinf.simulation.batch import ParameterPaths, simulate_batch
+    from adaptive_hinf.simulation import ParameterPaths, paper_scenario, simulate, simulate_batch
 
     _, plant, law = paper_law()
     sc = paper_scenario(time_varying=True)
     ell = paper_yaw_ellipsoid()
     paths = ParameterPaths.sinusoids(ell, n_runs, np.random.default_rng(2026))
-    simulate_batch(plant, law, paper_scenario(t_final=0.01), theta=paths)  # compile / load
-    t_one, one = median_time(lambda: simulate(plant, law, sc), 1)
-    t_fast1, _ = median_time(lambda: simulate_linear_fast(plant, law, sc), 3)
-    res = simulate_batch(plant, law, sc, theta=paths, record_every=100)
-    small = ParameterPaths(paths.S, paths.amplitude[:500], paths.frequency[:500],
-                           paths.phase[:500])
-    res_np = simulate_batch(plant, law, sc, theta=small, backend="numpy")
+    runs = paths.scenarios(sc)
+    simulate_batch(plant, law, paths.scenarios(paper_scenario(t_final=0.01))[:2])  # compile
+    t_one, one = median_time(lambda: simulate(plant, law, sc, backend="numpy"), 1)
+    t_fast1, _ = median_time(lambda: simulate(plant, law, sc), 3)
+    res = simulate_batch(plant, law, runs, record_every=100)  # the default call
+    n_np = min(20, n_runs)
+    res_np = simulate_batch(plant, law, runs[:n_np], backend="numpy")
     steps = one.t.shape[0] - 1
     return {
         "n_runs": n_runs, "elapsed": res.elapsed, "tps": res.trajectory_steps_per_second,
         "tps_simulate": steps / t_one, "tps_fast1": steps / t_fast1,
-        "tps_numpy": res_np.trajectory_steps_per_second, "numpy_runs": 500,
+        "tps_numpy": res_np.trajectory_steps_per_second, "numpy_runs": n_np,
         "backend": res.backend, "diverged": int(res.diverged.sum()),
         "l2_max": float(np.nanmax(res.metrics.l2_gain)),
         "l2_median": float(np.nanmedian(res.metrics.l2_gain)),
@@ -523,8 +518,9 @@ def bench_batch(n_runs: int) -> dict[str, Any]:
 
 
 def batch_section(b: dict[str, Any]) -> str:
-    rows = [["`simulate()` one trajectory at a time", fmt(b["tps_simulate"]), "1"],
-            ["`simulate_linear_fast()` one trajectory at a time", fmt(b["tps_fast1"]),
+    rows = [["`simulate(backend='numpy')` one trajectory at a time", fmt(b["tps_simulate"]),
+             "1"],
+            ["`simulate()` (default) one trajectory at a time", fmt(b["tps_fast1"]),
              fmt(b["tps_fast1"] / b["tps_simulate"])],
             [f"`simulate_batch(backend='numpy')`, {b['numpy_runs']} runs", fmt(b["tps_numpy"]),
              fmt(b["tps_numpy"] / b["tps_simulate"])],

@@ -48,9 +48,9 @@ def have_numba() -> bool:
     return bool(_STATE["have"])
 
 
-def _derivative(y, u, sig, F0, Fd, C1, p, n, m, l, out):
-    """``[r - C1 x; (F0 + Σ θ_k F_k) [x; u; ω]]`` with ``sig = [r; ω; θ]``."""
-    big_n = Fd.shape[0]
+def _derivative(y, u, sig, F0, fd_idx, fd_val, C1, p, n, m, l, out):
+    """``[r - C1 x; (F0 + Σ θ_k F_k) [x; u; ω]]`` with ``sig = [r; ω; θ]``; the directions
+    ``F_k`` as their non-zero entries ``(k, i, j) -> fd_val``."""
     for i in range(p):
         acc = sig[i]
         for j in range(n):
@@ -58,24 +58,29 @@ def _derivative(y, u, sig, F0, Fd, C1, p, n, m, l, out):
         out[i] = acc
     for i in range(n):
         acc = 0.0
-        for j in range(n + m + l):
-            f = F0[i, j]
-            for k in range(big_n):
-                f += sig[p + l + k] * Fd[k, i, j]
-            if j < n:
-                acc += f * y[p + j]
-            elif j < n + m:
-                acc += f * u[j - n]
-            else:
-                acc += f * sig[p + j - n - m]
+        for j in range(n):
+            acc += F0[i, j] * y[p + j]
+        for j in range(m):
+            acc += F0[i, n + j] * u[j]
+        for j in range(l):
+            acc += F0[i, n + m + j] * sig[p + j]
         out[p + i] = acc
+    for e in range(fd_val.shape[0]):
+        k, i, j = fd_idx[e, 0], fd_idx[e, 1], fd_idx[e, 2]
+        if j < n:
+            v = y[p + j]
+        elif j < n + m:
+            v = u[j - n]
+        else:
+            v = sig[p + j - n - m]
+        out[p + i] += (sig[p + l + k] * fd_val[e]) * v
 
 
 def _rk_step(y, y_next, mem, law, plant, sig_grid, sig_mid, row, h, tab, ks, ys, us, ths, g,
              sg):
     """One explicit RK step from ``y`` (``ks[0]`` holds ``k1``) into ``y_next``."""
     adaptive, G, Kall, sigma, hold, layer = law
-    F0, Fd, C1, p, n, m, l = plant
+    F0, fd_idx, fd_val, C1, p, n, m, l = plant
     tab_a, tab_c, stage_mid, runs, denom = tab
     nbar = y.shape[0]
     for j in range(1, tab_c.shape[0]):
@@ -93,7 +98,7 @@ def _rk_step(y, y_next, mem, law, plant, sig_grid, sig_mid, row, h, tab, ks, ys,
             s = sig_grid[row + 1]
         else:
             s = sig_mid[row, stage_mid[j]]
-        _derivative(ys, us, s, F0, Fd, C1, p, n, m, l, ks[j])
+        _derivative(ys, us, s, F0, fd_idx, fd_val, C1, p, n, m, l, ks[j])
     for c in range(nbar):
         total = 0.0
         for r in range(runs.shape[0]):
@@ -160,7 +165,7 @@ def _advance(k0, k1, n_steps, h, law, plant, tab, sig_grid, sig_mid, W, band, fi
              lastout, esum, rec):
     """Advance every live run over the grid samples ``k0 <= k < k1`` (records, metrics)."""
     adaptive, G, Kall, sigma, hold, layer = law
-    F0, Fd, C1, p, n, m, l = plant
+    F0, fd_idx, fd_val, C1, p, n, m, l = plant
     tab_c = tab[1]
     nbar = p + n
     big_n = mem_all.shape[1]
@@ -196,7 +201,7 @@ def _advance(k0, k1, n_steps, h, law, plant, tab, sig_grid, sig_mid, W, band, fi
                     rec[b, idx, nbar + m + j] = th[j]
             if k == n_steps:
                 break
-            _derivative(y, u, sig_grid[b, row], F0, Fd, C1, p, n, m, l, ks[0])
+            _derivative(y, u, sig_grid[b, row], F0, fd_idx, fd_val, C1, p, n, m, l, ks[0])
             _rk_step(y, y_next, mem, law, plant, sig_grid[b], sig_mid[b], row, h, tab, ks, ys,
                      us, ths, g, sg)
             big = 0.0

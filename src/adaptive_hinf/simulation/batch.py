@@ -458,8 +458,11 @@ def _compiled_group(plant: LinearUncertainPlant, law: StateFeedbackLaw,
              np.ascontiguousarray(a.Kall, dtype=np.float64),
              np.ascontiguousarray(a.sigma, dtype=np.float64), float(a.hold_factor),
              float(a.layer_factor))
+    dirs = np.concatenate([system.A, system.B, system.Bw], axis=2)
+    nz = np.argwhere(dirs != 0)  # the entries some direction F_k touches (3 of 24 here)
     plant_t = (np.ascontiguousarray(np.hstack([system.A0, system.B0, system.Bw0])),
-               np.ascontiguousarray(np.concatenate([system.A, system.B, system.Bw], axis=2)),
+               np.ascontiguousarray(nz, dtype=np.int64).reshape(-1, 3),
+               np.ascontiguousarray(dirs[tuple(nz.T)], dtype=np.float64),
                np.ascontiguousarray(system.C1), p, n, m, l)
     tab = get_integrator(method).tableau
     interior, mid_times = grid.stage_times(tab.c)
