@@ -217,9 +217,11 @@ def test_progress_is_reported():
 
 def test_grid_is_uniform_and_ends_at_t_final():
     res = simulate(LinearUncertainPlant(paper_yaw_system()),
-                   FixedGainLaw([[39.18, -22.72, -1.29]]), paper_scenario(t_final=1.0),
-                   dt=0.3, step_check="off")
-    np.testing.assert_allclose(res.t, [0.0, 0.25, 0.5, 0.75, 1.0], rtol=1e-15)
+                   FixedGainLaw([[39.18, -22.72, -1.29]]), paper_scenario(t_final=0.1),
+                   dt=0.03)
+    # ceil(0.1 / 0.03) = 4 steps of 0.025 (|hλ| = 2.3 for the fastest mode, inside RK4's
+    # stability interval, so the check lets it run)
+    np.testing.assert_allclose(res.t, [0.0, 0.025, 0.05, 0.075, 0.1], rtol=1e-15)
 
 
 def _good():
