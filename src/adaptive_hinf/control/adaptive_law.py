@@ -363,13 +363,12 @@ def evaluate_variable_gain_law(
     sigma: FloatArray, hold_factor: float, layer_factor: float, th_out: FloatArray,
     u_out: FloatArray, g: FloatArray, sg: FloatArray,
 ) -> None:
-    r"""Law (17) on plain arrays, in loops (the form the compiled back-end compiles).
+    r"""Law (17) on plain arrays, in loops (the form the compiled back-end compiles as is).
 
-    ``θ̂ = Σ²g / max(‖Σg‖, β s ‖x̄‖²)`` with ``g = (E1 + E2)ᵀ P x̄`` and the hold rule of
-    :class:`AdaptiveLaw` (``θ̂ = prev``), then ``u = (K0 + Σ θ̂_i K_i) x̄``; for a fixed
-    gain (``adaptive`` false) ``θ̂ = prev`` and ``u = K0 x̄``. The arrays are those of
-    :meth:`AdaptiveLaw.law_arrays`; the same arithmetic as :class:`AdaptiveLaw` in a
-    fixed summation order (equal to it to rounding).
+    ``θ̂ = Σ²g / max(‖Σg‖, β s ‖x̄‖²)``, ``g = (E1 + E2)ᵀ P x̄``, with the hold rule and the
+    scaled fallback of :class:`AdaptiveLaw` (``θ̂ = prev`` where it holds), then
+    ``u = (K0 + Σ θ̂_i K_i) x̄``; for a fixed gain (``adaptive`` false) ``θ̂ = prev`` and
+    ``u = K0 x̄``. Equal to :class:`AdaptiveLaw` to rounding (another summation order).
 
     Parameters
     ----------
@@ -378,25 +377,14 @@ def evaluate_variable_gain_law(
         The held estimate.
     adaptive : bool
     G, Kall, sigma : ndarray
-        See :class:`~adaptive_hinf.control.LawArrays`.
     hold_factor, layer_factor : float
+        See :class:`~adaptive_hinf.control.LawArrays` (:meth:`AdaptiveLaw.law_arrays`).
     th_out : ndarray, shape (N,)
-        Output: ``θ̂``.
+        Output ``θ̂``.
     u_out : ndarray, shape (m,)
-        Output: ``u`` (deviation from trim).
+        Output ``u`` (deviation from trim).
     g, sg : ndarray, shape (N,)
         Work arrays.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from adaptive_hinf.control import FixedGainLaw
-    >>> a = FixedGainLaw([[2.0, -1.0]], n_params=1).law_arrays()
-    >>> th, u, g, sg = np.empty(1), np.empty(1), np.empty(1), np.empty(1)
-    >>> evaluate_variable_gain_law(np.array([1.0, 3.0]), a.theta_hat0, a.adaptive, a.G,
-    ...                            a.Kall, a.sigma, 0.0, 0.0, th, u, g, sg)
-    >>> u
-    array([-1.])
     """
     big_n, nbar, m = prev.shape[0], xbar.shape[0], u_out.shape[0]
     for i in range(big_n):
