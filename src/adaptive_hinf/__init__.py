@@ -12,6 +12,7 @@ from ._exceptions import NotStabilizableError as NotStabilizableError
 from ._exceptions import NumericalError as NumericalError
 from ._exceptions import ParameterError as ParameterError
 from ._exceptions import SolverError as SolverError
+from .codegen import export_c as export_c
 from .control import AdaptiveLaw as AdaptiveLaw
 from .control import FixedGainLaw as FixedGainLaw
 from .control import SampledController as SampledController
@@ -31,10 +32,10 @@ from .simulation import Scenario as Scenario
 from .simulation import SimulationResult as SimulationResult
 from .simulation import SimulationStatus as SimulationStatus
 from .simulation import TrackingMetrics as TrackingMetrics
-from .simulation import paper_scenario as paper_scenario
 from .simulation import simulate as simulate
 from .synthesis import DampingCone as DampingCone
 from .synthesis import DecayRate as DecayRate
+from .synthesis import DeploymentOptions as DeploymentOptions
 from .synthesis import DesignStatus as DesignStatus
 from .synthesis import Disk as Disk
 from .synthesis import NominalDesign as NominalDesign
@@ -45,9 +46,13 @@ from .synthesis import certify_nominal as certify_nominal
 from .synthesis import certify_variable_gains as certify_variable_gains
 from .synthesis import evaluate_variable_gains as evaluate_variable_gains
 from .synthesis import hinf_norm as hinf_norm
+from .synthesis import load_design as load_design
 from .synthesis import nominal_hinf_lmi as nominal_hinf_lmi
 from .synthesis import nominal_hinf_riccati as nominal_hinf_riccati
+from .synthesis import robust_state_feedback as robust_state_feedback
+from .synthesis import save_design as save_design
 from .synthesis import variable_gain_synthesis as variable_gain_synthesis
+from .workflows import paper_scenario as paper_scenario
 
 __version__ = "0.1.0"
 
@@ -59,6 +64,7 @@ __all__ = [
     "DampingCone",
     "DasguptaHuangIdentifier",
     "DecayRate",
+    "DeploymentOptions",
     "DesignStatus",
     "DimensionError",
     "Disk",
@@ -90,10 +96,14 @@ __all__ = [
     "certify_nominal",
     "certify_variable_gains",
     "evaluate_variable_gains",
+    "export_c",
     "hinf_norm",
+    "load_design",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "paper_scenario",
+    "robust_state_feedback",
+    "save_design",
     "simulate",
     "variable_gain_synthesis",
 ]

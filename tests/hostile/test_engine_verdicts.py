@@ -26,13 +26,9 @@ from adaptive_hinf.plants import (
     paper_yaw_system,
     paper_yaw_weights,
 )
-from adaptive_hinf.simulation import (
-    Scenario,
-    SimulationStatus,
-    paper_scenario,
-    simulate,
-)
+from adaptive_hinf.simulation import Scenario, SimulationStatus, simulate
 from adaptive_hinf.simulation._kernels import have_numba
+from adaptive_hinf.workflows import paper_scenario
 
 BACKENDS = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(
     not have_numba(), reason="numba is not installed"))]
@@ -92,22 +88,12 @@ def test_an_absurd_horizon_is_refused_with_the_numbers_and_can_be_forced():
     assert simulate(paper_yaw_system(), law, Scenario(0.01, [20.0]), memory_limit=None).success
 
 
-@pytest.mark.xfail(strict=True, reason="identification/_fast.py (not the engine) still "
-                   "decorates with numba cache=True at import; remove this mark when it "
-                   "compiles lazily too")
 def test_import_and_simulate_on_a_read_only_install(tmp_path: Path):
     """The whole package on a read-only install (see _read_only_run)."""
-    _read_only_run(tmp_path, isolate_engine=False)
+    _read_only_run(tmp_path)
 
 
-def test_the_engine_on_a_read_only_install(tmp_path: Path):
-    """The engine alone: as above, with the copy's other at-import numba cache (in
-    identification/_fast.py) switched off, so that only the engine's lazy compile is
-    under test."""
-    _read_only_run(tmp_path, isolate_engine=True)
-
-
-def _read_only_run(tmp_path: Path, *, isolate_engine: bool) -> None:
+def _read_only_run(tmp_path: Path) -> None:
     """numba cannot cache (no writable cache location: NUMBA_CACHE_DIR, HOME and the
     package's __pycache__ all unusable): import works, and the first compiled run warns
     once and compiles in memory. Runs in a subprocess on a copy of the package."""
@@ -119,9 +105,6 @@ def _read_only_run(tmp_path: Path, *, isolate_engine: bool) -> None:
     site = tmp_path / "site"
     shutil.copytree(src, site / "adaptive_hinf",
                     ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
-    if isolate_engine:
-        other = site / "adaptive_hinf" / "identification" / "_fast.py"
-        other.write_text(other.read_text().replace("cache=True", "cache=False"))
     blocker = tmp_path / "not-a-dir"
     blocker.write_text("a file, so nothing can be created below it (even as root)")
     for d in (site / "adaptive_hinf").rglob("*"):
@@ -136,7 +119,8 @@ def _read_only_run(tmp_path: Path, *, isolate_engine: bool) -> None:
         import adaptive_hinf
         from adaptive_hinf.control import FixedGainLaw
         from adaptive_hinf.plants import PAPER_GAINS, paper_yaw_system
-        from adaptive_hinf.simulation import paper_scenario, simulate
+        from adaptive_hinf.simulation import simulate
+        from adaptive_hinf.workflows import paper_scenario
         with warnings.catch_warnings(record=True) as w:
             warnings.simplefilter("always")
             res = simulate(paper_yaw_system(), FixedGainLaw([PAPER_GAINS["K0"]], n_params=3),

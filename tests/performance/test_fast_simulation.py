@@ -20,12 +20,12 @@ from adaptive_hinf.simulation import (
     ParameterPaths,
     Scenario,
     SimulationStatus,
-    paper_scenario,
     simulate,
     simulate_batch,
 )
 from adaptive_hinf.simulation._kernels import have_numba
 from adaptive_hinf.synthesis import evaluate_variable_gains
+from adaptive_hinf.workflows import paper_scenario
 
 HAVE_NUMBA = have_numba()
 needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba is not installed")

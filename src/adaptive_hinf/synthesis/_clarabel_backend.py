@@ -23,14 +23,16 @@ special case):
 
 .. math::
 
-    F_p = \begin{bmatrix} \mathrm{He}(A_p X + B_p Δ_p) & W_p & (C_p X + D Δ_p)^T \\
-          W_p^T & -δ I & Γ^T \\ C_p X + D Δ_p & Γ & -I \end{bmatrix} \prec 0,
-    \qquad Δ_p = \sum_i c_{p,i} Y_i,
+    F_p = \begin{bmatrix} \mathrm{He}(A_p X + Σ_v B_{p,v} Y_v) & W_p &
+          (C_p X + Σ_v D_{p,v} Y_v)^T \\
+          W_p^T & -δ I & Γ^T \\ C_p X + Σ_v D_{p,v} Y_v & Γ & -I \end{bmatrix} \prec 0,
 
-in the variables ``X = Xᵀ`` (``n̄ × n̄``), ``Y_1..Y_N`` (``m × n̄``) and ``δ = γ²``.
-``A_p, B_p, W_p, C_p`` vary with ``p`` (the corner pair), ``D`` and ``Γ`` do not. The
-variable vector is ``x = [upper triangle of X (column-major); vec_r(Y_1); …; vec_r(Y_N); δ]``
-with ``vec_r`` row-major.
+in the variables ``X = Xᵀ`` (``n̄ × n̄``), ``Y_1..Y_V`` (``m × n̄``) and ``δ = γ²``.
+For Theorem 1 the ``Y_v`` are ``Y_i = K_i X`` with ``B_{p,i} = θ̂_{p,i} B̄(θ_p)``,
+``D_{p,i} = θ̂_{p,i} D``, and, when ``K0`` is co-designed, ``Y_0 = K0 X`` with
+``B_{p,0} = B̄(θ̂_p)``, ``D_{p,0} = D``. The variable vector is
+``x = [upper triangle of X (column-major); vec_r(Y_1); …; vec_r(Y_V); δ]`` with ``vec_r``
+row-major.
 """
 
 from __future__ import annotations
@@ -49,16 +51,19 @@ from .._validation import FloatArray
 __all__ = [
     "ConicSolution",
     "LMIFamily",
+    "build_affine_family",
     "build_lmi_family",
     "solve_conic",
     "svec",
     "svec_index",
+    "unit_symmetric",
+    "with_gain_bound",
 ]
 
 _SQRT2 = float(np.sqrt(2.0))
 
 #: Tolerances used by default: the certificate is checked afterwards, so accuracy matters
-#: (the same values as the cvxpy path, ``_conic.CLARABEL_DEFAULTS``).
+#: (the same values as the cvxpy backend, ``_cvxpy_backend.CLARABEL_DEFAULTS``).
 DEFAULT_SETTINGS: dict[str, Any] = {
     "tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9, "max_iter": 500,
 }
@@ -133,8 +138,9 @@ class LMIFamily:
         nx = nbar * (nbar + 1) // 2
         pos, _ = svec_index(nbar)
         X = np.asarray(x[:nx][pos], dtype=np.float64)
-        Y = np.asarray(x[nx:nx + big_n * m * nbar], dtype=np.float64).reshape(big_n, m, nbar)
-        return X, Y, float(x[-1])
+        ny = big_n * m * nbar
+        Y = np.asarray(x[nx:nx + ny], dtype=np.float64).reshape(big_n, m, nbar)
+        return X, Y, float(x[nx + ny])
 
 
 def _x_terms(nbar: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -158,21 +164,21 @@ def _x_terms(nbar: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def build_lmi_family(
-    A_p: FloatArray, B_p: FloatArray, coef: FloatArray, W_p: FloatArray, C_p: FloatArray,
-    D: FloatArray, Gamma: FloatArray, *, strictness: float, delta: float | None = None,
+    A_p: FloatArray, W_p: FloatArray, C_p: FloatArray, Gamma: FloatArray, B_v: FloatArray,
+    D_v: FloatArray, *, strictness: float, delta: float | None = None,
 ) -> LMIFamily:
     r"""Assemble the constraints ``F_p ≼ -strictness·I`` and ``X ≽ strictness·I``.
 
     Parameters
     ----------
     A_p : ndarray, shape (P, n̄, n̄)
-    B_p : ndarray, shape (P, n̄, m)
-    coef : ndarray, shape (P, N)
-        ``c_{p,i}`` of ``Δ_p = Σ_i c_{p,i} Y_i``.
     W_p : ndarray, shape (P, n̄, l_a)
     C_p : ndarray, shape (P, q, n̄)
-    D : ndarray, shape (q, m)
     Gamma : ndarray, shape (q, l_a)
+    B_v : ndarray, shape (P, V, n̄, m)
+        ``B_{p,v}``, the coefficient of ``Y_v`` in the first block.
+    D_v : ndarray, shape (P, V, q, m)
+        ``D_{p,v}``, its coefficient in the last block row.
     strictness : float
     delta : float, optional
         A fixed level ``δ = γ²``: the variable ``δ`` is then pinned by an equality.
@@ -186,13 +192,12 @@ def build_lmi_family(
     -----
     Each variable changes one or two columns of the first block column of ``F_p``: for
     ``X_ab`` the term ``A_p E`` puts ``A_p[:, a]`` in column ``b`` (and ``A_p[:, b]`` in
-    column ``a``), likewise ``C_p E`` in the last block row; for ``Y_i[r, c]`` the term
-    ``c_{p,i} B_p e_r e_cᵀ`` puts ``c_{p,i} B_p[:, r]`` in column ``c``. A term ``w e_cᵀ``
+    column ``a``), likewise ``C_p E`` in the last block row; for ``Y_v[r, c]`` the term
+    ``B_{p,v} e_r e_cᵀ`` puts ``B_{p,v}[:, r]`` in column ``c``. A term ``w e_cᵀ``
     contributes ``w e_cᵀ + e_c wᵀ`` to ``F_p``, whose svec entries are ``√2 w_i`` at
     ``(i, c)``, ``i ≠ c``, and ``2 w_c`` at ``(c, c)``.
     """
-    n_lmi, nbar, m = B_p.shape
-    big_n = coef.shape[1]
+    n_lmi, big_n, nbar, m = B_v.shape
     la = W_p.shape[2]
     q = C_p.shape[1]
     s = nbar + la + q
@@ -214,14 +219,13 @@ def build_lmi_family(
     rx = np.broadcast_to(pos[:, tgt].T[None], vx.shape)
     cx = np.broadcast_to(xvar[None, :, None], vx.shape)
 
-    # ---- Y terms: w = c_{p,i} [B col r; 0; D col r] in column c
-    Wb = np.zeros((n_lmi, s, m))
-    Wb[:, :nbar] = B_p
-    Wb[:, nbar + la:] = D
-    # (P, N, m, nbar(c), s)
-    vy = (coef[:, :, None, None, None] * Wb.transpose(0, 2, 1)[:, None, :, None, :]
+    # ---- Y terms: w = [B_{p,v} col r; 0; D_{p,v} col r] in column c
+    Wb = np.zeros((n_lmi, big_n, s, m))
+    Wb[:, :, :nbar] = B_v
+    Wb[:, :, nbar + la:] = D_v
+    # (P, V, m, nbar(c), s)
+    vy = (Wb.transpose(0, 1, 3, 2)[:, :, :, None, :]
           * term_scale.T[None, None, None, :nbar, :])
-    vy = np.broadcast_to(vy, (n_lmi, big_n, m, nbar, s))
     ry = np.broadcast_to(pos[:, :nbar].T[None, None, None], vy.shape)
     yvar = nx + np.arange(ny).reshape(big_n, m, nbar)
     cy = np.broadcast_to(yvar[None, :, :, :, None], vy.shape)
@@ -279,6 +283,107 @@ def build_lmi_family(
     qv[-1] = 1.0
     return LMIFamily(A=A, b=np.concatenate(b_parts), q=qv, cones=cones, n_states=nbar,
                      n_inputs=m, n_params=big_n, n_lmis=n_lmi, lmi_size=s)
+
+
+def unit_symmetric(n: int) -> FloatArray:
+    """The matrices of the ``X`` variables: ``E_ab + E_ba`` (``E_aa`` on the diagonal) for
+    the upper entries ``(a, b)`` in svec order, shape ``(n(n+1)/2, n, n)``."""
+    pos, _ = svec_index(n)
+    out = np.zeros((n * (n + 1) // 2, n, n))
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    out[pos.ravel(), i.ravel(), j.ravel()] = 1.0
+    return out
+
+
+def build_affine_family(
+    F0: FloatArray, F_shared: FloatArray, F_local: FloatArray, *, n_states: int,
+    n_inputs: int, n_params: int, strictness: float,
+) -> LMIFamily:
+    r"""Clarabel data of ``F_p(x) = F0_p + Σ_k x_k F_{p,k} ≼ -strictness·I`` and
+    ``X ≽ strictness·I`` from the coefficient matrices.
+
+    Parameters
+    ----------
+    F0 : ndarray, shape (P, S, S)
+    F_shared : ndarray, shape (P, K, S, S)
+        Coefficients of the shared variables, in the order of :class:`LMIFamily`: the
+        upper entries of ``X`` (svec order, :func:`unit_symmetric`), ``Y_1..Y_V``
+        (row-major), then ``δ``.
+    F_local : ndarray, shape (K_l, S, S)
+        Coefficients of variables local to each LMI (one copy per ``p``, placed after
+        ``δ``), the same for every ``p`` (the scalings of ``_scaled_relaxation``).
+    n_states, n_inputs, n_params : int
+        ``n̄``, ``m`` and the number ``V`` of ``Y`` variables.
+    strictness : float
+
+    Returns
+    -------
+    LMIFamily
+        With ``q = e_δ``.
+    """
+    n_lmi, n_sh, size = F_shared.shape[:3]
+    n_loc = F_local.shape[0]
+    tri = size * (size + 1) // 2
+    nbar = n_states
+    nx = nbar * (nbar + 1) // 2
+    n_var = n_sh + n_lmi * n_loc
+    # A[:, k] = svec(F_k) so that b - A x = svec(-F(x) - εI)
+    sv_sh = svec(F_shared)  # (P, K, tri)
+    p_i, k_i, r_i = np.nonzero(sv_sh)
+    rows = [p_i * tri + r_i]
+    cols = [k_i]
+    vals = [sv_sh[p_i, k_i, r_i]]
+    sv_loc = svec(F_local)  # (K_l, tri)
+    k_l, r_l = np.nonzero(sv_loc)
+    for p in range(n_lmi):
+        rows.append(p * tri + r_l)
+        cols.append(n_sh + p * n_loc + k_l)
+        vals.append(sv_loc[k_l, r_l])
+    b_lmi = svec(-F0 - strictness * np.eye(size)).ravel()
+    diag_pos = np.array([k * (k + 1) // 2 + k for k in range(nbar)])
+    b_x = np.zeros(nx)
+    b_x[diag_pos] = -strictness
+    xscale = np.full(nx, _SQRT2)
+    xscale[diag_pos] = 1.0
+    rows.append(n_lmi * tri + np.arange(nx))
+    cols.append(np.arange(nx))
+    vals.append(-xscale)
+    A = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(n_lmi * tri + nx, n_var))
+    A.sum_duplicates()
+    qv = np.zeros(n_var)
+    qv[n_sh - 1] = 1.0
+    cones: list[Any] = [clarabel.PSDTriangleConeT(size)] * n_lmi + [
+        clarabel.PSDTriangleConeT(nbar)]
+    return LMIFamily(A=A, b=np.concatenate([b_lmi, b_x]), q=qv, cones=cones,
+                     n_states=nbar, n_inputs=n_inputs, n_params=n_params, n_lmis=n_lmi,
+                     lmi_size=size)
+
+
+def with_gain_bound(family: LMIFamily, *, x_floor: float, bound: float) -> LMIFamily:
+    """Add ``X ≽ x_floor·I`` (instead of the strictness) and ``||Y_0||₂ <= bound``.
+
+    ``Y_0`` is the first ``Y`` variable (``K0 X`` of a co-design); the norm bound is the
+    PSD cone ``[[bound·I_m, Y_0], [Y_0ᵀ, bound·I_n̄]] ≽ 0``. The ``X`` block must be the
+    last rows of ``family`` (as both builders here place it).
+    """
+    nbar, m = family.n_states, family.n_inputs
+    nx = nbar * (nbar + 1) // 2
+    b = family.b.copy()
+    diag_pos = np.array([k * (k + 1) // 2 + k for k in range(nbar)])
+    b[b.shape[0] - nx + diag_pos] = -x_floor
+    size = m + nbar
+    pos, _ = svec_index(size)
+    r, c = np.meshgrid(np.arange(m), np.arange(nbar), indexing="ij")
+    rows = pos[r, m + c].ravel()
+    cols = nx + (r * nbar + c).ravel()
+    extra = sp.csc_matrix((np.full(rows.size, -_SQRT2), (rows, cols)),
+                          shape=(size * (size + 1) // 2, family.n_var))
+    A = sp.vstack([family.A, extra], format="csc")
+    return LMIFamily(A=A, b=np.concatenate([b, svec(bound * np.eye(size))]), q=family.q,
+                     cones=[*family.cones, clarabel.PSDTriangleConeT(size)],
+                     n_states=nbar, n_inputs=m, n_params=family.n_params,
+                     n_lmis=family.n_lmis, lmi_size=family.lmi_size)
 
 
 @dataclass(frozen=True)
