@@ -5,10 +5,6 @@ search for the worst case (:func:`worst_case_search`) and load the results
 (:func:`load_results`). See ``docs/campaigns.md``.
 """
 
-from .batch_simulation import BatchTrajectories as BatchTrajectories
-from .batch_simulation import RunSignals as RunSignals
-from .batch_simulation import batch_law as batch_law
-from .batch_simulation import simulate_batch as simulate_batch
 from .chunk import METRIC_NAMES as METRIC_NAMES
 from .chunk import ChunkResult as ChunkResult
 from .chunk import compute_chunk as compute_chunk
@@ -54,7 +50,6 @@ from .worst_case import worst_case_search as worst_case_search
 
 __all__ = [
     "METRIC_NAMES",
-    "BatchTrajectories",
     "CampaignDesign",
     "CampaignEstimate",
     "CampaignLockedError",
@@ -72,14 +67,12 @@ __all__ = [
     "LazyExecutor",
     "NullProgress",
     "PreparedOutput",
-    "RunSignals",
     "SchedulerUnavailableError",
     "SignalContext",
     "TextProgressBar",
     "WorstCaseResult",
     "WorstCaseSpec",
     "WorstCaseStatus",
-    "batch_law",
     "build_law",
     "campaign_lock",
     "certify_controller",
@@ -97,6 +90,5 @@ __all__ = [
     "run_generators",
     "run_scenario",
     "run_worst_cases",
-    "simulate_batch",
     "worst_case_search",
 ]
