@@ -242,6 +242,16 @@ class AdaptiveLaw(StateFeedbackLaw):
         return self._boundary_layer
 
     @property
+    def switching_scale(self) -> float:
+        r"""``s = ‖Σ‖₂ (Σ_i ‖P(Ā_i + B̄_i K0)‖₂²)^{1/2}``, the bound ``‖Σg‖ <= s ‖x̄‖²``.
+
+        The hold rule and the boundary layer are relative to ``s ‖x̄‖²`` (see Notes); a
+        certificate that accounts for their cost (``gᵀθ - gᵀθ̂ <= c ‖x̄‖²`` with
+        ``c = max(2·hold_tol, β/4)·s``) needs it.
+        """
+        return self._scale
+
+    @property
     def hold_tol(self) -> float:
         """Relative threshold of the hold rule."""
         return self._hold_tol

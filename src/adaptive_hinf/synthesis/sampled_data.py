@@ -1,0 +1,818 @@
+r"""Sampled-data certificate of the adaptive controller (input-delay / descriptor method).
+
+The controller that runs on a flight computer (:class:`~adaptive_hinf.control.SampledController`
+with ``integration="forward_euler"``) samples the plant state every ``h``, evaluates law (17)
+at the sample, holds ``u_k = K(θ̂_k) x̄_k`` over ``[t_k, t_k + h)`` (zero-order hold) and
+updates the discrete integral ``ξ_{k+1} = ξ_k + h (r_k - C1 x_k)``. This module certifies
+that implementation, finds the longest interval it certifies, checks the necessary condition
+(exact ZOH discretisation of the frozen loops) and designs gains for a given interval.
+
+Model (exact for the implementation)
+------------------------------------
+With ``ξ(t) = ξ_k + (t - t_k)(r_k - C1 x_k)`` the controller's integral is the value at the
+samples of a continuous state, and with ``x̄(t) = [ξ(t); x(t)]``, ``x̄_k = x̄(t_k)``:
+
+.. math::
+
+    \dot{\bar x}(t) = A_c(\theta)\,\bar x(t) + A_d(\theta, \hat\theta_k)\,\bar x_k
+                      + \bar B_\omega(\theta)\,\omega_a(t), \qquad
+    z(t) = C_c \bar x(t) + (C_s + D K(\hat\theta_k))\,\bar x_k + \Gamma \omega_a(t),
+
+``A_c(θ) = Ā(θ) - A_I`` (the plant rows), ``A_d = A_I + B̄(θ)K(θ̂)`` where ``A_I`` is the
+integrator row ``[0, -C1]`` of ``Ā_0``; ``C_s`` holds the columns of ``C`` that weight ``ξ``
+(the simulator's ``z`` uses the held ``ξ_k``, as here) and ``C_c`` the others. The reference
+enters as ``r_k``: the model is exact when the command is a digital signal held between
+samples (``r_d(t) = r_k`` on ``[t_k, t_{k+1})``), the assumption of this certificate.
+
+Certificate (Fridman 2010, refined input delay; descriptor method)
+-----------------------------------------------------------------
+With ``τ = t - t_k ∈ [0, h)`` and the functional
+
+.. math::  V = \bar x^T P \bar x + (h - \tau)\int_{t_k}^{t} \dot{\bar x}^T U \dot{\bar x}\,ds
+
+(continuous at the samples, ``V >= x̄ᵀPx̄``), the descriptor identity
+``0 = 2(x̄ᵀP_2ᵀ + \dot{x̄}ᵀP_3ᵀ)(-\dot{x̄} + A_c x̄ + A_d x̄_k + B̄_ω ω_a)`` and the
+free-weighting bound ``-∫ẋᵀUẋ <= τ ζᵀNU⁻¹Nᵀζ + 2ζᵀN(x̄ - x̄_k)`` give
+``V̇ + zᵀz - γ²ω_aᵀω_a <= ζᵀΦ(τ)ζ`` with ``ζ = [x̄; \dot{x̄}; x̄_k; ω_a]`` and ``Φ`` affine in
+``τ``: the two LMIs at ``τ = 0`` and ``τ = h`` (:func:`sampled_lmi_blocks`) prove stability
+and ``‖z‖₂ <= γ ‖ω_a‖₂`` from rest for every ``θ(t) ∈ Δ`` (time-varying) and every held
+``θ̂_k ∈ Δ``.
+
+*What the law contributes.* The law picks ``θ̂_k`` maximising ``g_kᵀθ`` over ``Δ`` with
+``g_k = (E1 + E2)ᵀ P_law x̄_k`` (eq 17), so ``x̄_kᵀ Q(θ, θ̂_k) x̄_k <= 0`` with
+``Q = Σ_i (θ_i - θ̂_i) sym(P_law M_i) - c I``, ``M_i = Ā_i + B̄_i K0``, for every
+``θ(t) ∈ Δ`` (``c`` covers the hold rule and the boundary layer, below). The S-procedure
+adds ``-σ x̄_kᵀQx̄_k >= 0`` with a multiplier ``σ >= 0``: this is exactly the step of the
+proof of Theorem 1 (there ``σ = 1``, ``P = P_law``, and it turns ``θ`` into ``θ̂`` in
+``Ā + B̄K0``), now at the samples. With ``σ = 0`` the certificate is robust (``θ̂_k`` any
+sequence in Δ).
+
+*Vertices.* Every block is affine in ``θ`` for fixed ``θ̂`` and affine in ``θ̂`` for fixed
+``θ`` (``B̄(θ)K(θ̂)`` is bilinear, exactly as in LMI (16)); the quadratic form in ``ζ`` is
+multi-affine in the coordinates of ``(θ, θ̂)``, so negativity at the ``2^N × 2^N`` corner
+pairs of the bounding box (Remark 2) implies it on the box, which contains ``Δ × Δ``.
+
+*Cost of the hold rule and of the boundary layer* (:class:`~adaptive_hinf.control.AdaptiveLaw`).
+With ``s`` = ``law.switching_scale``: when the law holds (``‖Σg‖ <= hold_tol·s‖x̄‖²``),
+``gᵀθ - gᵀθ̂ <= 2‖Σg‖ <= 2·hold_tol·s‖x̄‖²``; inside a boundary layer of width ``β``,
+``gᵀθ - gᵀθ̂ <= βs‖x̄‖²/4``. So ``c = max(2·hold_tol, β/4)·s``, and the certificate of a
+smoothed law is a full certificate of that law, not a documented correction.
+
+References
+----------
+E. Fridman, "A refined input delay approach to sampled-data control", Automatica 46(2),
+421-427, 2010. E. Fridman, A. Seuret, J.-P. Richard, "Robust sampled-data stabilization of
+linear systems: an input delay approach", Automatica 40(8), 1441-1446, 2004 (descriptor
+method, polytopic uncertainty). P. Naghshtabrizi, J. Hespanha, A. Teel, "Exponential
+stability of impulsive systems with application to uncertain sampled-data systems", Systems
+& Control Letters 57(5), 378-385, 2008.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+import scipy.linalg as sla
+
+from .._exceptions import ParameterError
+from .._validation import FloatArray, as_positive_scalar
+from ..control.adaptive_law import AdaptiveLaw
+from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights
+from ._conic import solve_problem, value_of
+from .certificate import corner_pairs
+from .result import DesignStatus
+
+__all__ = [
+    "FrozenSampledCheck",
+    "SampledCertificate",
+    "SampledDataOptions",
+    "SampledLoopData",
+    "certify_sampled",
+    "continuous_limit_gamma",
+    "frozen_sampled_check",
+    "max_sample_interval",
+    "min_unstable_sample_interval",
+    "sampled_lmi_blocks",
+    "sampled_loop_data",
+]
+
+
+# ---------------------------------------------------------------------------- options
+#: Clarabel settings of the sampled-data SDPs: the answer is verified afterwards, and near
+#: the largest certifiable interval the SDP is nearly infeasible, where many iterations
+#: only cost time.
+SAMPLED_SOLVER_DEFAULTS: dict[str, Any] = {
+    "tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8, "tol_feas": 1e-8, "max_iter": 200,
+}
+
+@dataclass(frozen=True)
+class SampledDataOptions:
+    """Options of :func:`certify_sampled` and the functions built on it.
+
+    Attributes
+    ----------
+    boundary_layer : float
+        Width ``β`` of the law's boundary layer (``AdaptiveLaw(boundary_layer=β)``); its
+        cost enters the LMI. Default 0: the paper's law (17).
+    hold_tol : float or None
+        The law's hold threshold; ``None``: the :class:`AdaptiveLaw` default.
+    adaptive : bool
+        Use the maximisation property of law (17) (S-procedure multiplier ``σ >= 0``,
+        default True). False certifies the robust loop (any ``θ̂_k`` in Δ).
+    solver : str
+        A cvxpy SDP solver (default ``"CLARABEL"``).
+    strictness : float
+        ``LMI ≼ -strictness·I`` and ``P, U ≽ strictness·I`` in the SDP.
+    certificate_rtol : float
+        The assembled LMIs are checked at ``γ_checked = γ_certified (1 + certificate_rtol)``.
+    eig_margin : float
+        Every assembled LMI block must have ``λ_max < -eig_margin · max(1, ‖F‖₂)`` (a
+        margin against rounding in the check, ~25 times the eigenvalue error bound
+        ``dim·ε·‖F‖`` of a symmetric eigensolver), and ``P, U`` ``λ_min > eig_margin·‖·‖``.
+    recenter : float
+        If the minimum-γ solution fails the check (it sits on the boundary of the LMIs), γ
+        is raised by this relative amount and the LMI margin maximised instead (default
+        1e-3; 0 disables).
+    solver_options : dict
+        Passed to ``cvxpy.Problem.solve`` (default :data:`SAMPLED_SOLVER_DEFAULTS`).
+    """
+
+    boundary_layer: float = 0.0
+    hold_tol: float | None = None
+    adaptive: bool = True
+    solver: str = "CLARABEL"
+    strictness: float = 1e-9
+    certificate_rtol: float = 1e-6
+    eig_margin: float = 1e-13
+    recenter: float = 1e-3
+    solver_options: dict[str, Any] = field(default_factory=lambda: dict(SAMPLED_SOLVER_DEFAULTS))
+
+    def __post_init__(self) -> None:
+        as_positive_scalar(self.boundary_layer, "boundary_layer", allow_zero=True)
+        if self.hold_tol is not None:
+            as_positive_scalar(self.hold_tol, "hold_tol", allow_zero=True)
+        as_positive_scalar(self.strictness, "strictness", allow_zero=True)
+        as_positive_scalar(self.certificate_rtol, "certificate_rtol")
+        as_positive_scalar(self.eig_margin, "eig_margin", allow_zero=True)
+        as_positive_scalar(self.recenter, "recenter", allow_zero=True)
+
+
+def check_sample_time(value: object, name: str = "sample_time") -> float:
+    """A finite ``h > 0`` (``ParameterError``/``NonFiniteError`` otherwise)."""
+    h = as_positive_scalar(value, name)
+    if not math.isfinite(h):
+        raise ParameterError(f"{name} must be finite; got {value!r}")
+    return h
+
+
+# ---------------------------------------------------------------------------- loop data
+@dataclass(frozen=True, eq=False)
+class SampledLoopData:
+    """The matrices of the sampled loop at every corner pair, batched on the first axis.
+
+    Attributes
+    ----------
+    theta, theta_hat : ndarray, shape (P, N)
+        The ``4^N`` corner pairs of the bounding box.
+    Ac, Ad : ndarray, shape (P, n̄, n̄)
+        ``A_c(θ) = Ā(θ) - A_I`` (acts on ``x̄(t)``), ``A_d = A_I + B̄(θ)K(θ̂)`` (on ``x̄_k``).
+    Bw : ndarray, shape (P, n̄, p + l)
+    Cc : ndarray, shape (q, n̄)
+        Columns of ``C`` on the plant state (the continuous part of ``z``).
+    Dk : ndarray, shape (P, q, n̄)
+        ``C_s + D K(θ̂)``: what ``z`` takes from ``x̄_k``.
+    Gamma : ndarray, shape (q, p + l)
+    Q : ndarray, shape (P, n̄, n̄)
+        ``Σ_i (θ_i - θ̂_i) sym(P_law M_i) - c I``: ``x̄_kᵀQx̄_k <= 0`` along the law.
+    switching_cost : float
+        ``c = max(2·hold_tol, β/4)·s``.
+    """
+
+    theta: FloatArray
+    theta_hat: FloatArray
+    Ac: FloatArray
+    Ad: FloatArray
+    Bw: FloatArray
+    Cc: FloatArray
+    Dk: FloatArray
+    Gamma: FloatArray
+    Q: FloatArray
+    switching_cost: float
+
+    @property
+    def n_pairs(self) -> int:
+        return int(self.theta.shape[0])
+
+
+def _design_parts(design: Any) -> tuple[AugmentedSystem, Ellipsoid, PerformanceWeights,
+                                        FloatArray, FloatArray, FloatArray]:
+    missing = [a for a in ("aug", "ellipsoid", "weights", "K0", "K", "P")
+               if not hasattr(design, a)]
+    if missing:
+        raise ParameterError(
+            "design must have attributes aug, ellipsoid, weights, K0, K, P (a "
+            f"VariableGainDesign); missing {missing}")
+    if getattr(design, "success", True) is False:
+        raise ParameterError(
+            f"the design did not succeed (status {getattr(design, 'status', '?')}): "
+            "there are no gains to certify")
+    aug, ell = design.aug, design.ellipsoid
+    w = design.weights.checked_for(aug)
+    return (aug, ell, w, np.asarray(design.K0, dtype=np.float64),
+            np.asarray(design.K, dtype=np.float64), np.asarray(design.P, dtype=np.float64))
+
+
+def sampled_loop_data(design: Any, *, options: SampledDataOptions | None = None
+                      ) -> SampledLoopData:
+    """The matrices of the sampled-data LMIs at all ``4^N`` corner pairs.
+
+    Parameters
+    ----------
+    design : VariableGainDesign or SampledDesign
+        Anything with ``aug, ellipsoid, weights, K0, K, P``.
+    options : SampledDataOptions, optional
+
+    Returns
+    -------
+    SampledLoopData
+    """
+    opts = options or SampledDataOptions()
+    aug, ell, w, k0, k, p_law = _design_parts(design)
+    law_kw: dict[str, float] = {"boundary_layer": opts.boundary_layer}
+    if opts.hold_tol is not None:
+        law_kw["hold_tol"] = opts.hold_tol
+    law = AdaptiveLaw(aug, ell, k0, k, p_law, **law_kw)
+    n_int = aug.n_integrators
+    a_int = np.zeros_like(aug.A0)
+    a_int[:n_int] = aug.A0[:n_int]
+    theta, theta_hat = corner_pairs(ell.bounding_box())
+    at = aug.A0 + np.einsum("pi,ijk->pjk", theta, aug.A)
+    bt = aug.B0 + np.einsum("pi,ijk->pjk", theta, aug.B)
+    bwt = aug.Bw0 + np.einsum("pi,ijk->pjk", theta, aug.Bw)
+    kh = k0 + np.einsum("pi,ijk->pjk", theta_hat, k)
+    cc = w.C.copy()
+    cc[:, :n_int] = 0.0
+    cs = w.C - cc
+    cost = max(2.0 * law.hold_tol, 0.25 * law.boundary_layer) * law.switching_scale
+    m_dirs = aug.A + aug.B @ k0
+    sym = np.einsum("jk,ikl->ijl", p_law, m_dirs)
+    sym = 0.5 * (sym + np.transpose(sym, (0, 2, 1)))  # sym(P_law M_i)
+    q = np.einsum("pi,ijk->pjk", theta - theta_hat, sym) - cost * np.eye(aug.n_states)
+    return SampledLoopData(
+        theta=theta, theta_hat=theta_hat, Ac=at - a_int, Ad=a_int + bt @ kh, Bw=bwt, Cc=cc,
+        Dk=cs + w.D @ kh, Gamma=w.Gamma, Q=q, switching_cost=float(cost))
+
+
+# ---------------------------------------------------------------------------- the LMIs
+Matrix = Any  # a NumPy array or a cvxpy expression
+
+
+def sampled_lmi_blocks(
+    loop: SampledLoopData, index: int, sample_time: float, variables: dict[str, Matrix],
+    *, bmat: Callable[[list[list[Matrix]]], Matrix] = np.block,
+) -> tuple[Matrix, Matrix]:
+    r"""The two LMIs (``τ = 0`` and ``τ = h``) at one corner pair.
+
+    Parameters
+    ----------
+    loop : SampledLoopData
+    index : int
+        The corner pair.
+    sample_time : float
+        ``h``.
+    variables : dict
+        ``P, U, P2, P3`` (n̄, n̄), ``N`` (3n̄ + p + l, n̄), ``sigma`` and ``delta`` (scalars):
+        NumPy values to evaluate, cvxpy variables to build the SDP.
+    bmat : callable
+        ``np.block`` or ``cvxpy.bmat``.
+
+    Returns
+    -------
+    F0, Fh : symmetric matrices of sizes ``3n̄ + p + l + q`` and that ``+ n̄``
+        ``F0 ≺ 0`` and ``Fh ≺ 0`` prove the bound ``γ = sqrt(delta)`` (module docstring).
+    """
+    nb = loop.Ac.shape[1]
+    la = loop.Bw.shape[2]
+    q = loop.Cc.shape[0]
+    P, U, P2, P3 = (variables[k] for k in ("P", "U", "P2", "P3"))
+    N, sigma, delta = variables["N"], variables["sigma"], variables["delta"]
+    h = sample_time
+    ac, ad, bw, qm = loop.Ac[index], loop.Ad[index], loop.Bw[index], loop.Q[index]
+    acl = ac + ad
+    nx, nd, nv, nw = N[:nb], N[nb:2 * nb], N[2 * nb:3 * nb], N[3 * nb:]
+    # ζ = [x̄; dx̄/dt; v; ω_a] with x̄_k = x̄ - h v. G = T L + N E_v with T = [P2ᵀ; P3ᵀ; 0; 0]
+    # and L = [A_c + A_d, -I, -h A_d, B̄ω] (the descriptor equation); Φ = He(G) + ...
+    z_nn, z_nw = np.zeros((nb, nb)), np.zeros((nb, la))
+    g = [[P2.T @ acl, -P2.T, -h * (P2.T @ ad) + nx, P2.T @ bw],
+         [P3.T @ acl, -P3.T, -h * (P3.T @ ad) + nd, P3.T @ bw],
+         [z_nn, z_nn, nv, z_nw],
+         [z_nw.T, z_nw.T, nw, np.zeros((la, la))]]
+    G = bmat(g)
+    # 2x̄ᵀP dx̄/dt, the law's inequality -σ x̄_kᵀQx̄_k (x̄_k = x̄ - h v) and -δ|ω_a|².
+    extra = bmat([[-sigma * qm, P, (h * sigma) * qm, z_nw],
+                  [P, z_nn, z_nn, z_nw],
+                  [(h * sigma) * qm, z_nn, -(h * h * sigma) * qm, z_nw],
+                  [z_nw.T, z_nw.T, z_nw.T, -delta * np.eye(la)]])
+    phi = G + G.T + extra
+    R = bmat([[loop.Cc + loop.Dk[index], np.zeros((q, nb)), -h * loop.Dk[index],
+               loop.Gamma]])
+    ud = bmat([[z_nn, z_nn, z_nn, z_nw],
+               [z_nn, U, z_nn, z_nw],
+               [z_nn, z_nn, z_nn, z_nw],
+               [z_nw.T, z_nw.T, z_nw.T, np.zeros((la, la))]])
+    f0 = bmat([[phi + ud, R.T], [R, -np.eye(q)]])
+    fh = bmat([[phi, R.T, N],
+               [R, -np.eye(q), np.zeros((q, nb))],
+               [N.T, np.zeros((nb, q)), -U]])
+    return (f0 + f0.T) / 2, (fh + fh.T) / 2
+
+
+# ---------------------------------------------------------------------------- certificate
+@dataclass(frozen=True, eq=False)
+class SampledCertificate:
+    """Outcome of :func:`certify_sampled`, checked with NumPy at all corner pairs.
+
+    Attributes
+    ----------
+    passed : bool
+    status : DesignStatus
+        ``OPTIMAL`` when the certificate passed; ``INFEASIBLE`` when the SDP has no solution
+        (or the frozen check proves instability), ``SOLVER_FAILED``, or
+        ``CERTIFICATE_FAILED`` when the solver's answer did not pass the NumPy check.
+    message : str
+    sample_time : float
+    gamma_certified : float
+        ``sqrt(max δ_min)`` over the corner pairs and both LMIs, computed by a Schur
+        complement on the ``ω_a`` block from the solver's variables (``nan`` if none).
+    gamma_checked : float
+        ``gamma_certified (1 + rtol)``, the level at which the assembled LMIs were checked.
+    lmi_max_eig : ndarray, shape (n_pairs, 2)
+        ``λ_max`` of ``F0`` and ``Fh`` at ``gamma_checked`` per corner pair (must be < 0).
+    theta, theta_hat : ndarray, shape (n_pairs, N)
+    sigma : float
+        The S-procedure multiplier of the law's inequality (0 when not adaptive).
+    switching_cost : float
+        ``c`` of the hold rule / boundary layer included in the LMI.
+    boundary_layer, hold_tol : float
+        The law the certificate is for.
+    p_min_eig, u_min_eig : float
+    frozen : FrozenSampledCheck
+        The necessary condition at the same ``h``.
+    info : dict
+    """
+
+    passed: bool
+    status: DesignStatus
+    message: str
+    sample_time: float
+    gamma_certified: float
+    gamma_checked: float
+    lmi_max_eig: FloatArray
+    theta: FloatArray
+    theta_hat: FloatArray
+    sigma: float
+    switching_cost: float
+    boundary_layer: float
+    hold_tol: float
+    p_min_eig: float
+    u_min_eig: float
+    frozen: FrozenSampledCheck
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def margin(self) -> float:
+        """``-max λ_max`` of the assembled LMIs at ``gamma_checked`` (> 0 when passed)."""
+        if self.lmi_max_eig.size == 0 or not np.all(np.isfinite(self.lmi_max_eig)):
+            return float("nan")
+        return float(-np.max(self.lmi_max_eig))
+
+    @property
+    def sample_rate(self) -> float:
+        """``1/h`` in Hz."""
+        return 1.0 / self.sample_time
+
+
+def _variables(nb: int, dz: int, adaptive: bool) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "P": cp.Variable((nb, nb), symmetric=True, name="P"),
+        "U": cp.Variable((nb, nb), symmetric=True, name="U"),
+        "P2": cp.Variable((nb, nb), name="P2"),
+        "P3": cp.Variable((nb, nb), name="P3"),
+        "N": cp.Variable((dz, nb), name="N"),
+        "delta": cp.Variable(name="delta"),
+    }
+    out["sigma"] = cp.Variable(nonneg=True, name="sigma") if adaptive else cp.Constant(0.0)
+    return out
+
+
+def _delta_min(F: FloatArray, w_idx: slice, delta_used: float) -> float:
+    """Least ``δ`` with ``F(δ) ≺ 0`` given ``F`` assembled at ``delta_used`` (Schur on ω)."""
+    n = F.shape[0]
+    rest = np.r_[0:w_idx.start, w_idx.stop:n]
+    frr = F[np.ix_(rest, rest)]
+    if np.linalg.eigvalsh(frr)[-1] >= 0:
+        return float("inf")
+    frw = F[np.ix_(rest, np.r_[w_idx])]
+    fww = F[w_idx, w_idx] + delta_used * np.eye(w_idx.stop - w_idx.start)
+    s = fww - frw.T @ np.linalg.solve(frr, frw)
+    return float(np.linalg.eigvalsh(0.5 * (s + s.T))[-1])
+
+
+def _numeric(variables: dict[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, var in variables.items():
+        val = var.value
+        if val is None:
+            raise ValueError(key)
+        out[key] = np.asarray(val, dtype=np.float64) if np.ndim(val) else float(val)
+    for key in ("P", "U"):
+        out[key] = 0.5 * (out[key] + out[key].T)
+    return out
+
+
+def check_sampled_variables(
+    loop: SampledLoopData, sample_time: float, values: dict[str, Any], *, rtol: float,
+    eig_margin: float,
+) -> tuple[float, float, FloatArray, list[str]]:
+    """Verify numerical LMI variables at all corner pairs (NumPy only).
+
+    Returns
+    -------
+    gamma_certified, gamma_checked, lmi_max_eig (n_pairs, 2), messages
+    """
+    msgs: list[str] = []
+    nb = loop.Ac.shape[1]
+    la = loop.Bw.shape[2]
+    w_idx = slice(3 * nb, 3 * nb + la)
+    for key in ("P", "U"):
+        ev = np.linalg.eigvalsh(values[key])
+        if not ev[0] > eig_margin * max(1.0, ev[-1]):
+            msgs.append(f"{key} is not positive definite (λ_min = {ev[0]:.3g})")
+    if values["sigma"] < 0:
+        msgs.append(f"the multiplier σ = {values['sigma']:.3g} is negative")
+    probe = dict(values, delta=0.0)
+    deltas = np.empty((loop.n_pairs, 2))
+    for p in range(loop.n_pairs):
+        for j, F in enumerate(sampled_lmi_blocks(loop, p, sample_time, probe)):
+            deltas[p, j] = _delta_min(F, w_idx, 0.0)
+    dmax = float(np.max(deltas))
+    gcert = math.sqrt(max(dmax, 0.0)) if math.isfinite(dmax) else float("inf")
+    if not math.isfinite(gcert):
+        p, j = np.unravel_index(int(np.argmax(deltas)), deltas.shape)
+        msgs.append(f"the LMI at τ = {'0h'[j]} fails outside the ω_a block at corner pair "
+                    f"θ = {loop.theta[p]}, θ̂ = {loop.theta_hat[p]}: no γ works")
+        return gcert, float("nan"), np.full((loop.n_pairs, 2), np.nan), msgs
+    gchk = gcert * (1.0 + rtol) if gcert > 0 else rtol
+    checked = dict(values, delta=gchk**2)
+    lmax = np.empty((loop.n_pairs, 2))
+    for p in range(loop.n_pairs):
+        for j, F in enumerate(sampled_lmi_blocks(loop, p, sample_time, checked)):
+            ev = np.linalg.eigvalsh(F)
+            lmax[p, j] = ev[-1]
+            if not ev[-1] < -eig_margin * max(1.0, float(np.max(np.abs(ev)))):
+                msgs.append(
+                    f"the LMI at τ = {'0h'[j]} has λ_max = {ev[-1]:.3g} at corner pair "
+                    f"θ = {loop.theta[p]}, θ̂ = {loop.theta_hat[p]} (γ = {gchk:.6g})")
+    return gcert, gchk, lmax, msgs[:5]
+
+
+def certify_sampled(
+    design: Any, sample_time: float, *, options: SampledDataOptions | None = None,
+) -> SampledCertificate:
+    r"""Sampled-data certificate of ``design`` run by a sampled controller with period ``h``.
+
+    Solves for the variables of the input-delay LMIs (module docstring; Fridman 2010) at all
+    ``4^N`` corner pairs and verifies them with NumPy: ``P, U ≻ 0``, ``σ >= 0`` and both
+    assembled LMIs negative definite with a margin at ``γ_checked``.
+
+    Parameters
+    ----------
+    design : VariableGainDesign or SampledDesign
+        Gains ``K0, K1..KN`` and the law's ``P`` (eq 17).
+    sample_time : float
+        ``h > 0`` in seconds.
+    options : SampledDataOptions, optional
+        The law's ``boundary_layer``/``hold_tol`` and the solver settings.
+
+    Returns
+    -------
+    SampledCertificate
+        ``passed`` (status ``OPTIMAL``) means: :class:`~adaptive_hinf.control.SampledController`
+        with this law and ``integration="forward_euler"`` on the linear plant (eq 7, 10)
+        is exponentially stable and, from rest, ``‖z‖₂ <= gamma_certified ‖ω_a‖₂`` for every
+        ``θ(t) ∈ Δ`` and every reference held between samples.
+
+    Raises
+    ------
+    ParameterError
+        If ``sample_time`` is not a finite positive number or the design failed.
+
+    Notes
+    -----
+    The trapezoid integral rule is not covered (its ``ξ_k`` depends on ``e_k``); use
+    ``forward_euler``, the default of :class:`SampledController` and of
+    :func:`~adaptive_hinf.simulation.simulate`.
+
+    Examples
+    --------
+    >>> from adaptive_hinf.models import augment_with_integrator
+    >>> from adaptive_hinf.plants import paper_yaw_ellipsoid, paper_yaw_system
+    >>> from adaptive_hinf.plants import paper_yaw_weights
+    >>> from adaptive_hinf.workflows.paper import published_gains
+    >>> from adaptive_hinf.synthesis import evaluate_variable_gains
+    >>> aug = augment_with_integrator(paper_yaw_system())
+    >>> d = evaluate_variable_gains(aug, paper_yaw_ellipsoid(), paper_yaw_weights(),
+    ...                             *published_gains())
+    >>> c = certify_sampled(d, 1e-3)
+    >>> c.passed, c.gamma_certified < 2.6
+    (True, True)
+    """
+    h = check_sample_time(sample_time)
+    opts = options or SampledDataOptions()
+    loop = sampled_loop_data(design, options=opts)
+    frozen = frozen_sampled_check(design, h)
+    law_hold = (opts.hold_tol if opts.hold_tol is not None
+                else AdaptiveLaw.from_design(design).hold_tol)
+    nb = loop.Ac.shape[1]
+    dz = 3 * nb + loop.Bw.shape[2]
+
+    def result(status: DesignStatus, message: str, gcert: float = float("nan"),
+               gchk: float = float("nan"), lmax: FloatArray | None = None,
+               values: dict[str, Any] | None = None,
+               info: dict[str, Any] | None = None) -> SampledCertificate:
+        pmin = umin = float("nan")
+        sig = float("nan")
+        if values is not None:
+            pmin = float(np.linalg.eigvalsh(values["P"])[0])
+            umin = float(np.linalg.eigvalsh(values["U"])[0])
+            sig = float(values["sigma"])
+        return SampledCertificate(
+            passed=status is DesignStatus.OPTIMAL, status=status, message=message,
+            sample_time=h, gamma_certified=gcert, gamma_checked=gchk,
+            lmi_max_eig=np.full((loop.n_pairs, 2), np.nan) if lmax is None else lmax,
+            theta=loop.theta, theta_hat=loop.theta_hat, sigma=sig,
+            switching_cost=loop.switching_cost, boundary_layer=opts.boundary_layer,
+            hold_tol=float(law_hold), p_min_eig=pmin, u_min_eig=umin, frozen=frozen,
+            info=info or {})
+
+    if frozen.unstable:
+        return result(DesignStatus.INFEASIBLE,
+                      f"not certifiable at h = {h:.6g} s ({1 / h:.4g} Hz): a frozen loop is "
+                      f"unstable (spectral radius {frozen.max_spectral_radius:.4g} > 1 at "
+                      f"θ = {frozen.worst_theta}, θ̂ = {frozen.worst_theta_hat}); sample "
+                      "faster or design for this interval (design_for_sample_interval)")
+    variables = _variables(nb, dz, opts.adaptive)
+    eps = opts.strictness
+    cons: list[cp.Constraint] = [variables["P"] >> eps * np.eye(nb),
+                                 variables["U"] >> eps * np.eye(nb)]
+    for p in range(loop.n_pairs):
+        for F in sampled_lmi_blocks(loop, p, h, variables, bmat=cp.bmat):
+            cons.append(F << -eps * np.eye(F.shape[0]))
+    problem = cp.Problem(cp.Minimize(variables["delta"]), cons)
+    status, message, info = solve_problem(problem, opts.solver, opts.solver_options)
+    if status is not None:
+        if status is DesignStatus.INFEASIBLE:
+            message = (f"the sampled-data LMIs are infeasible at h = {h:.6g} s "
+                       f"({1 / h:.4g} Hz) for these gains: sample faster (see "
+                       "max_sample_interval) or design for this interval")
+        return result(status, message, info=info)
+    try:
+        values = _numeric(variables)
+    except ValueError:
+        return result(DesignStatus.SOLVER_FAILED, "the solver returned no values; try "
+                      "another solver", info=info)
+    gcert, gchk, lmax, msgs = check_sampled_variables(
+        loop, h, values, rtol=opts.certificate_rtol, eig_margin=opts.eig_margin)
+    info["gamma_solver"] = math.sqrt(max(value_of(variables["delta"]), 0.0))
+    if msgs and opts.recenter > 0:
+        # The minimum-γ point sits on the boundary of the LMIs: back γ off by a relative
+        # ``recenter`` and maximise the margin t (F ≼ -tI) instead.
+        info["recentered"] = True
+        t = cp.Variable(name="t")
+        fixed = dict(variables, delta=(info["gamma_solver"] * (1 + opts.recenter)) ** 2)
+        cons2: list[cp.Constraint] = [variables["P"] >> t * np.eye(nb),
+                                      variables["U"] >> t * np.eye(nb), t <= 1.0]
+        for p in range(loop.n_pairs):
+            for F in sampled_lmi_blocks(loop, p, h, fixed, bmat=cp.bmat):
+                cons2.append(F << -t * np.eye(F.shape[0]))
+        status2, _, _ = solve_problem(cp.Problem(cp.Maximize(t), cons2), opts.solver,
+                                      opts.solver_options)
+        if status2 is None:
+            try:
+                values = _numeric({k: v for k, v in variables.items() if k != "delta"})
+                values["delta"] = fixed["delta"]
+                gcert, gchk, lmax, msgs = check_sampled_variables(
+                    loop, h, values, rtol=opts.certificate_rtol, eig_margin=opts.eig_margin)
+            except ValueError:
+                pass
+    if msgs:
+        return result(DesignStatus.CERTIFICATE_FAILED,
+                      "the solver's answer failed the NumPy check: " + "; ".join(msgs)
+                      + ". Try a shorter interval, tighter solver tolerances or another "
+                      "solver", gcert, gchk, lmax, values, info)
+    return result(DesignStatus.OPTIMAL,
+                  f"certified γ_h = {gcert:.6g} at h = {h:.6g} s ({1 / h:.4g} Hz) at all "
+                  f"{loop.n_pairs} corner pairs (σ = {values['sigma']:.3g}, switching cost "
+                  f"c = {loop.switching_cost:.3g})", gcert, gchk, lmax, values, info)
+
+
+def continuous_limit_gamma(design: Any, *, options: SampledDataOptions | None = None
+                           ) -> float:
+    r"""The ``h → 0`` limit of :func:`certify_sampled`: the same LMI family in continuous time.
+
+    Minimises ``γ`` over ``P ≻ 0`` and ``σ >= 0`` subject to
+    ``[[He(P(A_c + A_d)) - σQ, P B̄_ω, (C + DK)ᵀ], [*, -γ²I, Γᵀ], [*, *, -I]] ≺ 0`` at every
+    corner pair (the law's inequality used at ``x̄(t)``). With ``P = P_law`` and ``σ = 1`` this
+    is LMI (16) of Theorem 1 in P-form, so the value is at most the design's certified γ
+    (plus the switching cost). Returns ``nan`` if the solver fails, ``inf`` if infeasible.
+    """
+    opts = options or SampledDataOptions()
+    loop = sampled_loop_data(design, options=opts)
+    nb, la, q = loop.Ac.shape[1], loop.Bw.shape[2], loop.Cc.shape[0]
+    P = cp.Variable((nb, nb), symmetric=True)
+    sigma = cp.Variable(nonneg=True) if opts.adaptive else cp.Constant(0.0)
+    delta = cp.Variable()
+    eps = opts.strictness
+    cons: list[cp.Constraint] = [P >> eps * np.eye(nb)]
+    for p in range(loop.n_pairs):
+        a = loop.Ac[p] + loop.Ad[p]
+        c = loop.Cc + loop.Dk[p]
+        F = cp.bmat([[P @ a + a.T @ P - sigma * loop.Q[p], P @ loop.Bw[p], c.T],
+                     [loop.Bw[p].T @ P, -delta * np.eye(la), loop.Gamma.T],
+                     [c, loop.Gamma, -np.eye(q)]])
+        cons.append((F + F.T) / 2 << -eps * np.eye(nb + la + q))
+    problem = cp.Problem(cp.Minimize(delta), cons)
+    status, _, _ = solve_problem(problem, opts.solver, opts.solver_options)
+    if status is DesignStatus.INFEASIBLE:
+        return float("inf")
+    if status is not None:
+        return float("nan")
+    return math.sqrt(max(value_of(delta), 0.0))
+
+
+# ---------------------------------------------------------------------------- necessary check
+@dataclass(frozen=True, eq=False)
+class FrozenSampledCheck:
+    """Exact ZOH discretisation of the frozen sampled loops at every corner pair.
+
+    For constant ``(θ, θ̂)`` the sampled loop is the linear recursion
+    ``x̄_{k+1} = (Φ_d + Γ_d K(θ̂)) x̄_k`` with ``Φ_d = [[I, -hC1], [0, e^{A(θ)h}]]`` and
+    ``Γ_d = [0; ∫_0^h e^{A(θ)s}ds B(θ)]`` (``scipy.linalg.expm`` of the block matrix
+    ``[[A, B], [0, 0]] h``). A spectral radius above 1 at a corner pair means the sampled
+    controller with ``θ̂`` held at that corner diverges on the plant frozen at that ``θ``:
+    a *necessary* condition for any certificate (the converse does not hold).
+
+    Attributes
+    ----------
+    sample_time : float
+    spectral_radius : ndarray, shape (n_pairs,)
+    theta, theta_hat : ndarray, shape (n_pairs, N)
+    """
+
+    sample_time: float
+    spectral_radius: FloatArray
+    theta: FloatArray
+    theta_hat: FloatArray
+
+    @property
+    def max_spectral_radius(self) -> float:
+        return float(np.max(self.spectral_radius))
+
+    @property
+    def unstable(self) -> bool:
+        """Whether some frozen loop has spectral radius >= 1 (certainly not stable)."""
+        return bool(self.max_spectral_radius >= 1.0)
+
+    @property
+    def worst_theta(self) -> FloatArray:
+        return self.theta[int(np.argmax(self.spectral_radius))]
+
+    @property
+    def worst_theta_hat(self) -> FloatArray:
+        return self.theta_hat[int(np.argmax(self.spectral_radius))]
+
+
+def frozen_sampled_check(design: Any, sample_time: float) -> FrozenSampledCheck:
+    """Spectral radii of the exactly discretised frozen loops at all ``4^N`` corner pairs.
+
+    Parameters
+    ----------
+    design : VariableGainDesign or SampledDesign
+    sample_time : float
+        ``h > 0``.
+
+    Returns
+    -------
+    FrozenSampledCheck
+    """
+    h = check_sample_time(sample_time)
+    aug, ell, _, k0, k, _ = _design_parts(design)
+    theta, theta_hat = corner_pairs(ell.bounding_box())
+    plant = aug.plant
+    n_int, nb, m = aug.n_integrators, aug.n_states, aug.n_inputs
+    n = nb - n_int
+    c1 = -aug.A0[:n_int, n_int:]
+    rho = np.empty(theta.shape[0])
+    cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
+    for idx in range(theta.shape[0]):
+        key = theta[idx].tobytes()
+        if key not in cache:
+            a, b, _ = plant.at(theta[idx])
+            blk = np.zeros((n + m, n + m))
+            blk[:n, :n], blk[:n, n:] = a, b
+            e = sla.expm(blk * h)
+            phi_d = np.eye(nb)
+            phi_d[:n_int, n_int:] = -h * c1
+            phi_d[n_int:, n_int:] = e[:n, :n]
+            gam_d = np.zeros((nb, m))
+            gam_d[n_int:] = e[:n, n:]
+            cache[key] = (phi_d, gam_d)
+        phi_d, gam_d = cache[key]
+        kk = k0 + np.tensordot(theta_hat[idx], k, axes=1)
+        rho[idx] = float(np.max(np.abs(np.linalg.eigvals(phi_d + gam_d @ kk))))
+    return FrozenSampledCheck(sample_time=h, spectral_radius=rho, theta=theta,
+                              theta_hat=theta_hat)
+
+
+def min_unstable_sample_interval(
+    design: Any, *, h_min: float = 1e-4, h_max: float = 0.1, n_grid: int = 200,
+    rtol: float = 1e-4,
+) -> float:
+    """Shortest ``h`` (h₂) at which a frozen corner loop is unstable (spectral radius >= 1).
+
+    Scans a geometric grid of ``n_grid`` intervals on ``[h_min, h_max]`` for the first
+    unstable one, then bisects between it and its stable predecessor to ``rtol``. Returns
+    ``inf`` if every grid point is stable and ``h_min`` if the first one is not. An unstable
+    window narrower than the grid spacing can be missed; beyond the returned h₂ the sampled
+    loop is certainly unstable (at that interval).
+    """
+    lo_h = check_sample_time(h_min, "h_min")
+    hi_h = check_sample_time(h_max, "h_max")
+    grid = np.geomspace(lo_h, hi_h, n_grid)
+    prev = None
+    for h in grid:
+        if frozen_sampled_check(design, float(h)).unstable:
+            if prev is None:
+                return float(h)
+            lo, hi = prev, float(h)
+            while hi - lo > rtol * hi:
+                mid = 0.5 * (lo + hi)
+                if frozen_sampled_check(design, mid).unstable:
+                    hi = mid
+                else:
+                    lo = mid
+            return hi
+        prev = float(h)
+    return float("inf")
+
+
+def max_sample_interval(
+    design: Any, *, options: SampledDataOptions | None = None, h_min: float = 1e-4,
+    h_max: float | None = None, rtol: float = 0.01,
+) -> SampledCertificate:
+    """Longest interval ``h₁`` that :func:`certify_sampled` certifies, by bisection.
+
+    The bracket is ``[h_min, h_max]`` with ``h_max`` defaulting to the frozen instability
+    interval h₂ (:func:`min_unstable_sample_interval`), beyond which no sound certificate
+    can pass. Bisection assumes the certified set is an interval ``(0, h₁]``; whatever it
+    returns was certified at its ``sample_time``.
+
+    Returns
+    -------
+    SampledCertificate
+        The passed certificate at the longest certified ``h`` (``sample_time`` is h₁), or
+        the failed one at ``h_min`` (its status says why) if nothing is certified.
+    """
+    h_lo = check_sample_time(h_min, "h_min")
+    if h_max is None:
+        h_max = min_unstable_sample_interval(design, h_min=h_lo)
+        if not math.isfinite(h_max):
+            h_max = 1.0
+    h_hi = check_sample_time(h_max, "h_max")
+    best = certify_sampled(design, h_lo, options=options)
+    if not best.passed:
+        return best
+    top = certify_sampled(design, h_hi, options=options)
+    if top.passed:
+        return top
+    lo, hi = h_lo, h_hi
+    while hi - lo > rtol * hi:
+        mid = math.sqrt(lo * hi) if hi / lo > 4 else 0.5 * (lo + hi)
+        cert = certify_sampled(design, mid, options=options)
+        if cert.passed:
+            lo, best = mid, cert
+        else:
+            hi = mid
+    return best
+
+
+def certified_gamma_curve(
+    design: Any, sample_times: Sequence[float], *, options: SampledDataOptions | None = None,
+) -> list[SampledCertificate]:
+    """:func:`certify_sampled` over a list of intervals (for tables and plots)."""
+    return [certify_sampled(design, float(h), options=options) for h in sample_times]
