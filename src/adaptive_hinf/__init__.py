@@ -39,12 +39,18 @@ from .synthesis import DesignStatus as DesignStatus
 from .synthesis import Disk as Disk
 from .synthesis import NominalDesign as NominalDesign
 from .synthesis import NominalHinfOptions as NominalHinfOptions
+from .synthesis import SampledCertificate as SampledCertificate
+from .synthesis import SampledDataOptions as SampledDataOptions
+from .synthesis import SampledDesign as SampledDesign
 from .synthesis import VariableGainDesign as VariableGainDesign
 from .synthesis import VariableGainOptions as VariableGainOptions
 from .synthesis import certify_nominal as certify_nominal
+from .synthesis import certify_sampled as certify_sampled
 from .synthesis import certify_variable_gains as certify_variable_gains
+from .synthesis import design_for_sample_interval as design_for_sample_interval
 from .synthesis import evaluate_variable_gains as evaluate_variable_gains
 from .synthesis import hinf_norm as hinf_norm
+from .synthesis import max_sample_interval as max_sample_interval
 from .synthesis import nominal_hinf_lmi as nominal_hinf_lmi
 from .synthesis import nominal_hinf_riccati as nominal_hinf_riccati
 from .synthesis import variable_gain_synthesis as variable_gain_synthesis
@@ -75,7 +81,10 @@ __all__ = [
     "NumericalError",
     "ParameterError",
     "PerformanceWeights",
+    "SampledCertificate",
     "SampledController",
+    "SampledDataOptions",
+    "SampledDesign",
     "Scenario",
     "SimulationResult",
     "SimulationStatus",
@@ -88,9 +97,12 @@ __all__ = [
     "__version__",
     "augment_with_integrator",
     "certify_nominal",
+    "certify_sampled",
     "certify_variable_gains",
+    "design_for_sample_interval",
     "evaluate_variable_gains",
     "hinf_norm",
+    "max_sample_interval",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "paper_scenario",

@@ -22,35 +22,71 @@ from .result import NominalCertificate as NominalCertificate
 from .result import NominalDesign as NominalDesign
 from .result import VariableGainCertificate as VariableGainCertificate
 from .result import VariableGainDesign as VariableGainDesign
+from .sampled_data import FrozenSampledCheck as FrozenSampledCheck
+from .sampled_data import SampledCertificate as SampledCertificate
+from .sampled_data import SampledDataOptions as SampledDataOptions
+from .sampled_data import SampledLoopData as SampledLoopData
+from .sampled_data import certify_sampled as certify_sampled
+from .sampled_data import continuous_limit_gamma as continuous_limit_gamma
+from .sampled_data import frozen_sampled_check as frozen_sampled_check
+from .sampled_data import max_sample_interval as max_sample_interval
+from .sampled_data import min_unstable_sample_interval as min_unstable_sample_interval
+from .sampled_data import sampled_lmi_blocks as sampled_lmi_blocks
+from .sampled_data import sampled_loop_data as sampled_loop_data
+from .sampled_design import SampledDesign as SampledDesign
+from .sampled_design import SampledDesignOptions as SampledDesignOptions
+from .sampled_design import design_for_sample_interval as design_for_sample_interval
+from .sampled_study import ChatteringMeasurement as ChatteringMeasurement
+from .sampled_study import SampleRateLimits as SampleRateLimits
+from .sampled_study import measure_chattering as measure_chattering
+from .sampled_study import sample_rate_limits as sample_rate_limits
 from .scaled_variable_gain import scaled_variable_gain_synthesis as scaled_variable_gain_synthesis
 from .variable_gain import VariableGainOptions as VariableGainOptions
 from .variable_gain import evaluate_variable_gains as evaluate_variable_gains
 from .variable_gain import variable_gain_synthesis as variable_gain_synthesis
 
 __all__ = [
+    "ChatteringMeasurement",
     "DampingCone",
     "DecayRate",
     "DesignStatus",
     "Disk",
     "FastVariableGainOptions",
+    "FrozenSampledCheck",
     "NominalCertificate",
     "NominalDesign",
     "NominalHinfOptions",
     "PoleRegion",
+    "SampleRateLimits",
+    "SampledCertificate",
+    "SampledDataOptions",
+    "SampledDesign",
+    "SampledDesignOptions",
+    "SampledLoopData",
     "VariableGainCertificate",
     "VariableGainDesign",
     "VariableGainOptions",
     "VariableGainProblem",
     "certify_nominal",
+    "certify_sampled",
     "certify_variable_gains",
+    "continuous_limit_gamma",
     "corner_pairs",
+    "design_for_sample_interval",
     "evaluate_variable_gains",
     "fast_variable_gain_synthesis",
+    "frozen_sampled_check",
     "hinf_norm",
     "hinf_riccati_solution",
+    "max_sample_interval",
+    "measure_chattering",
+    "min_unstable_sample_interval",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "relevant_coordinates",
+    "sample_rate_limits",
+    "sampled_lmi_blocks",
+    "sampled_loop_data",
     "scaled_variable_gain_synthesis",
     "variable_gain_synthesis",
 ]

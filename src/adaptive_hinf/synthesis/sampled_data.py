@@ -463,9 +463,10 @@ def check_sampled_variables(
     dmax = float(np.max(deltas))
     gcert = math.sqrt(max(dmax, 0.0)) if math.isfinite(dmax) else float("inf")
     if not math.isfinite(gcert):
-        p, j = np.unravel_index(int(np.argmax(deltas)), deltas.shape)
-        msgs.append(f"the LMI at τ = {'0h'[j]} fails outside the ω_a block at corner pair "
-                    f"θ = {loop.theta[p]}, θ̂ = {loop.theta_hat[p]}: no γ works")
+        worst = int(np.argmax(deltas))
+        pw, jw = worst // 2, worst % 2
+        msgs.append(f"the LMI at τ = {'0h'[jw]} fails outside the ω_a block at corner pair "
+                    f"θ = {loop.theta[pw]}, θ̂ = {loop.theta_hat[pw]}: no γ works")
         return gcert, float("nan"), np.full((loop.n_pairs, 2), np.nan), msgs
     gchk = gcert * (1.0 + rtol) if gcert > 0 else rtol
     checked = dict(values, delta=gchk**2)
@@ -772,28 +773,32 @@ def min_unstable_sample_interval(
 
 
 def max_sample_interval(
-    design: Any, *, options: SampledDataOptions | None = None, h_min: float = 1e-4,
-    h_max: float | None = None, rtol: float = 0.01,
+    design: Any, *, options: SampledDataOptions | None = None, h_min: float | None = None,
+    h_max: float | None = None, rtol: float = 0.02,
 ) -> SampledCertificate:
     """Longest interval ``h₁`` that :func:`certify_sampled` certifies, by bisection.
 
-    The bracket is ``[h_min, h_max]`` with ``h_max`` defaulting to the frozen instability
+    The bracket is ``[h_min, h_max]``; ``h_max`` defaults to the frozen instability
     interval h₂ (:func:`min_unstable_sample_interval`), beyond which no sound certificate
-    can pass. Bisection assumes the certified set is an interval ``(0, h₁]``; whatever it
-    returns was certified at its ``sample_time``.
+    can pass, and ``h_min`` to ``h_max / 8``. Bisection (geometric while the bracket is
+    wider than a factor 4) assumes the certified set is an interval ``(0, h₁]``; whatever
+    it returns was certified at its ``sample_time``.
 
     Returns
     -------
     SampledCertificate
         The passed certificate at the longest certified ``h`` (``sample_time`` is h₁), or
-        the failed one at ``h_min`` (its status says why) if nothing is certified.
+        the failed one at ``h_min`` (its status says why; try a smaller ``h_min``).
     """
-    h_lo = check_sample_time(h_min, "h_min")
     if h_max is None:
-        h_max = min_unstable_sample_interval(design, h_min=h_lo)
+        h_max = min_unstable_sample_interval(design)
         if not math.isfinite(h_max):
             h_max = 1.0
     h_hi = check_sample_time(h_max, "h_max")
+    h_lo = check_sample_time(h_hi / 8.0 if h_min is None else h_min, "h_min")
+    if not h_lo < h_hi:
+        raise ParameterError(f"h_min = {h_lo:g} must be below h_max = {h_hi:g}")
+    as_positive_scalar(rtol, "rtol")
     best = certify_sampled(design, h_lo, options=options)
     if not best.passed:
         return best

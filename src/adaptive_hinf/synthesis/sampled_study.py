@@ -1,0 +1,222 @@
+"""Rate limits of designs: certified h₁, frozen-instability h₂ and γ_h over sample rates."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .._exceptions import ParameterError
+from .._validation import FloatArray
+from .sampled_data import (
+    SampledDataOptions,
+    certify_sampled,
+    check_sample_time,
+    max_sample_interval,
+    min_unstable_sample_interval,
+)
+
+__all__ = ["ChatteringMeasurement", "SampleRateLimits", "measure_chattering", "sample_rate_limits"]
+
+#: Sample rates (Hz) of the default γ_h curve: from a fast loop down to an RC servo's 50 Hz.
+DEFAULT_RATES_HZ: tuple[float, ...] = (1000.0, 250.0, 125.0, 100.0, 80.0, 70.0, 60.0, 50.0)
+
+
+@dataclass(frozen=True, eq=False)
+class SampleRateLimits:
+    """What is guaranteed at which rate, for one design.
+
+    Attributes
+    ----------
+    name : str
+    h_certified : float
+        h₁: the longest interval :func:`certify_sampled` certifies (``nan`` if none).
+    gamma_at_h_certified : float
+    h_unstable : float
+        h₂: the shortest interval at which a frozen ZOH loop is unstable.
+    rates_hz : ndarray, shape (R,)
+    gamma : ndarray, shape (R,)
+        Certified ``γ_h`` at each rate (``nan`` where not certified).
+    status : tuple of str
+        The certificate's status at each rate.
+    frozen_radius : ndarray, shape (R,)
+        Largest spectral radius of the frozen ZOH corner loops at each rate.
+    gamma_continuous : float
+        The design's continuous-time certified γ (Theorem 1), for comparison.
+    """
+
+    name: str
+    h_certified: float
+    gamma_at_h_certified: float
+    h_unstable: float
+    rates_hz: FloatArray
+    gamma: FloatArray
+    status: tuple[str, ...]
+    frozen_radius: FloatArray
+    gamma_continuous: float
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def rate_certified_hz(self) -> float:
+        """``1/h₁`` (the slowest certified rate)."""
+        return 1.0 / self.h_certified if self.h_certified > 0 else float("nan")
+
+    @property
+    def rate_unstable_hz(self) -> float:
+        """``1/h₂`` (below this rate a frozen loop is unstable)."""
+        return 1.0 / self.h_unstable if math.isfinite(self.h_unstable) else 0.0
+
+    @property
+    def gap(self) -> float:
+        """``h₂ / h₁``: the conservatism of the certificate (1 would be exact)."""
+        return self.h_unstable / self.h_certified
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name, "h_certified": self.h_certified,
+            "rate_certified_hz": self.rate_certified_hz,
+            "gamma_at_h_certified": self.gamma_at_h_certified,
+            "h_unstable": self.h_unstable, "rate_unstable_hz": self.rate_unstable_hz,
+            "gap": self.gap, "gamma_continuous": self.gamma_continuous,
+            "rates_hz": self.rates_hz.tolist(), "gamma": self.gamma.tolist(),
+            "status": list(self.status), "frozen_radius": self.frozen_radius.tolist(),
+        }
+
+
+def sample_rate_limits(
+    designs: Mapping[str, Any],
+    *,
+    rates_hz: Sequence[float] = DEFAULT_RATES_HZ,
+    options: SampledDataOptions | None = None,
+    rtol: float = 0.05,
+) -> list[SampleRateLimits]:
+    """h₁, h₂, their gap and ``γ_h`` over ``rates_hz`` for each design.
+
+    Parameters
+    ----------
+    designs : mapping of str to design
+        E.g. ``{"published gains": ..., "our Step 2": ...}`` (VariableGainDesign or
+        SampledDesign).
+    rates_hz : sequence of float
+        Sample rates of the ``γ_h`` curve.
+    options : SampledDataOptions, optional
+    rtol : float
+        Relative resolution of the bisection for h₁.
+
+    Returns
+    -------
+    list of SampleRateLimits
+
+    Examples
+    --------
+    The figures of docs/results-sampled.md (several minutes)::
+
+        from adaptive_hinf.synthesis import sample_rate_limits
+        rows = sample_rate_limits({"published gains": pub, "our Step 2": ours})
+    """
+    rates = np.array([check_sample_time(r, "rate") for r in rates_hz], dtype=np.float64)
+    if rates.size == 0:
+        raise ParameterError("rates_hz must hold at least one rate")
+    out = []
+    for name, design in designs.items():
+        h2 = min_unstable_sample_interval(design)
+        best = max_sample_interval(design, options=options, rtol=rtol,
+                                   h_max=h2 if math.isfinite(h2) else None)
+        certs = [certify_sampled(design, 1.0 / r, options=options) for r in rates]
+        out.append(SampleRateLimits(
+            name=name,
+            h_certified=best.sample_time if best.passed else float("nan"),
+            gamma_at_h_certified=best.gamma_certified if best.passed else float("nan"),
+            h_unstable=h2, rates_hz=rates,
+            gamma=np.array([c.gamma_certified if c.passed else np.nan for c in certs]),
+            status=tuple(c.status.value for c in certs),
+            frozen_radius=np.array([c.frozen.max_spectral_radius for c in certs]),
+            gamma_continuous=float(getattr(getattr(design, "design", design), "gamma",
+                                           float("nan"))),
+        ))
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class ChatteringMeasurement:
+    """Chattering of the sampled law after the transient, exact law against a smoothed one.
+
+    Attributes
+    ----------
+    sample_time : float
+    boundary_layer : float
+        ``β`` of the law (0: the exact law 17).
+    rate_peak_to_peak : float
+        Peak-to-peak of the yaw rate (state ``rate_index``) on ``t >= t_settled``.
+    n_switches : int
+        Samples on ``t >= t_settled`` at which ``θ̂`` changed by more than ``1e-9``.
+    l2_gain : float
+        Empirical L2 gain of the run from ω_a to z.
+    gamma_certified : float
+        ``certify_sampled`` of this law at this interval (``nan`` if not certified).
+    """
+
+    sample_time: float
+    boundary_layer: float
+    rate_peak_to_peak: float
+    n_switches: int
+    l2_gain: float
+    gamma_certified: float
+
+
+def measure_chattering(
+    design: Any, sample_time: float, boundary_layers: Sequence[float], *,
+    scenario: Any = None, t_settled: float = 6.0, rate_index: int = 1,
+    certify: bool = True, options: SampledDataOptions | None = None,
+) -> list[ChatteringMeasurement]:
+    """Simulate the sampled controller with each boundary layer and measure its chattering.
+
+    Parameters
+    ----------
+    design : VariableGainDesign or SampledDesign
+    sample_time : float
+        ``h``; the simulation uses ``dt = h/10`` (rk4) and ``controller_update="sampled"``.
+    boundary_layers : sequence of float
+        ``β`` values (include 0 for the exact law 17).
+    scenario : Scenario, optional
+        Default :func:`~adaptive_hinf.simulation.paper_scenario` (nominal plant).
+    t_settled : float
+        Start of the window in which chattering is measured (after the command step and
+        the disturbance pulse on 3-4 s of the paper's scenario).
+    rate_index : int
+        Index of the yaw rate in the plant state (1 for the paper's ``x = [φ, r]``).
+    certify : bool
+        Also run :func:`certify_sampled` with each ``β`` (its cost included).
+    options : SampledDataOptions, optional
+        Solver settings of the certificate; ``boundary_layer`` is overridden.
+    """
+    import dataclasses
+
+    from ..control import AdaptiveLaw
+    from ..simulation import LinearUncertainPlant, paper_scenario, simulate
+
+    h = check_sample_time(sample_time)
+    scen = paper_scenario() if scenario is None else scenario
+    base = options or SampledDataOptions()
+    out = []
+    for beta in boundary_layers:
+        law = AdaptiveLaw.from_design(design, boundary_layer=float(beta))
+        res = simulate(LinearUncertainPlant(design.aug.plant), law, scen, dt=h / 10,
+                       controller_update="sampled", sample_time=h)
+        sel = res.t >= t_settled
+        rate = res.x[sel, rate_index]
+        th = res.theta_hat[sel]
+        n_sw = int(np.sum(np.any(np.abs(np.diff(th, axis=0)) > 1e-9, axis=1)))
+        gam = float("nan")
+        if certify:
+            c = certify_sampled(design, h, options=dataclasses.replace(
+                base, boundary_layer=float(beta)))
+            gam = c.gamma_certified if c.passed else float("nan")
+        out.append(ChatteringMeasurement(
+            sample_time=h, boundary_layer=float(beta),
+            rate_peak_to_peak=float(rate.max() - rate.min()) if rate.size else float("nan"),
+            n_switches=n_sw, l2_gain=float(res.metrics.l2_gain), gamma_certified=gam))
+    return out

@@ -1,0 +1,220 @@
+"""Sampled-data certificate, frozen ZOH check and the law's inequality (issue 11, item 1).
+
+Oracles: exact ZOH discretisation by ``scipy.signal.cont2discrete`` (an independent
+implementation of the frozen check), sampled simulations by
+:func:`adaptive_hinf.simulation.simulate` (soundness: no empirical gain above γ_h), the
+continuous-time certificate of Theorem 1 (the h → 0 limit), and direct evaluation of
+``gᵀθ - gᵀθ̂`` for the law's inequality.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.signal import cont2discrete
+
+from adaptive_hinf import (
+    AdaptiveLaw,
+    NonFiniteError,
+    ParameterError,
+    certify_sampled,
+    max_sample_interval,
+)
+from adaptive_hinf.simulation import LinearUncertainPlant, Scenario, pulse_signal, simulate
+from adaptive_hinf.simulation.signals import Signal
+from adaptive_hinf.synthesis import (
+    DesignStatus,
+    NominalHinfOptions,
+    SampledDataOptions,
+    continuous_limit_gamma,
+    evaluate_variable_gains,
+    frozen_sampled_check,
+    min_unstable_sample_interval,
+    nominal_hinf_lmi,
+    variable_gain_synthesis,
+)
+
+
+@pytest.fixture(scope="module")
+def published(paper_problem, published_gains):
+    aug, ell, w = paper_problem
+    return evaluate_variable_gains(aug, ell, w, *published_gains)
+
+
+@pytest.fixture(scope="module")
+def ours(paper_problem):
+    """The design ``reproduce`` writes: K0 at 5 % above γ_min, then Step 2."""
+    aug, ell, w = paper_problem
+    s1 = nominal_hinf_lmi(aug, w, options=NominalHinfOptions(suboptimality=0.05))
+    return variable_gain_synthesis(aug, ell, w, s1.K)
+
+
+@pytest.fixture(scope="module")
+def published_at_100hz(published):
+    return certify_sampled(published, 0.01)
+
+
+# ---------------------------------------------------------------- bad input
+@pytest.mark.parametrize("h", [0.0, -0.01])
+def test_non_positive_sample_time_raises(published, h):
+    with pytest.raises(ParameterError, match="sample_time"):
+        certify_sampled(published, h)
+    with pytest.raises(ParameterError, match="sample_time"):
+        frozen_sampled_check(published, h)
+
+
+@pytest.mark.parametrize("h", [math.nan, math.inf])
+def test_non_finite_sample_time_raises(published, h):
+    with pytest.raises(NonFiniteError, match="sample_time"):
+        certify_sampled(published, h)
+
+
+def test_failed_design_is_rejected(published):
+    class Failed:
+        success = False
+        status = DesignStatus.INFEASIBLE
+        aug, ellipsoid, weights = published.aug, published.ellipsoid, published.weights
+        K0, K, P = published.K0, published.K, published.P
+
+    with pytest.raises(ParameterError, match="did not succeed"):
+        certify_sampled(Failed(), 0.01)
+
+
+# ---------------------------------------------------------------- the frozen check
+def _radius_by_cont2discrete(design, h, theta, theta_hat):
+    aug = design.aug
+    a, b, _ = aug.plant.at(theta)
+    n = a.shape[0]
+    ad, bd, *_ = cont2discrete((a, b, np.eye(n), np.zeros((n, b.shape[1]))), h, "zoh")
+    p = aug.n_integrators
+    c1 = -aug.A0[:p, p:]
+    phi = np.block([[np.eye(p), -h * c1], [np.zeros((n, p)), ad]])
+    gam = np.vstack([np.zeros((p, b.shape[1])), bd])
+    return max(abs(np.linalg.eigvals(phi + gam @ design.gain(theta_hat))))
+
+
+@pytest.mark.parametrize("rate", [100.0, 50.0])
+def test_frozen_check_agrees_with_cont2discrete(ours, rate):
+    """Oracle: scipy.signal.cont2discrete('zoh'); tolerance 1e-10 absolute on ρ."""
+    chk = frozen_sampled_check(ours, 1.0 / rate)
+    assert chk.spectral_radius.shape == (64,)
+    for i in (0, 17, 42, 63):
+        ref = _radius_by_cont2discrete(ours, 1.0 / rate, chk.theta[i], chk.theta_hat[i])
+        assert abs(chk.spectral_radius[i] - ref) <= 1e-10
+
+
+def test_frozen_check_figures_of_issue_11(ours, published):
+    """The figures of issue 11 (re-derived here with cont2discrete above): ours 0.978 at
+    100 Hz, 1.076 at 70 Hz, 2.05 at 50 Hz; the published gains stable at 60 Hz, not at 50."""
+    assert frozen_sampled_check(ours, 0.01).max_spectral_radius == pytest.approx(0.978, abs=1e-3)
+    assert frozen_sampled_check(ours, 1 / 70).max_spectral_radius == pytest.approx(1.077,
+                                                                                  abs=1e-3)
+    assert frozen_sampled_check(ours, 0.02).max_spectral_radius == pytest.approx(2.054,
+                                                                                abs=1e-3)
+    assert not frozen_sampled_check(published, 1 / 60).unstable
+    assert frozen_sampled_check(published, 1 / 50).unstable
+
+
+def test_min_unstable_interval_brackets_the_crossing(published):
+    """h₂: stable just below, unstable at it (bisection tolerance 1e-4 relative)."""
+    h2 = min_unstable_sample_interval(published)
+    assert 1 / 60 < h2 < 1 / 50
+    assert frozen_sampled_check(published, h2).unstable
+    assert not frozen_sampled_check(published, h2 * (1 - 2e-4)).unstable
+
+
+# ---------------------------------------------------------------- consistency
+@pytest.mark.parametrize("which,rate", [("ours", 70.0), ("ours", 50.0), ("published", 50.0)])
+def test_no_certificate_where_a_frozen_loop_is_unstable(ours, published, which, rate):
+    design = ours if which == "ours" else published
+    cert = certify_sampled(design, 1.0 / rate)
+    assert frozen_sampled_check(design, 1.0 / rate).unstable
+    assert not cert.passed
+    assert cert.status is DesignStatus.INFEASIBLE
+    assert "unstable" in cert.message
+
+
+# ---------------------------------------------------------------- the certificate
+def test_published_gains_certified_at_100hz(published_at_100hz):
+    """Certificate checked by NumPy at all 64 corner pairs, both LMIs, with a margin."""
+    c = published_at_100hz
+    assert c.passed, c.message
+    assert c.lmi_max_eig.shape == (64, 2)
+    assert np.all(c.lmi_max_eig < 0) and c.margin > 0
+    assert c.p_min_eig > 0 and c.u_min_eig > 0 and c.sigma >= 0
+    assert not c.frozen.unstable
+
+
+def test_sampled_gamma_converges_to_the_continuous_one(published):
+    """As h → 0: γ_h at 1 kHz within 1e-3 relative of the h → 0 limit of the same LMI
+    family, which is at most the Theorem-1 γ of the design (1e-4 relative, solver
+    accuracy), and γ_h grows with h (γ(1 ms) <= γ(10 ms))."""
+    g0 = continuous_limit_gamma(published)
+    assert g0 <= published.gamma * (1 + 1e-4)
+    c = certify_sampled(published, 1e-3)
+    assert c.passed
+    assert g0 * (1 - 1e-4) <= c.gamma_certified <= g0 * (1 + 1e-3)
+
+
+def _boundary_switching(ell, rng, t_final, period):
+    """θ(t) piecewise constant on ∂Δ, switching every ``period`` seconds."""
+    times = np.arange(0.0, t_final + period, period)
+    dirs = rng.choice([-1.0, 1.0], size=(times.size, ell.dim)) * rng.uniform(
+        0.2, 1.0, size=(times.size, ell.dim))
+    pts = np.array([ell.boundary_point(d) for d in dirs])
+    return Signal.from_samples(times, pts, interpolation="zoh")
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_soundness_sampled_runs_stay_below_gamma_h(published, published_at_100hz,
+                                                   paper_problem, seed):
+    """Sampled runs at the certified 100 Hz (switching θ(t) on ∂Δ, a step command held
+    between samples, disturbance pulses): the empirical L2 gain from ω_a to z never exceeds
+    γ_h. Oracle: simulate(controller_update='sampled'), rk4 with dt = h/10; the 1e-3
+    relative slack covers the trapezoid quadrature of ‖z‖², ‖ω_a‖² on that grid."""
+    aug, ell, w = paper_problem
+    h = 0.01
+    rng = np.random.default_rng(seed)
+    dist = Signal.from_callable(lambda t: pulse_signal(5.0, 3.0, 4.0)(t)
+                                + pulse_signal(-8.0, 6.0, 6.2)(t))
+    scen = Scenario(8.0, [20.0], disturbance=dist,
+                    theta=_boundary_switching(ell, rng, 8.0, 0.37 + 0.1 * seed),
+                    weights=w, ellipsoid=ell)
+    law = AdaptiveLaw.from_design(published)
+    res = simulate(LinearUncertainPlant(aug.plant), law, scen, dt=h / 10,
+                   controller_update="sampled", sample_time=h)
+    assert res.success
+    gamma_h = published_at_100hz.gamma_certified
+    assert res.metrics.l2_gain <= gamma_h * (1 + 1e-3)
+
+
+def test_max_sample_interval_is_certified_and_below_h2(published):
+    """h₁ from a coarse bisection: certified at h₁, and h₁ < h₂ (soundness)."""
+    h2 = min_unstable_sample_interval(published)
+    c = max_sample_interval(published, rtol=0.2, h_min=5e-3)
+    assert c.passed and c.sample_time < h2
+    assert c.sample_time >= 5e-3
+
+
+# ---------------------------------------------------------------- the law's inequality
+@pytest.mark.parametrize("beta", [0.0, 0.05, 0.3])
+def test_law_inequality_behind_the_switching_cost(published, beta, rng):
+    """gᵀθ - gᵀθ̂ <= c‖x̄‖² for θ in Δ with c = max(2·hold_tol, β/4)·s: the inequality
+    the S-procedure term uses (direct evaluation at random states, θ on ∂Δ, 1e-12 slack)."""
+    opts = SampledDataOptions(boundary_layer=beta)
+    from adaptive_hinf.synthesis import sampled_loop_data
+
+    c = sampled_loop_data(published, options=opts).switching_cost
+    law = AdaptiveLaw.from_design(published, boundary_layer=beta)
+    assert c == pytest.approx(max(2 * law.hold_tol, beta / 4) * law.switching_scale)
+    ell = published.ellipsoid
+    worst = -np.inf
+    for _ in range(400):
+        xb = rng.normal(size=3) * rng.choice([1e-3, 1.0, 30.0])
+        th_hat = law.update(xb, law.initial_memory())
+        g = law.regressor(xb)
+        th = ell.boundary_point(ell.sigma @ g if rng.random() < 0.7 else rng.normal(size=3))
+        worst = max(worst, (g @ th - g @ th_hat) / (xb @ xb))
+    assert worst <= c + 1e-12 * law.switching_scale
