@@ -529,9 +529,9 @@ def certify_sampled(
     >>> aug = augment_with_integrator(paper_yaw_system())
     >>> d = evaluate_variable_gains(aug, paper_yaw_ellipsoid(), paper_yaw_weights(),
     ...                             *published_gains())
-    >>> c = certify_sampled(d, 1e-3)
-    >>> c.passed, c.gamma_certified < 2.6
-    (True, True)
+    >>> c = certify_sampled(d, 0.01)  # 100 Hz
+    >>> c.passed, round(c.gamma_certified, 2), c.frozen.unstable
+    (True, 2.54, False)
     """
     h = check_sample_time(sample_time)
     opts = options or SampledDataOptions()
