@@ -99,6 +99,7 @@ __all__ = [
     "min_unstable_sample_interval",
     "sampled_lmi_blocks",
     "sampled_loop_data",
+    "sampled_split",
 ]
 
 
@@ -227,6 +228,23 @@ def _design_parts(design: Any) -> tuple[AugmentedSystem, Ellipsoid, PerformanceW
             np.asarray(design.K, dtype=np.float64), np.asarray(design.P, dtype=np.float64))
 
 
+def sampled_split(aug: AugmentedSystem, weights: PerformanceWeights
+                  ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``A_I`` (the integrator rows of ``Ā_0``), ``C_c`` and ``C_s`` (the columns of ``C`` on
+    the plant state and on ``ξ``), shapes ``(n̄, n̄)``, ``(q, n̄)``, ``(q, n̄)``.
+
+    The sampled loop splits ``Ā_0`` and ``C`` this way: the integral is updated from the
+    sampled state, and ``z`` weights the held ``ξ_k`` (module docstring).
+    """
+    n_int = aug.n_integrators
+    a_int = np.zeros_like(aug.A0)
+    a_int[:n_int] = aug.A0[:n_int]
+    w = weights.checked_for(aug)
+    cc = w.C.copy()
+    cc[:, :n_int] = 0.0
+    return a_int, cc, w.C - cc
+
+
 def sampled_loop_data(design: Any, *, options: SampledDataOptions | None = None
                       ) -> SampledLoopData:
     """The matrices of the sampled-data LMIs at all ``4^N`` corner pairs.
@@ -247,17 +265,12 @@ def sampled_loop_data(design: Any, *, options: SampledDataOptions | None = None
     if opts.hold_tol is not None:
         law_kw["hold_tol"] = opts.hold_tol
     law = AdaptiveLaw(aug, ell, k0, k, p_law, **law_kw)
-    n_int = aug.n_integrators
-    a_int = np.zeros_like(aug.A0)
-    a_int[:n_int] = aug.A0[:n_int]
+    a_int, cc, cs = sampled_split(aug, w)
     theta, theta_hat = corner_pairs(ell.bounding_box())
     at = aug.A0 + np.einsum("pi,ijk->pjk", theta, aug.A)
     bt = aug.B0 + np.einsum("pi,ijk->pjk", theta, aug.B)
     bwt = aug.Bw0 + np.einsum("pi,ijk->pjk", theta, aug.Bw)
     kh = k0 + np.einsum("pi,ijk->pjk", theta_hat, k)
-    cc = w.C.copy()
-    cc[:, :n_int] = 0.0
-    cs = w.C - cc
     cost = max(2.0 * law.hold_tol, 0.25 * law.boundary_layer) * law.switching_scale
     m_dirs = aug.A + aug.B @ k0
     sym = np.einsum("jk,ikl->ijl", p_law, m_dirs)

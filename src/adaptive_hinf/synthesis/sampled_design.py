@@ -35,6 +35,7 @@ from .sampled_data import (
     SampledDataOptions,
     certify_sampled,
     check_sample_time,
+    sampled_split,
 )
 
 __all__ = ["SampledDesign", "SampledDesignOptions", "design_for_sample_interval"]
@@ -149,12 +150,7 @@ def _xform_lmis(
 ) -> list[Any]:
     """The two X-form LMIs per corner pair (congruence of ``sampled_lmi_blocks``)."""
     nb, la, q = aug.n_states, aug.n_exogenous, w.n_outputs
-    n_int = aug.n_integrators
-    a_int = np.zeros_like(aug.A0)
-    a_int[:n_int] = aug.A0[:n_int]
-    cc = w.C.copy()
-    cc[:, :n_int] = 0.0
-    cs = w.C - cc
+    a_int, cc, cs = sampled_split(aug, w)
     W, Pt, Ut, N, Y0, Y, delta = (v[k] for k in ("W", "P", "U", "N", "Y0", "Y", "delta"))
     z_nn, z_nw = np.zeros((nb, nb)), np.zeros((nb, la))
     m_w = [aug.A[i] @ W + aug.B[i] @ Y0 for i in range(aug.n_params)]  # M_i W
