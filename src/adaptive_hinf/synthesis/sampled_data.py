@@ -93,6 +93,7 @@ __all__ = [
     "SampledDataOptions",
     "SampledLoopData",
     "certify_sampled",
+    "check_sample_time",
     "continuous_limit_gamma",
     "frozen_sampled_check",
     "max_sample_interval",
