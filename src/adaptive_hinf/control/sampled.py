@@ -73,6 +73,12 @@ class SampledController:
 
     Notes
     -----
+    *Guarantee.* The Theorem-1 certificate is for the continuous-time loop only; for this
+    controller (``integration="forward_euler"``, no actuator model) use
+    :func:`~adaptive_hinf.synthesis.certify_sampled` at its ``sample_time`` (with the law's
+    ``boundary_layer``), and :func:`~adaptive_hinf.synthesis.max_sample_interval` for the
+    longest certified period (docs/deployment.md).
+
     :meth:`step` validates and only then calls :meth:`_step_impl`, which computes the new
     state in locals and commits it at the end: a rejected measurement leaves the
     controller unchanged.
