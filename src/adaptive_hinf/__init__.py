@@ -40,13 +40,19 @@ from .synthesis import DesignStatus as DesignStatus
 from .synthesis import Disk as Disk
 from .synthesis import NominalDesign as NominalDesign
 from .synthesis import NominalHinfOptions as NominalHinfOptions
+from .synthesis import SampledCertificate as SampledCertificate
+from .synthesis import SampledDataOptions as SampledDataOptions
+from .synthesis import SampledDesign as SampledDesign
 from .synthesis import VariableGainDesign as VariableGainDesign
 from .synthesis import VariableGainOptions as VariableGainOptions
 from .synthesis import certify_nominal as certify_nominal
+from .synthesis import certify_sampled as certify_sampled
 from .synthesis import certify_variable_gains as certify_variable_gains
+from .synthesis import design_for_sample_interval as design_for_sample_interval
 from .synthesis import evaluate_variable_gains as evaluate_variable_gains
 from .synthesis import hinf_norm as hinf_norm
 from .synthesis import load_design as load_design
+from .synthesis import max_sample_interval as max_sample_interval
 from .synthesis import nominal_hinf_lmi as nominal_hinf_lmi
 from .synthesis import nominal_hinf_riccati as nominal_hinf_riccati
 from .synthesis import robust_state_feedback as robust_state_feedback
@@ -81,7 +87,10 @@ __all__ = [
     "NumericalError",
     "ParameterError",
     "PerformanceWeights",
+    "SampledCertificate",
     "SampledController",
+    "SampledDataOptions",
+    "SampledDesign",
     "Scenario",
     "SimulationResult",
     "SimulationStatus",
@@ -94,11 +103,14 @@ __all__ = [
     "__version__",
     "augment_with_integrator",
     "certify_nominal",
+    "certify_sampled",
     "certify_variable_gains",
+    "design_for_sample_interval",
     "evaluate_variable_gains",
     "export_c",
     "hinf_norm",
     "load_design",
+    "max_sample_interval",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "paper_scenario",
