@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Literal, get_args
+from collections.abc import Sequence
+from typing import Any, Literal, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -220,6 +221,122 @@ class SampledController:
     def time(self) -> float:
         """Time of the next sample, ``n_steps * T_s``."""
         return self._n_steps * self._ts
+
+    # ------------------------------------------------------------------ interop
+    def to_nlsys(
+        self,
+        *,
+        measurement_names: Sequence[str] | None = None,
+        reference_names: Sequence[str] | None = None,
+        command_names: Sequence[str] | None = None,
+        name: str = "sampled_controller",
+    ) -> Any:
+        r"""This controller as a discrete-time python-control ``NonlinearIOSystem``.
+
+        The system has sample time ``dt = T_s``; its output is held between samples by
+        whatever discrete plant it is connected to (``control.c2d(G, T_s, "zoh")`` is the
+        zero-order hold of a real implementation). Connect it with ``control.interconnect``.
+
+        Parameters
+        ----------
+        measurement_names : sequence of str, length n, optional
+            Names of the measured plant state ``x(t_k)`` (inputs). Default ``x[i]``.
+        reference_names : sequence of str, length p, optional
+            Names of the reference ``r_d(t_k)`` (inputs). Default ``r[j]``.
+        command_names : sequence of str, length m, optional
+            Names of the held input ``u_k = u_trim + u_law`` (outputs). Default ``u[k]``.
+        name : str, optional
+
+        Returns
+        -------
+        control.NonlinearIOSystem
+            Inputs ``[x; r_d]`` (``n + p``), outputs ``u`` (``m``), states
+            ``[ξ (p); e_{k-1} (p); started (1); memory - memory_0]``: the error integral, the
+            last error (used by the trapezoid rule), a flag set after the first sample and
+            the law's memory (``θ̂`` for the adaptive law) relative to its initial value,
+            so that the **zero state is the reset controller**. The output at sample ``k``
+            is the value :meth:`step` returns; the update is the state :meth:`step` commits.
+
+        Raises
+        ------
+        ParameterError
+            With an actuator model (the saturation and slew limiter are not part of the
+            exported system: model the actuator on the plant side), or a name list of the
+            wrong length.
+        ImportError
+            Without python-control (``pip install 'adaptive-hinf[control]'``).
+
+        Notes
+        -----
+        The system is built from the same law object (:meth:`StateFeedbackLaw._evaluate`)
+        and the same quadrature as :meth:`step`; this object's own state is not used or
+        changed.
+
+        Examples
+        --------
+        >>> import control
+        >>> from adaptive_hinf.control import FixedGainLaw
+        >>> ctrl = SampledController(FixedGainLaw([[1.0, -2.0, -0.5]]), 0.01, C1=[[1.0, 0.0]])
+        >>> sys = ctrl.to_nlsys()
+        >>> sys.ninputs, sys.noutputs, sys.nstates, sys.dt
+        (3, 1, 3, 0.01)
+        """
+        from .._optional import require_control
+
+        ct = require_control("SampledController.to_nlsys")
+        if self._actuator is not None:
+            raise ParameterError(
+                "to_nlsys exports the controller without its actuator model; build the "
+                "SampledController without actuator= and model saturation on the plant side")
+        n, p, m, ts = self._n, self._p, self._m, self._ts
+
+        def labels(given: Sequence[str] | None, default: str, size: int, what: str
+                   ) -> list[str]:
+            if given is None:
+                return [f"{default}[{i}]" for i in range(size)]
+            out = [str(g) for g in given]
+            if len(out) != size:
+                raise ParameterError(f"{what} must have {size} entries; got {len(out)}")
+            return out
+
+        x_names = labels(measurement_names, "x", n, "measurement_names")
+        r_names = labels(reference_names, "r", p, "reference_names")
+        u_names = labels(command_names, "u", m, "command_names")
+        law, c1, rule = self._law, self._C1, self._rule
+        x_trim, u_trim = self._x_trim, self._u_trim
+        memory0 = np.asarray(law.initial_memory(), dtype=np.float64)
+        n_mem = memory0.shape[0]
+
+        def evaluate(state: FloatArray, inputs: FloatArray
+                     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+            integral, prev_e = state[:p], state[p:2 * p]
+            started = state[2 * p] > 0.5
+            memory = memory0 + state[2 * p + 1:]
+            x, r = inputs[:n], inputs[n:]
+            e = r - c1 @ x
+            if rule == "forward_euler":
+                xi = integral
+                next_integral = xi + ts * e
+            else:
+                xi = integral + 0.5 * ts * (prev_e + e) if started else integral
+                next_integral = xi
+            u, new_memory = law._evaluate(np.concatenate([xi, x - x_trim]), memory)
+            return u, new_memory, next_integral, e
+
+        def update(t: float, state: Any, inputs: Any, params: Any) -> FloatArray:
+            st = np.asarray(state, dtype=np.float64)
+            _, new_memory, next_integral, e = evaluate(st, np.asarray(inputs, dtype=float))
+            return np.concatenate([next_integral, e, [1.0], new_memory - memory0])
+
+        def output(t: float, state: Any, inputs: Any, params: Any) -> FloatArray:
+            u = evaluate(np.asarray(state, dtype=np.float64),
+                         np.asarray(inputs, dtype=float))[0]
+            return np.asarray(u_trim + u, dtype=np.float64)
+
+        states = ([f"xi[{j}]" for j in range(p)] + [f"e_prev[{j}]" for j in range(p)]
+                  + ["started"] + [f"memory[{i}]" for i in range(n_mem)])
+        return ct.nlsys(update, output, inputs=x_names + r_names, outputs=u_names,
+                        states=states, dt=ts, name=name)
 
     # ------------------------------------------------------------------ step
     def step(self, measurement_x: ArrayLike, reference: ArrayLike) -> FloatArray:

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._exceptions import DimensionError
+from .._exceptions import DimensionError, ParameterError
 from .._validation import FloatArray, as_matrix, as_matrix_stack, as_vector
 
 __all__ = ["UncertainAffineSystem"]
@@ -18,6 +19,59 @@ def _stack(value: Any, name: str, count: int, shape: tuple[int, int]) -> FloatAr
     if value is None:
         return np.zeros((count, *shape))
     return as_matrix_stack(value, name, count, shape)
+
+
+def _state_space_parts(system: Any) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray,
+                                              dict[str, tuple[str, ...]]]:
+    """``(A, B, C, D, names)`` of a python-control or SciPy continuous-time LTI system."""
+    module = type(system).__module__.split(".")[0]
+    if module == "control" and not hasattr(system, "A"):  # a TransferFunction, say
+        from .._optional import require_control
+
+        system = require_control("UncertainAffineSystem.from_statespace").ss(system)
+    elif module == "scipy" and not hasattr(system, "A") and hasattr(system, "to_ss"):
+        system = system.to_ss()  # scipy.signal.lti / TransferFunction / ZerosPolesGain
+    if not all(hasattr(system, k) for k in "ABCD"):
+        raise ParameterError(
+            "nominal must be a python-control StateSpace (or TransferFunction) or a SciPy "
+            f"StateSpace/lti; got {type(system).__name__}")
+    dt = getattr(system, "dt", None)
+    if dt not in (None, 0):
+        raise ParameterError(
+            f"nominal must be a continuous-time system (dt = 0 or None); got dt = {dt!r}; "
+            "the design of Theorem 1 is in continuous time: convert with d2c first")
+    names: dict[str, tuple[str, ...]] = {}
+    for attr, key in (("state_labels", "state_names"), ("input_labels", "input_names"),
+                      ("output_labels", "output_names")):
+        labels = getattr(system, attr, None)
+        if labels:
+            names[key] = tuple(str(x) for x in labels)
+    return (as_matrix(system.A, "nominal.A"), as_matrix(system.B, "nominal.B"),
+            as_matrix(system.C, "nominal.C"), as_matrix(system.D, "nominal.D"), names)
+
+
+def _direction(
+    item: Any, index: int, n: int, m: int, l: int
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """One perturbation direction ``(A_i, B_i, B_ωi)`` from a mapping or a tuple."""
+    if isinstance(item, Mapping):
+        unknown = set(item) - {"A", "B", "Bw"}
+        if unknown:
+            raise ParameterError(
+                f"directions[{index}] has unknown keys {sorted(unknown)}; use 'A', 'B', 'Bw'")
+        parts = [item.get("A"), item.get("B"), item.get("Bw")]
+    elif isinstance(item, Sequence) and not isinstance(item, str) and 1 <= len(item) <= 3:
+        parts = [*item, None, None][:3]
+    else:
+        raise ParameterError(
+            f"directions[{index}] must be a tuple (A_i, B_i, Bw_i) (trailing entries may be "
+            f"omitted, None means zero) or a mapping with keys 'A', 'B', 'Bw'; got {item!r}")
+    shapes = ((n, n), (n, m), (n, l))
+    out = []
+    for key, part, shape in zip(("A", "B", "Bw"), parts, shapes, strict=True):
+        out.append(np.zeros(shape) if part is None
+                   else as_matrix(part, f"directions[{index}][{key!r}]", shape))
+    return out[0], out[1], out[2]
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,6 +161,101 @@ class UncertainAffineSystem:
             if labels and len(labels) != size:
                 raise DimensionError(f"{attr} must have {size} entries; got {len(labels)}")
             object.__setattr__(self, attr, labels)
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_statespace(
+        cls,
+        nominal: Any,
+        directions: Sequence[Any] = (),
+        *,
+        n_controls: int | None = None,
+        parameter_names: Sequence[str] = (),
+    ) -> UncertainAffineSystem:
+        r"""Build the uncertain plant of eq (7) from a nominal state-space model.
+
+        Parameters
+        ----------
+        nominal : control.StateSpace, control.TransferFunction or scipy.signal.lti
+            The nominal plant ``θ = 0`` (a SciPy ``StateSpace`` is an ``lti`` too),
+            continuous time, ``D = 0``. Its inputs are
+            ``[u; ω]``: the first ``n_controls`` columns of ``B`` are the control inputs
+            (``B0``), the remaining ones the exogenous inputs (``B_ω0``). Its outputs are the
+            tracked outputs ``y = C1 x``. python-control's state, input and output labels
+            are kept as ``state_names``, ``input_names`` (of ``u``) and ``output_names``;
+            SciPy systems carry none.
+        directions : sequence of length N
+            One entry per uncertain parameter ``θ_i``: the perturbation matrices
+            ``(A_i, B_i, B_ωi)`` of ``A(θ) = A0 + Σ θ_i A_i``, ``B(θ) = B0 + Σ θ_i B_i``,
+            ``B_ω(θ) = B_ω0 + Σ θ_i B_ωi``, with shapes ``(n, n)``, ``(n, m)``, ``(n, l)``
+            (``m`` control inputs, ``l`` exogenous inputs). Give a tuple (trailing entries
+            may be omitted; ``None`` is zero) or a mapping with keys ``"A"``, ``"B"``,
+            ``"Bw"`` (missing keys are zero). Empty: a certain plant (``N = 0``).
+        n_controls : int, optional
+            Number ``m`` of control inputs among the nominal's inputs. Default: all of
+            them, and then the disturbance enters where the control does
+            (``B_ω0 = B0``, an input disturbance with certain ``B_ω``, ``l = m``).
+        parameter_names : sequence of str, optional
+            Names of ``θ_1..θ_N`` (length ``N``).
+
+        Returns
+        -------
+        UncertainAffineSystem
+
+        Raises
+        ------
+        ParameterError
+            For a discrete-time or non-LTI ``nominal``, a nonzero ``D`` or a bad direction.
+        DimensionError
+            For a direction of the wrong shape.
+
+        Notes
+        -----
+        Only a python-control *TransferFunction* needs python-control (it is converted with
+        ``control.ss``); state-space objects of either library are read through their
+        ``A, B, C, D`` attributes. The reverse direction is
+        :meth:`~adaptive_hinf.synthesis.VariableGainDesign.closed_loop`.
+
+        Examples
+        --------
+        >>> import control
+        >>> G = control.ss([[0, 1], [-2.0, -0.5]], [[0, 0], [1.0, 1.0]], [[1, 0]], 0,
+        ...                inputs=["force", "gust"], outputs=["pos"], states=["q", "v"])
+        >>> plant = UncertainAffineSystem.from_statespace(
+        ...     G, [([[0, 0], [-2.0, 0]],), {"B": [[0], [1.0]]}], n_controls=1,
+        ...     parameter_names=["dstiffness", "dgain"])
+        >>> plant.input_names, plant.output_names, plant.n_params, plant.n_disturbances
+        (('force',), ('pos',), 2, 1)
+        """
+        a0, b_all, c1, d, labels = _state_space_parts(nominal)
+        n, k = a0.shape[0], b_all.shape[1]
+        if np.any(d != 0):
+            raise ParameterError(
+                "nominal must have D = 0 (the plant of eq 7 has no feed-through from u or ω "
+                f"to y); got D = {d.tolist()}")
+        m = k if n_controls is None else int(n_controls)
+        if not 1 <= m <= k:
+            raise ParameterError(f"n_controls must be in 1..{k} (the nominal's inputs); "
+                                 f"got {n_controls}")
+        b0 = b_all[:, :m]
+        bw0 = b0.copy() if n_controls is None else b_all[:, m:]
+        if bw0.shape[1] == 0:
+            raise ParameterError(
+                "the nominal has no exogenous input left after the first n_controls = "
+                f"{m} inputs; give the disturbance columns, or omit n_controls for an input "
+                "disturbance (B_ω = B0)")
+        l = bw0.shape[1]
+        dirs = [_direction(item, i, n, m, l) for i, item in enumerate(directions)]
+        big_n = len(dirs)
+        a = np.array([x[0] for x in dirs]).reshape(big_n, n, n)
+        b = np.array([x[1] for x in dirs]).reshape(big_n, n, m)
+        bw = np.array([x[2] for x in dirs]).reshape(big_n, n, l)
+        inputs = labels.get("input_names", ())
+        return cls(a0, a, b0, bw0, c1, b, bw,
+                   state_names=labels.get("state_names", ()),
+                   input_names=inputs[:m],
+                   output_names=labels.get("output_names", ()),
+                   parameter_names=tuple(parameter_names))
 
     # ------------------------------------------------------------------ dimensions
     @property

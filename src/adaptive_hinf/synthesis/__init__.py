@@ -6,6 +6,10 @@ from .certificate import certify_nominal as certify_nominal
 from .certificate import certify_variable_gains as certify_variable_gains
 from .certificate import corner_pairs as corner_pairs
 from .certificate import relevant_coordinates as relevant_coordinates
+from .closed_loop import ClosedLoopForm as ClosedLoopForm
+from .closed_loop import closed_loop_matrices as closed_loop_matrices
+from .closed_loop import closed_loop_signal_names as closed_loop_signal_names
+from .closed_loop import closed_loop_statespace as closed_loop_statespace
 from .fast_variable_gain import FastVariableGainOptions as FastVariableGainOptions
 from .fast_variable_gain import VariableGainProblem as VariableGainProblem
 from .fast_variable_gain import fast_variable_gain_synthesis as fast_variable_gain_synthesis
@@ -28,6 +32,7 @@ from .variable_gain import evaluate_variable_gains as evaluate_variable_gains
 from .variable_gain import variable_gain_synthesis as variable_gain_synthesis
 
 __all__ = [
+    "ClosedLoopForm",
     "DampingCone",
     "DecayRate",
     "DesignStatus",
@@ -43,6 +48,9 @@ __all__ = [
     "VariableGainProblem",
     "certify_nominal",
     "certify_variable_gains",
+    "closed_loop_matrices",
+    "closed_loop_signal_names",
+    "closed_loop_statespace",
     "corner_pairs",
     "evaluate_variable_gains",
     "fast_variable_gain_synthesis",

@@ -114,6 +114,18 @@ class NominalDesign:
         """Whether the design is usable (status OPTIMAL, certificate passed)."""
         return self.status is DesignStatus.OPTIMAL
 
+    def closed_loop(self, aug: AugmentedSystem, weights: PerformanceWeights) -> Any:
+        """The nominal closed loop ``u = K x̄`` as a ``control.StateSpace``.
+
+        A nominal design does not keep its plant, so pass the ``aug`` and ``weights`` it
+        was designed for. Inputs ``r[j]``, ``omega[k]``; outputs ``z[i]``, ``y[j]``,
+        ``u[k]`` (see :func:`~adaptive_hinf.synthesis.closed_loop_statespace`). Needs
+        python-control (``pip install 'adaptive-hinf[control]'``).
+        """
+        from .closed_loop import closed_loop_statespace
+
+        return closed_loop_statespace(aug, weights, self.K, name="nominal_closed_loop")
+
 
 @dataclass(frozen=True, eq=False)
 class VariableGainCertificate:
@@ -223,3 +235,45 @@ class VariableGainDesign:
         """``K(θ̂) = K0 + Σ θ̂_i K_i``, shape (m, n̄)."""
         th = np.asarray(theta_hat, dtype=np.float64).reshape(-1)
         return self.K0 + np.tensordot(th, self.K, axes=1)
+
+    def closed_loop(
+        self,
+        theta: FloatArray | None = None,
+        theta_hat: FloatArray | None = None,
+        *,
+        form: str = "plant",
+    ) -> Any:
+        r"""The frozen closed loop at ``(θ, θ̂)`` as a ``control.StateSpace``.
+
+        Parameters
+        ----------
+        theta, theta_hat : array_like, shape (N,), optional
+            The true parameter and the frozen estimate (zero if omitted).
+        form : {"plant", "lmi16"}
+            ``"plant"``: ``A = Ā(θ) + B̄(θ) K(θ̂)``, the plant at ``θ`` under the gain
+            the adaptive law would apply with the estimate frozen at ``θ̂``. ``"lmi16"``:
+            the system of LMI (16) at the corner pair, whose H∞ norm is the certificate's
+            ``frozen_hinf`` (equal to ``"plant"`` when ``θ = θ̂``).
+
+        Returns
+        -------
+        control.StateSpace
+            State ``x̄ = [∫e; x]``; inputs ``r[j]``, ``omega[k]``; outputs ``z[i]``
+            (eq 11), ``y[j]``, ``u[k]``. Needs python-control
+            (``pip install 'adaptive-hinf[control]'``).
+        """
+        from .closed_loop import closed_loop_statespace
+
+        return closed_loop_statespace(self.aug, self.weights, self.K0, self.K, theta,
+                                      theta_hat, form=form,  # type: ignore[arg-type]
+                                      name="closed_loop")
+
+    def nominal_closed_loop(self) -> Any:
+        """The nominal loop ``θ = θ̂ = 0`` (gain ``K0``) as a ``control.StateSpace``.
+
+        Same signals as :meth:`closed_loop`. Needs python-control.
+        """
+        from .closed_loop import closed_loop_statespace
+
+        return closed_loop_statespace(self.aug, self.weights, self.K0,
+                                      name="nominal_closed_loop")
