@@ -13,6 +13,18 @@ from .closed_loop import closed_loop_statespace as closed_loop_statespace
 from .fast_variable_gain import FastVariableGainOptions as FastVariableGainOptions
 from .fast_variable_gain import VariableGainProblem as VariableGainProblem
 from .fast_variable_gain import fast_variable_gain_synthesis as fast_variable_gain_synthesis
+from .margins import LoopMargins as LoopMargins
+from .margins import MarginStatus as MarginStatus
+from .margins import RobustnessSummary as RobustnessSummary
+from .margins import UncertaintyMargin as UncertaintyMargin
+from .margins import UncertaintyMarginOptions as UncertaintyMarginOptions
+from .margins import WorstFrozenPair as WorstFrozenPair
+from .margins import XPolicy as XPolicy
+from .margins import loop_margins as loop_margins
+from .margins import peak_frequency as peak_frequency
+from .margins import robustness_summary as robustness_summary
+from .margins import uncertainty_scale_margin as uncertainty_scale_margin
+from .margins import worst_frozen_pair as worst_frozen_pair
 from .nominal_lmi import NominalHinfOptions as NominalHinfOptions
 from .nominal_lmi import nominal_hinf_lmi as nominal_hinf_lmi
 from .nominal_riccati import hinf_riccati_solution as hinf_riccati_solution
@@ -38,14 +50,21 @@ __all__ = [
     "DesignStatus",
     "Disk",
     "FastVariableGainOptions",
+    "LoopMargins",
+    "MarginStatus",
     "NominalCertificate",
     "NominalDesign",
     "NominalHinfOptions",
     "PoleRegion",
+    "RobustnessSummary",
+    "UncertaintyMargin",
+    "UncertaintyMarginOptions",
     "VariableGainCertificate",
     "VariableGainDesign",
     "VariableGainOptions",
     "VariableGainProblem",
+    "WorstFrozenPair",
+    "XPolicy",
     "certify_nominal",
     "certify_variable_gains",
     "closed_loop_matrices",
@@ -56,9 +75,14 @@ __all__ = [
     "fast_variable_gain_synthesis",
     "hinf_norm",
     "hinf_riccati_solution",
+    "loop_margins",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
+    "peak_frequency",
     "relevant_coordinates",
+    "robustness_summary",
     "scaled_variable_gain_synthesis",
+    "uncertainty_scale_margin",
     "variable_gain_synthesis",
+    "worst_frozen_pair",
 ]
