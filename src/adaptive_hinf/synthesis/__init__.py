@@ -10,9 +10,6 @@ from .closed_loop import ClosedLoopForm as ClosedLoopForm
 from .closed_loop import closed_loop_matrices as closed_loop_matrices
 from .closed_loop import closed_loop_signal_names as closed_loop_signal_names
 from .closed_loop import closed_loop_statespace as closed_loop_statespace
-from .fast_variable_gain import FastVariableGainOptions as FastVariableGainOptions
-from .fast_variable_gain import VariableGainProblem as VariableGainProblem
-from .fast_variable_gain import fast_variable_gain_synthesis as fast_variable_gain_synthesis
 from .margins import LoopMargins as LoopMargins
 from .margins import MarginStatus as MarginStatus
 from .margins import RobustnessSummary as RobustnessSummary
@@ -38,9 +35,10 @@ from .result import NominalCertificate as NominalCertificate
 from .result import NominalDesign as NominalDesign
 from .result import VariableGainCertificate as VariableGainCertificate
 from .result import VariableGainDesign as VariableGainDesign
-from .scaled_variable_gain import scaled_variable_gain_synthesis as scaled_variable_gain_synthesis
 from .variable_gain import VariableGainOptions as VariableGainOptions
+from .variable_gain import VariableGainProblem as VariableGainProblem
 from .variable_gain import evaluate_variable_gains as evaluate_variable_gains
+from .variable_gain import robust_state_feedback as robust_state_feedback
 from .variable_gain import variable_gain_synthesis as variable_gain_synthesis
 
 __all__ = [
@@ -49,7 +47,6 @@ __all__ = [
     "DecayRate",
     "DesignStatus",
     "Disk",
-    "FastVariableGainOptions",
     "LoopMargins",
     "MarginStatus",
     "NominalCertificate",
@@ -72,7 +69,6 @@ __all__ = [
     "closed_loop_statespace",
     "corner_pairs",
     "evaluate_variable_gains",
-    "fast_variable_gain_synthesis",
     "hinf_norm",
     "hinf_riccati_solution",
     "loop_margins",
@@ -80,8 +76,8 @@ __all__ = [
     "nominal_hinf_riccati",
     "peak_frequency",
     "relevant_coordinates",
+    "robust_state_feedback",
     "robustness_summary",
-    "scaled_variable_gain_synthesis",
     "uncertainty_scale_margin",
     "variable_gain_synthesis",
     "worst_frozen_pair",
