@@ -45,10 +45,14 @@ from .synthesis import certify_nominal as certify_nominal
 from .synthesis import certify_variable_gains as certify_variable_gains
 from .synthesis import evaluate_variable_gains as evaluate_variable_gains
 from .synthesis import hinf_norm as hinf_norm
+from .synthesis import loop_margins as loop_margins
 from .synthesis import nominal_hinf_lmi as nominal_hinf_lmi
 from .synthesis import nominal_hinf_riccati as nominal_hinf_riccati
 from .synthesis import robust_state_feedback as robust_state_feedback
+from .synthesis import robustness_summary as robustness_summary
+from .synthesis import uncertainty_scale_margin as uncertainty_scale_margin
 from .synthesis import variable_gain_synthesis as variable_gain_synthesis
+from .synthesis import worst_frozen_pair as worst_frozen_pair
 
 __version__ = "0.1.0"
 
@@ -92,10 +96,14 @@ __all__ = [
     "certify_variable_gains",
     "evaluate_variable_gains",
     "hinf_norm",
+    "loop_margins",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "paper_scenario",
     "robust_state_feedback",
+    "robustness_summary",
     "simulate",
+    "uncertainty_scale_margin",
     "variable_gain_synthesis",
+    "worst_frozen_pair",
 ]

@@ -1,0 +1,105 @@
+"""Figure and tables of the adaptive-versus-fixed study (:mod:`~adaptive_hinf.workflows.adaptive_study`).
+
+The functions draw and write an :class:`~adaptive_hinf.workflows.adaptive_study.AdaptiveStudy`;
+none designs or simulates. matplotlib is imported inside the functions (the ``plot`` extra).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..workflows.adaptive_study import AdaptiveStudy
+
+__all__ = ["plot_adaptive_study", "study_markdown", "write_adaptive_study"]
+
+#: (attribute, label, colour, line style) of the certified curves.
+_CURVES = (
+    ("gamma_fixed", "fixed robust gain", "C0", "-"),
+    ("gamma_k0_alone", "Step 1 K0 alone", "C7", ":"),
+    ("gamma_step12", "Step 1 + Step 2", "C1", "--"),
+    ("gamma_codesign", "Step 2, K0 co-designed", "C2", "-."),
+)
+#: (attribute, colour) of the empirical markers.
+_EMPIRICAL = (("empirical_fixed", "C0"), ("empirical_step12", "C1"),
+              ("empirical_codesign", "C2"))
+
+
+def plot_adaptive_study(study: AdaptiveStudy, *, figure: Figure | None = None) -> Figure:
+    """Certified γ (lines) and empirical L2 gains (open markers) against the Σ scale α.
+
+    One panel per uncertainty structure; infeasible designs leave a gap; vertical ticks
+    mark the feasibility limits of the fixed robust gain and of the co-design when they
+    fall inside the α range.
+
+    Returns
+    -------
+    Figure
+        Not registered with pyplot; save it with ``fig.savefig(path)``.
+    """
+    try:
+        from matplotlib.figure import Figure as _Figure
+    except ImportError as err:  # pragma: no cover - depends on the environment
+        raise ImportError("plot_adaptive_study needs matplotlib; install it with "
+                          "pip install 'adaptive-hinf[plot]'") from err
+    names = list(dict.fromkeys(r.structure for r in study.rows))
+    fig = figure if figure is not None else _Figure(figsize=(4.2 * len(names), 3.8))
+    fig.clear()
+    axes = fig.subplots(1, len(names), squeeze=False)[0]
+    for ax, name in zip(axes, names, strict=True):
+        rows = study.for_structure(name)
+        alpha = np.array([r.alpha for r in rows])
+        for attr, label, colour, style in _CURVES:
+            y = np.array([getattr(r, attr) for r in rows], dtype=float)
+            y[~np.isfinite(y)] = np.nan
+            ax.plot(alpha, y, style, color=colour, marker=".", label=label)
+        for attr, colour in _EMPIRICAL:
+            y = np.array([getattr(r, attr) for r in rows], dtype=float)
+            ax.plot(alpha, y, "o", mfc="none", color=colour, ms=5)
+        lim = study.limit(name)
+        for value, colour in ((lim.alpha_fixed, "C0"), (lim.alpha_codesign, "C2")):
+            if alpha.min() <= value <= alpha.max() * 1.1:
+                ax.axvline(value, color=colour, lw=0.8, alpha=0.6)
+        ax.set_title(f"uncertain: {name}", fontsize=9)
+        ax.set_xlabel("Σ scale α")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("γ (lines: certified; circles: empirical L2 gain)")
+    axes[0].legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    return fig
+
+
+def study_markdown(study: AdaptiveStudy) -> str:
+    """The tables of the study and its crossovers as Markdown."""
+    lines = [study.table_markdown(), "", study.limits_markdown(), ""]
+    for lim in study.limits:
+        c = study.crossover(lim.structure)
+        lines.append(f"- {lim.structure}: "
+                     + ("the adaptive part never pays by more than "
+                        f"{100 * study.settings.pays_rtol:g} % in certified γ"
+                        if math.isnan(c) else f"the adaptive part pays from α = {c:.4g} on"))
+    return "\n".join(lines) + "\n"
+
+
+def write_adaptive_study(study: AdaptiveStudy, out_dir: str | Path, *,
+                         stem: str = "adaptive_study") -> dict[str, Path]:
+    """Write ``<stem>.md`` (tables) and ``<stem>.png`` (figure) into ``out_dir``.
+
+    Returns
+    -------
+    dict
+        ``{"markdown": path, "figure": path}``.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    md = out / f"{stem}.md"
+    md.write_text(study_markdown(study), encoding="utf-8")
+    png = out / f"{stem}.png"
+    plot_adaptive_study(study).savefig(png, dpi=120)
+    return {"markdown": md, "figure": png}

@@ -1,0 +1,554 @@
+r"""Where the adaptive part pays: fixed robust gain against the variable gains of Theorem 1.
+
+On the paper's example the adaptive gains buy almost nothing against ``K0`` alone. This
+study asks *when* they do, against the fair baseline — the best single fixed gain for the
+whole of ``Δ`` (quadratic H∞ state feedback over the corners, ``K0`` free, ``K_i = 0``,
+:func:`~adaptive_hinf.synthesis.robust_state_feedback`) — over the scale ``α`` of ``Σ`` and
+over which coordinates of ``θ`` are uncertain (the input gain, or the ``A``-matrix terms).
+
+For every ``(structure, α)`` it reports the certified ``γ`` of
+
+* the **fixed robust gain** (``K0`` free, ``K_i = 0``);
+* **K0 alone**: the paper's Step 1 gain with ``K_i = 0`` (what the adaptive part is added to);
+* **Step 1 + Step 2**: the paper's chain, Step 1 at 5 % above ``γ_min`` then Theorem 1;
+* **Step 2 with K0 co-designed** (:func:`variable_gain_synthesis` with ``K0=None``);
+
+and beside them the empirical L2 gains ``‖z‖₂/‖ω_a‖₂`` of a small Monte Carlo (constant
+``θ`` on the boundary of ``αΔ`` and a time-varying ``θ(t)`` inside it) for the three
+controllers that can be run: the fixed robust gain, Step 1 + Step 2 and the co-design.
+
+The minimum-``γ`` designs with ``K0`` free have gains of order 1e8 (like the minimum-``γ``
+Step 1 gain); they are not implementable and a fixed-step simulation of them diverges. The
+*simulated* fixed robust gain and co-design are therefore the ``γ``-suboptimal versions
+(``γ = (1 + suboptimality) γ*`` with a gain bound), built by
+:func:`suboptimal_gains` below and certified by
+:func:`~adaptive_hinf.synthesis.evaluate_variable_gains`.
+
+Data only: :mod:`adaptive_hinf.report.study_plots` draws and tabulates it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import cvxpy as cp
+import numpy as np
+
+from .._exceptions import ParameterError
+from .._validation import FloatArray, as_positive_scalar
+from ..control import AdaptiveLaw, FixedGainLaw, StateFeedbackLaw
+from ..models import (
+    AugmentedSystem,
+    Ellipsoid,
+    PerformanceWeights,
+    UncertainAffineSystem,
+    augment_with_integrator,
+)
+from ..plants import PAPER_SIGMA, paper_yaw_system, paper_yaw_weights
+from ..simulation import (
+    LinearUncertainPlant,
+    Scenario,
+    SimulationStatus,
+    ellipsoid_trajectory,
+    pulse_signal,
+    simulate,
+)
+from ..synthesis import (
+    NominalHinfOptions,
+    VariableGainDesign,
+    VariableGainOptions,
+    corner_pairs,
+    evaluate_variable_gains,
+    nominal_hinf_lmi,
+    robust_state_feedback,
+    variable_gain_synthesis,
+)
+
+__all__ = [
+    "AdaptiveStudy",
+    "AdaptiveStudySettings",
+    "FeasibilityLimit",
+    "StudyRow",
+    "UncertaintyStructure",
+    "adaptive_study",
+    "restrict_parameters",
+    "suboptimal_gains",
+]
+
+ProgressCallback = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class UncertaintyStructure:
+    """Which coordinates of ``θ`` are uncertain in one arm of the study.
+
+    Attributes
+    ----------
+    name : str
+        Label for tables and plots.
+    coordinates : tuple of int
+        Indices into the full plant's parameters; the others are held at 0.
+    """
+
+    name: str
+    coordinates: tuple[int, ...]
+
+
+#: The paper's yaw model: all three, the A-matrix terms (k5, k1), the input gain.
+PAPER_STRUCTURES: tuple[UncertaintyStructure, ...] = (
+    UncertaintyStructure("all (k5, k1, gain)", (0, 1, 2)),
+    UncertaintyStructure("A terms (k5, k1)", (0, 1)),
+    UncertaintyStructure("input gain", (2,)),
+)
+
+
+@dataclass(frozen=True)
+class AdaptiveStudySettings:
+    """Settings of :func:`adaptive_study` (defaults: the paper's yaw problem).
+
+    Attributes
+    ----------
+    alphas : tuple of float
+        Scales ``α`` of ``Σ``.
+    structures : tuple of UncertaintyStructure
+    step1 : NominalHinfOptions
+        Step 1 of the paper's chain (default 5 % above ``γ_min``).
+    suboptimality : float
+        Level of the simulated fixed robust gain and co-design, ``(1 + s) γ*``.
+    n_constant : int
+        Constant ``θ`` on the boundary of ``αΔ`` per case (random directions, seeded), in
+        addition to one time-varying ``θ(t)``; 0 disables the Monte Carlo.
+    t_final, dt : float
+        Simulation horizon and fixed step (RK4).
+    seed : int
+    pays_rtol : float
+        The adaptive part "pays" when its certified ``γ`` is below the fixed robust gain's
+        by more than this fraction (or when only it is feasible).
+    limit_alpha_max, limit_rtol : float
+        Search interval ``[1/limit_alpha_max, limit_alpha_max]`` and relative accuracy of
+        the feasibility limits (:class:`FeasibilityLimit`).
+    """
+
+    alphas: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0, 4.0, 4.5)
+    structures: tuple[UncertaintyStructure, ...] = PAPER_STRUCTURES
+    step1: NominalHinfOptions = field(
+        default_factory=lambda: NominalHinfOptions(suboptimality=0.05))
+    suboptimality: float = 0.05
+    n_constant: int = 3
+    t_final: float = 8.0
+    dt: float = 1e-3
+    seed: int = 0
+    pays_rtol: float = 0.01
+    limit_alpha_max: float = 128.0
+    limit_rtol: float = 1e-3
+
+    def __post_init__(self) -> None:
+        as_positive_scalar(self.limit_alpha_max, "limit_alpha_max")
+        as_positive_scalar(self.limit_rtol, "limit_rtol")
+        if not self.alphas or not self.structures:
+            raise ParameterError("alphas and structures must not be empty")
+        for a in self.alphas:
+            as_positive_scalar(a, "alphas")
+        as_positive_scalar(self.suboptimality, "suboptimality")
+        as_positive_scalar(self.pays_rtol, "pays_rtol", allow_zero=True)
+        if self.n_constant < 0:
+            raise ParameterError(f"n_constant must be >= 0; got {self.n_constant}")
+        object.__setattr__(self, "alphas", tuple(float(a) for a in self.alphas))
+        object.__setattr__(self, "structures", tuple(self.structures))
+
+
+@dataclass(frozen=True, eq=False)
+class StudyRow:
+    """One ``(structure, α)`` case. ``inf`` marks an infeasible design, ``nan`` no run.
+
+    Attributes
+    ----------
+    structure : str
+    alpha : float
+    gamma_fixed : float
+        Certified ``γ*`` of the fixed robust gain (``K0`` free, ``K_i = 0``).
+    gamma_k0_alone : float
+        Certified ``γ`` of the Step 1 gain alone (``K_i = 0``, ``X`` re-solved).
+    gamma_step12 : float
+        Step 1 + Step 2.
+    gamma_codesign : float
+        Step 2 with ``K0`` co-designed.
+    gamma_fixed_simulated, gamma_codesign_simulated : float
+        Certified ``γ`` of the suboptimal versions that were simulated.
+    empirical_fixed, empirical_step12, empirical_codesign : float
+        Largest empirical L2 gain over the Monte Carlo runs (``nan`` if not run or a run
+        did not finish).
+    notes : tuple of str
+    """
+
+    structure: str
+    alpha: float
+    gamma_fixed: float
+    gamma_k0_alone: float
+    gamma_step12: float
+    gamma_codesign: float
+    gamma_fixed_simulated: float
+    gamma_codesign_simulated: float
+    empirical_fixed: float
+    empirical_step12: float
+    empirical_codesign: float
+    notes: tuple[str, ...] = ()
+
+    def pays(self, rtol: float) -> bool:
+        """Whether the co-designed adaptive gains beat the fixed robust gain by ``rtol``."""
+        if not np.isfinite(self.gamma_codesign):
+            return False
+        if not np.isfinite(self.gamma_fixed):
+            return True
+        return bool(self.gamma_codesign < self.gamma_fixed * (1.0 - rtol))
+
+
+@dataclass(frozen=True, eq=False)
+class FeasibilityLimit:
+    """Largest ``α`` for which each design exists (bisection on feasibility, one structure).
+
+    Attributes
+    ----------
+    structure : str
+    alpha_fixed, alpha_step12, alpha_codesign : float
+        Largest feasible scale of the fixed robust gain, of Step 2 on the Step 1 ``K0`` and
+        of the co-design (a lower end of a bracket of relative width ``limit_rtol``);
+        ``>= limit_alpha_max`` is reported as that value with ``capped`` set.
+    capped : tuple of str
+        The designs still feasible at ``limit_alpha_max``.
+    """
+
+    structure: str
+    alpha_fixed: float
+    alpha_step12: float
+    alpha_codesign: float
+    capped: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class AdaptiveStudy:
+    """The result of :func:`adaptive_study`.
+
+    Attributes
+    ----------
+    rows : tuple of StudyRow
+        In the order structures × alphas.
+    limits : tuple of FeasibilityLimit
+        One per structure.
+    settings : AdaptiveStudySettings
+    """
+
+    rows: tuple[StudyRow, ...]
+    limits: tuple[FeasibilityLimit, ...]
+    settings: AdaptiveStudySettings
+
+    def limit(self, name: str) -> FeasibilityLimit:
+        """The feasibility limits of one structure."""
+        for lim in self.limits:
+            if lim.structure == name:
+                return lim
+        raise ParameterError(f"no structure named {name!r}; have "
+                             f"{[x.structure for x in self.limits]}")
+
+    def limits_markdown(self) -> str:
+        """A Markdown table of the feasibility limits (``≥`` marks a capped search)."""
+        lines = ["| uncertain | α limit fixed robust | α limit Step 1+2 | α limit co-design |",
+                 "|---|---|---|---|"]
+        for lim in self.limits:
+            def f(key: str, value: float, lim: FeasibilityLimit = lim) -> str:
+                return f"≥ {value:.4g}" if key in lim.capped else f"{value:.4g}"
+            lines.append(f"| {lim.structure} | {f('fixed', lim.alpha_fixed)} "
+                         f"| {f('step12', lim.alpha_step12)} "
+                         f"| {f('codesign', lim.alpha_codesign)} |")
+        return "\n".join(lines) + "\n"
+
+    def for_structure(self, name: str) -> tuple[StudyRow, ...]:
+        """The rows of one structure, in increasing ``α``."""
+        return tuple(sorted((r for r in self.rows if r.structure == name),
+                            key=lambda r: r.alpha))
+
+    def crossover(self, name: str) -> float:
+        """Smallest ``α`` from which on the adaptive part pays (``nan``: never).
+
+        "Pays" is :meth:`StudyRow.pays` with ``settings.pays_rtol`` at this and every larger
+        ``α`` of the grid at which any design is feasible; failing that, the feasibility
+        limit of the fixed robust gain when the co-design's lies beyond it by more than
+        ``limit_rtol`` (past it only the adaptive design exists).
+        """
+        rows = [r for r in self.for_structure(name)
+                if np.isfinite(r.gamma_codesign) or np.isfinite(r.gamma_fixed)]
+        rtol = self.settings.pays_rtol
+        for k, r in enumerate(rows):
+            if all(s.pays(rtol) for s in rows[k:]):
+                return r.alpha
+        lim = self.limit(name)
+        if lim.alpha_codesign > lim.alpha_fixed * (1 + 2 * self.settings.limit_rtol):
+            return lim.alpha_fixed
+        return math.nan
+
+    def table_markdown(self) -> str:
+        """A Markdown table of every row (γ to 4 decimals; ∞ infeasible, – not run)."""
+
+        def f(x: float) -> str:
+            return "∞" if x == math.inf else ("–" if not np.isfinite(x) else f"{x:.4f}")
+
+        head = ("| uncertain | α | γ fixed robust | γ K0 alone | γ Step 1+2 | γ co-design "
+                "| co-design vs fixed | emp. fixed | emp. Step 1+2 | emp. co-design |\n"
+                "|---|---|---|---|---|---|---|---|---|---|\n")
+        lines = []
+        for r in self.rows:
+            if np.isfinite(r.gamma_fixed) and np.isfinite(r.gamma_codesign):
+                gain = f"{100 * (1 - r.gamma_codesign / r.gamma_fixed):.2f} % lower"
+            elif np.isfinite(r.gamma_codesign):
+                gain = "only adaptive feasible"
+            else:
+                gain = "–"
+            lines.append(
+                f"| {r.structure} | {r.alpha:g} | {f(r.gamma_fixed)} | {f(r.gamma_k0_alone)} "
+                f"| {f(r.gamma_step12)} | {f(r.gamma_codesign)} | {gain} "
+                f"| {f(r.empirical_fixed)} | {f(r.empirical_step12)} "
+                f"| {f(r.empirical_codesign)} |")
+        return head + "\n".join(lines) + "\n"
+
+
+def restrict_parameters(
+    plant: UncertainAffineSystem, coordinates: Sequence[int]
+) -> UncertainAffineSystem:
+    """The plant with only the parameters ``coordinates`` uncertain (the others at 0)."""
+    idx = [int(i) for i in coordinates]
+    if not idx or any(not 0 <= i < plant.n_params for i in idx) or len(set(idx)) != len(idx):
+        raise ParameterError(
+            f"coordinates must be distinct indices in 0..{plant.n_params - 1}; got {idx}")
+    names = tuple(plant.parameter_names[i] for i in idx) if plant.parameter_names else ()
+    return UncertainAffineSystem(
+        plant.A0, plant.A[idx], plant.B0, plant.Bw0, plant.C1, plant.B[idx], plant.Bw[idx],
+        state_names=plant.state_names, input_names=plant.input_names,
+        output_names=plant.output_names, parameter_names=names)
+
+
+def suboptimal_gains(
+    aug: AugmentedSystem, ellipsoid: Ellipsoid, weights: PerformanceWeights, gamma: float,
+    *, variable: bool, strictness: float = 1e-9,
+    mu_grid: Sequence[float] = tuple(10.0 ** (-k / 2) for k in range(2, 15)),
+) -> tuple[FloatArray, FloatArray] | None:
+    r"""Implementable gains ``(K0, K)`` that satisfy LMI (16) at the level ``gamma``.
+
+    ``K0`` is free; with ``variable=False`` the ``K_i`` are 0 (the fixed robust gain),
+    otherwise free (the co-design). For each ``μ`` of ``mu_grid`` (decreasing) it minimises
+    ``‖[Y0, Y1, …, YN]‖₂`` subject to LMI (16) at the relevant corner pairs and ``X ≽ μI``,
+    and stops at the first feasible ``μ``: then ``‖K_i‖ <= ‖Y_i‖/μ``, the smallest gain
+    bound this parametrisation gives. Returns ``None`` if no ``μ`` is feasible. The caller
+    certifies the gains (:func:`evaluate_variable_gains`): nothing here is trusted.
+
+    Notes
+    -----
+    LOCAL FORMULATION, for the lead to replace: the synthesis package's co-design and
+    robust gain (``variable_gain_synthesis(..., K0=None)``, ``robust_state_feedback``)
+    return the minimum-``γ`` point only, whose gains are of order 1e8, and maximising
+    ``trace X`` at a suboptimal level (Step 1's choice) still gives gains of order 1e7 on
+    the paper's problem (measured). This is the same LMI (16) in cvxpy with the gain bound
+    of :class:`~adaptive_hinf.synthesis.NominalHinfOptions` (``X ≽ μI``, a small ``Y``).
+    Replace it by a ``suboptimality=``/``gain_bound=`` option of those functions when
+    there is one.
+    """
+    from ..synthesis import relevant_coordinates
+
+    w = weights.checked_for(aug)
+    nbar, m, n_par = aug.n_states, aug.n_inputs, aug.n_params
+    zero_k = np.zeros((n_par, m, nbar))
+    th_c, thh_c = relevant_coordinates(aug, variable, None if variable else zero_k)
+    theta, theta_hat = corner_pairs(ellipsoid.bounding_box(), th_c, thh_c)
+    X = cp.Variable((nbar, nbar), symmetric=True)
+    Y0 = cp.Variable((m, nbar))
+    Ys = [cp.Variable((m, nbar)) for _ in range(n_par)] if variable else []
+    mu = cp.Parameter(nonneg=True)
+    la, q = aug.n_exogenous, w.n_outputs
+    delta = float(gamma) ** 2
+    cons = [X >> mu * np.eye(nbar)]
+    for th, thh in zip(theta, theta_hat, strict=True):
+        a_h, b_h, _ = aug.at(thh)
+        _, b_t, bw_t = aug.at(th)
+        dy = sum((thh[i] * Ys[i] for i in range(len(Ys))), start=0 * Y0)
+        M = a_h @ X + b_h @ Y0 + b_t @ dy
+        Z = w.C @ X + w.D @ (Y0 + dy)
+        F = cp.bmat([[M + M.T, bw_t, Z.T],
+                     [bw_t.T, -delta * np.eye(la), w.Gamma.T],
+                     [Z, w.Gamma, -np.eye(q)]])
+        cons.append(0.5 * (F + F.T) << -strictness * np.eye(nbar + la + q))
+    prob = cp.Problem(cp.Minimize(cp.sigma_max(cp.hstack([Y0, *Ys]))), cons)
+    for value in mu_grid:
+        mu.value = float(value)
+        try:
+            prob.solve(solver="CLARABEL")
+        except cp.SolverError:
+            continue
+        if prob.status != "optimal" or X.value is None:
+            continue
+        x_inv = np.linalg.inv(X.value)
+        k0 = np.asarray(Y0.value @ x_inv, dtype=np.float64)
+        kk = np.array([y.value @ x_inv for y in Ys]) if variable else zero_k
+        return k0, kk
+    return None
+
+
+def _scenarios(ellipsoid: Ellipsoid, settings: AdaptiveStudySettings,
+               weights: PerformanceWeights, rng: np.random.Generator) -> list[Scenario]:
+    """The Monte Carlo: constant θ on ∂(αΔ) and one θ(t) inside; paper-like r_d and ζ1."""
+    out: list[Scenario] = []
+    if settings.n_constant == 0:
+        return out
+    ref, dist = [1.0], pulse_signal(5.0, 3.0, 4.0)
+    for v in rng.standard_normal((settings.n_constant, ellipsoid.dim)):
+        out.append(Scenario(settings.t_final, ref, disturbance=dist,
+                            theta=ellipsoid.boundary_point(v), weights=weights,
+                            ellipsoid=ellipsoid, name="constant"))
+    out.append(Scenario(settings.t_final, ref, disturbance=dist,
+                        theta=ellipsoid_trajectory(ellipsoid, radius=0.9), weights=weights,
+                        ellipsoid=ellipsoid, name="time-varying"))
+    return out
+
+
+def _empirical(plant: UncertainAffineSystem, law: StateFeedbackLaw | None,
+               scenarios: Sequence[Scenario], dt: float, notes: list[str], what: str) -> float:
+    if law is None or not scenarios:
+        return math.nan
+    worst = 0.0
+    for sc in scenarios:
+        res = simulate(LinearUncertainPlant(plant), law, sc, dt=dt)
+        if res.status is not SimulationStatus.SUCCESS:
+            notes.append(f"{what}: {res.message}")
+            return math.nan
+        worst = max(worst, float(res.metrics.l2_gain))
+    return worst
+
+
+def _feasibility_limit(test: Callable[[float], bool], alpha_max: float, rtol: float
+                       ) -> tuple[float, bool]:
+    """Largest ``α`` in ``[1/alpha_max, alpha_max]`` with ``test(α)`` (monotone); capped?"""
+    lo, hi = 1.0 / alpha_max, alpha_max
+    if test(hi):
+        return hi, True
+    if not test(lo):
+        return 0.0, False
+    while hi / lo - 1.0 > rtol:
+        mid = math.sqrt(lo * hi)
+        if test(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo, False
+
+
+def _gamma(d: VariableGainDesign) -> float:
+    return float(d.gamma) if d.success else math.inf
+
+
+def adaptive_study(
+    plant: UncertainAffineSystem | None = None,
+    sigma: Sequence[float] | None = None,
+    weights: PerformanceWeights | None = None,
+    *,
+    settings: AdaptiveStudySettings | None = None,
+    progress: ProgressCallback | None = None,
+) -> AdaptiveStudy:
+    r"""Certified and empirical ``γ`` of fixed and adaptive designs over ``α`` and structure.
+
+    Parameters
+    ----------
+    plant : UncertainAffineSystem, optional
+        Default: the paper's yaw model (``θ = (dk5, dk1, dgain)``, relative).
+    sigma : sequence of float, shape (N,), optional
+        Diagonal of ``Σ`` for the full plant (default the paper's ``(0.5, 0.3, 0.2)``);
+        each structure uses its coordinates' entries, scaled by ``α``.
+    weights : PerformanceWeights, optional
+        Default the paper's.
+    settings : AdaptiveStudySettings, optional
+    progress : callable, optional
+        Called with one line per case.
+
+    Returns
+    -------
+    AdaptiveStudy
+    """
+    cfg = settings or AdaptiveStudySettings()
+    full = plant if plant is not None else paper_yaw_system()
+    sig = np.asarray(PAPER_SIGMA if sigma is None else sigma, dtype=np.float64)
+    if sig.shape != (full.n_params,):
+        raise ParameterError(f"sigma must have {full.n_params} entries; got {sig.shape}")
+    w = weights if weights is not None else paper_yaw_weights()
+    rng = np.random.default_rng(cfg.seed)
+    rows: list[StudyRow] = []
+    limits: list[FeasibilityLimit] = []
+    quick = VariableGainOptions(diagnose=False)
+    for structure in cfg.structures:
+        sub = restrict_parameters(full, structure.coordinates)
+        aug = augment_with_integrator(sub)
+        step1 = nominal_hinf_lmi(aug, w, options=cfg.step1)
+        sig_s = sig[list(structure.coordinates)]
+        found: dict[str, float] = {}
+        capped: list[str] = []
+        tests: dict[str, Callable[[float], bool]] = {
+            "fixed": lambda a: robust_state_feedback(
+                aug, Ellipsoid(a * sig_s), w, options=quick).success,  # noqa: B023
+            "step12": lambda a: step1.success and variable_gain_synthesis(  # noqa: B023
+                aug, Ellipsoid(a * sig_s), w, step1.K, options=quick).success,  # noqa: B023
+            "codesign": lambda a: variable_gain_synthesis(
+                aug, Ellipsoid(a * sig_s), w, None, options=quick).success,  # noqa: B023
+        }
+        for key, test in tests.items():
+            found[key], cap = _feasibility_limit(test, cfg.limit_alpha_max, cfg.limit_rtol)
+            if cap:
+                capped.append(key)
+        limits.append(FeasibilityLimit(structure.name, found["fixed"], found["step12"],
+                                       found["codesign"], tuple(capped)))
+        for alpha in cfg.alphas:
+            notes: list[str] = []
+            ell = Ellipsoid(alpha * sig[list(structure.coordinates)])
+            zero_k = np.zeros((aug.n_params, aug.n_inputs, aug.n_states))
+            fixed = robust_state_feedback(aug, ell, w)
+            codesign = variable_gain_synthesis(aug, ell, w, None)
+            step12 = (variable_gain_synthesis(aug, ell, w, step1.K) if step1.success
+                      else None)
+            k0_alone = (evaluate_variable_gains(aug, ell, w, step1.K, zero_k)
+                        if step1.success else None)
+            sims: dict[str, tuple[float, StateFeedbackLaw | None]] = {}
+            for key, base, variable in (("fixed", fixed, False), ("codesign", codesign, True)):
+                sims[key] = (math.inf, None)
+                if not base.success:
+                    continue
+                gains = suboptimal_gains(aug, ell, w, (1 + cfg.suboptimality) * base.gamma,
+                                         variable=variable)
+                if gains is None:
+                    notes.append(f"{key}: no suboptimal point found")
+                    continue
+                d = evaluate_variable_gains(aug, ell, w, gains[0], gains[1])
+                if not d.success:
+                    notes.append(f"{key}: suboptimal gains not certified ({d.message})")
+                    continue
+                law: StateFeedbackLaw = (AdaptiveLaw.from_design(d) if variable
+                                         else FixedGainLaw(d.K0))
+                sims[key] = (d.gamma, law)
+            scenarios = _scenarios(ell, cfg, w, rng)
+            step12_law = (AdaptiveLaw.from_design(step12)
+                          if step12 is not None and step12.success else None)
+            row = StudyRow(
+                structure=structure.name, alpha=alpha, gamma_fixed=_gamma(fixed),
+                gamma_k0_alone=_gamma(k0_alone) if k0_alone is not None else math.inf,
+                gamma_step12=_gamma(step12) if step12 is not None else math.inf,
+                gamma_codesign=_gamma(codesign),
+                gamma_fixed_simulated=sims["fixed"][0],
+                gamma_codesign_simulated=sims["codesign"][0],
+                empirical_fixed=_empirical(sub, sims["fixed"][1], scenarios, cfg.dt, notes,
+                                           "fixed"),
+                empirical_step12=_empirical(sub, step12_law, scenarios, cfg.dt, notes,
+                                            "step12"),
+                empirical_codesign=_empirical(sub, sims["codesign"][1], scenarios, cfg.dt,
+                                              notes, "codesign"),
+                notes=tuple(notes))
+            rows.append(row)
+            if progress is not None:
+                progress(f"{structure.name} α={alpha:g}: γ fixed {row.gamma_fixed:.4f}, "
+                         f"Step 1+2 {row.gamma_step12:.4f}, co-design {row.gamma_codesign:.4f}")
+    return AdaptiveStudy(rows=tuple(rows), limits=tuple(limits), settings=cfg)
