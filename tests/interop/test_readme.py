@@ -36,7 +36,7 @@ def test_readme_library_example_runs(capsys):
     assert blocks, "README.md has no python block"
     namespace: dict[str, object] = {}
     for block in blocks:
-        exec(compile(block, str(README), "exec"), namespace)  # noqa: S102
+        exec(compile(block, str(README), "exec"), namespace)
     out = capsys.readouterr().out
     design = namespace["design"]
     assert design.success  # type: ignore[attr-defined]

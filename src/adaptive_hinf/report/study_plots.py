@@ -1,4 +1,6 @@
-"""Figure and tables of the adaptive-versus-fixed study (:mod:`~adaptive_hinf.workflows.adaptive_study`).
+"""Figure and tables of the adaptive-versus-fixed study.
+
+The study is :mod:`~adaptive_hinf.workflows.adaptive_study`.
 
 The functions draw and write an :class:`~adaptive_hinf.workflows.adaptive_study.AdaptiveStudy`;
 none designs or simulates. matplotlib is imported inside the functions (the ``plot`` extra).

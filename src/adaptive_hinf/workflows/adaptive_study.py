@@ -328,10 +328,14 @@ def restrict_parameters(
         output_names=plant.output_names, parameter_names=names)
 
 
+#: ``μ`` of :func:`suboptimal_gains`, half decades from 1e-1 down to 1e-7.
+_MU_GRID: tuple[float, ...] = tuple(10.0 ** (-j / 2) for j in range(2, 15))
+
+
 def suboptimal_gains(
     aug: AugmentedSystem, ellipsoid: Ellipsoid, weights: PerformanceWeights, gamma: float,
     *, variable: bool, strictness: float = 1e-9,
-    mu_grid: Sequence[float] = tuple(10.0 ** (-k / 2) for k in range(2, 15)),
+    mu_grid: Sequence[float] = _MU_GRID,
 ) -> tuple[FloatArray, FloatArray] | None:
     r"""Implementable gains ``(K0, K)`` that satisfy LMI (16) at the level ``gamma``.
 
