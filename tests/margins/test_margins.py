@@ -225,3 +225,26 @@ def test_unstable_frozen_loop_has_no_margins(published):
     assert np.linalg.eigvals(a).real.max() > 0
     lm = loop_margins(published, theta=theta)
     assert lm.status is MarginStatus.UNSTABLE and np.isnan(lm.disk_margin)
+
+
+def test_robustness_summary_of_the_paper_designs():
+    """Oracles: docs/results.md's certified γ of the published gains (2.53534, rtol 1e-5);
+    each entry of the summary equals the function it collects; the Markdown table names
+    every design."""
+    from adaptive_hinf.report.study_plots import robustness_markdown
+    from adaptive_hinf.workflows.robustness import paper_designs, paper_robustness
+
+    designs = paper_designs()
+    assert designs["published"].gamma == pytest.approx(2.53534, rel=1e-5)
+    opts = UncertaintyMarginOptions(rtol=0.05)
+    summaries = paper_robustness({"published": designs["published"]}, redesign=False,
+                                 options=opts)
+    s = summaries["published"]
+    direct = uncertainty_scale_margin(designs["published"], options=opts)
+    assert s.certified.alpha == pytest.approx(direct.alpha, rel=1e-9)
+    assert s.certified_fixed_x.alpha <= s.certified.alpha * 1.05
+    assert s.redesign is None
+    np.testing.assert_array_equal(s.worst_lmi16.gains,
+                                  worst_frozen_pair(designs["published"], form="lmi16").gains)
+    text = robustness_markdown(summaries)
+    assert "**published**" in text and "disk margin" in text and "% dgain" in text

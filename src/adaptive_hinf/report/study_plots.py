@@ -9,6 +9,7 @@ none designs or simulates. matplotlib is imported inside the functions (the ``pl
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -17,9 +18,11 @@ import numpy as np
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
+    from ..synthesis import RobustnessSummary
     from ..workflows.adaptive_study import AdaptiveStudy
 
-__all__ = ["plot_adaptive_study", "study_markdown", "write_adaptive_study"]
+__all__ = ["plot_adaptive_study", "robustness_markdown", "study_markdown",
+           "write_adaptive_study"]
 
 #: (attribute, label, colour, line style) of the certified curves.
 _CURVES = (
@@ -105,3 +108,12 @@ def write_adaptive_study(study: AdaptiveStudy, out_dir: str | Path, *,
     png = out / f"{stem}.png"
     plot_adaptive_study(study).savefig(png, dpi=120)
     return {"markdown": md, "figure": png}
+
+
+def robustness_markdown(summaries: Mapping[str, RobustnessSummary]) -> str:
+    """One Markdown table per design of :func:`~adaptive_hinf.synthesis.robustness_summary`."""
+    parts = []
+    for name, summary in summaries.items():
+        rows = "\n".join(f"| {k} | {v} |" for k, v in summary.table())
+        parts.append(f"**{name}**\n\n| quantity | value |\n|---|---|\n{rows}\n")
+    return "\n".join(parts)

@@ -127,8 +127,8 @@ class AdaptiveStudySettings:
         The adaptive part "pays" when its certified ``γ`` is below the fixed robust gain's
         by more than this fraction (or when only it is feasible).
     limit_alpha_max, limit_rtol : float
-        Search interval ``[1/limit_alpha_max, limit_alpha_max]`` and relative accuracy of
-        the feasibility limits (:class:`FeasibilityLimit`).
+        Search interval ``[1/limit_alpha_max, limit_alpha_max]`` (from ``α = 1`` outwards)
+        and relative accuracy of the feasibility limits (:class:`FeasibilityLimit`).
     """
 
     alphas: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0, 4.0, 4.5)
@@ -430,12 +430,31 @@ def _empirical(plant: UncertainAffineSystem, law: StateFeedbackLaw | None,
 
 def _feasibility_limit(test: Callable[[float], bool], alpha_max: float, rtol: float
                        ) -> tuple[float, bool]:
-    """Largest ``α`` in ``[1/alpha_max, alpha_max]`` with ``test(α)`` (monotone); capped?"""
-    lo, hi = 1.0 / alpha_max, alpha_max
-    if test(hi):
-        return hi, True
-    if not test(lo):
-        return 0.0, False
+    """Largest ``α`` in ``[1/alpha_max, alpha_max]`` with ``test(α)``, and whether capped.
+
+    Brackets from ``α = 1`` outwards by factors of 2, then bisects (log scale). Starting at
+    the design's own scale matters: a solve at a tiny ``Σ`` can fail numerically (the
+    ``Y_i`` are multiplied by ``θ̂_i`` only), although feasibility is monotone in theory.
+    """
+    lo, hi = math.nan, math.inf
+    if test(1.0):
+        lo, a = 1.0, 2.0
+        while a <= alpha_max:
+            if not test(a):
+                hi = a
+                break
+            lo, a = a, 2.0 * a
+        if not np.isfinite(hi):
+            return lo, True
+    else:
+        hi, a = 1.0, 0.5
+        while a >= 1.0 / alpha_max:
+            if test(a):
+                lo = a
+                break
+            hi, a = a, 0.5 * a
+        if not np.isfinite(lo):
+            return 0.0, False
     while hi / lo - 1.0 > rtol:
         mid = math.sqrt(lo * hi)
         if test(mid):
