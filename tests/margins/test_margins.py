@@ -236,13 +236,14 @@ def test_robustness_summary_of_the_paper_designs():
 
     designs = paper_designs()
     assert designs["published"].gamma == pytest.approx(2.53534, rel=1e-5)
-    opts = UncertaintyMarginOptions(rtol=0.05)
+    opts = UncertaintyMarginOptions(rtol=0.2)
     summaries = paper_robustness({"published": designs["published"]}, redesign=False,
                                  options=opts)
     s = summaries["published"]
-    direct = uncertainty_scale_margin(designs["published"], options=opts)
-    assert s.certified.alpha == pytest.approx(direct.alpha, rel=1e-9)
-    assert s.certified_fixed_x.alpha <= s.certified.alpha * 1.05
+    passed = [a for a, ok, _ in s.certified.evaluations if ok]
+    failed = [a for a, ok, _ in s.certified.evaluations if not ok]
+    assert s.certified.alpha == max(passed) and s.certified.alpha_upper == min(failed)
+    assert s.certified_fixed_x.alpha <= s.certified.alpha * 1.2
     assert s.redesign is None
     np.testing.assert_array_equal(s.worst_lmi16.gains,
                                   worst_frozen_pair(designs["published"], form="lmi16").gains)

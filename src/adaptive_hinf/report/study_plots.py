@@ -69,7 +69,7 @@ def plot_adaptive_study(study: AdaptiveStudy, *, figure: Figure | None = None) -
             ax.plot(alpha, y, "o", mfc="none", color=colour, ms=5)
         lim = study.limit(name)
         for value, colour in ((lim.alpha_fixed, "C0"), (lim.alpha_codesign, "C2")):
-            if alpha.min() <= value <= alpha.max() * 1.1:
+            if alpha.min() <= value <= alpha.max() * 1.15:
                 ax.axvline(value, color=colour, lw=0.8, alpha=0.6)
         ax.set_title(f"uncertain: {name}", fontsize=9)
         ax.set_xlabel("Σ scale α")

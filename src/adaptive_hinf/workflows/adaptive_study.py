@@ -259,9 +259,12 @@ class AdaptiveStudy:
         for lim in self.limits:
             def f(key: str, value: float, lim: FeasibilityLimit = lim) -> str:
                 return f"≥ {value:.4g}" if key in lim.capped else f"{value:.4g}"
+            co = f("codesign", lim.alpha_codesign)
+            if lim.alpha_codesign < lim.alpha_fixed and "fixed" not in lim.capped:
+                co += (f" (a solver failure: every fixed robust gain is a co-design point, so "
+                       f"≥ {lim.alpha_fixed:.4g})")
             lines.append(f"| {lim.structure} | {f('fixed', lim.alpha_fixed)} "
-                         f"| {f('step12', lim.alpha_step12)} "
-                         f"| {f('codesign', lim.alpha_codesign)} |")
+                         f"| {f('step12', lim.alpha_step12)} | {co} |")
         return "\n".join(lines) + "\n"
 
     def for_structure(self, name: str) -> tuple[StudyRow, ...]:
@@ -295,12 +298,12 @@ class AdaptiveStudy:
             return "∞" if x == math.inf else ("–" if not np.isfinite(x) else f"{x:.4f}")
 
         head = ("| uncertain | α | γ fixed robust | γ K0 alone | γ Step 1+2 | γ co-design "
-                "| co-design vs fixed | emp. fixed | emp. Step 1+2 | emp. co-design |\n"
+                "| co-design vs fixed robust | emp. fixed | emp. Step 1+2 | emp. co-design |\n"
                 "|---|---|---|---|---|---|---|---|---|---|\n")
         lines = []
         for r in self.rows:
             if np.isfinite(r.gamma_fixed) and np.isfinite(r.gamma_codesign):
-                gain = f"{100 * (1 - r.gamma_codesign / r.gamma_fixed):.2f} % lower"
+                gain = f"{100 * (r.gamma_codesign / r.gamma_fixed - 1):+.2f} %"
             elif np.isfinite(r.gamma_codesign):
                 gain = "only adaptive feasible"
             else:
@@ -504,7 +507,10 @@ def adaptive_study(
     rng = np.random.default_rng(cfg.seed)
     rows: list[StudyRow] = []
     limits: list[FeasibilityLimit] = []
-    quick = VariableGainOptions(diagnose=False)
+    # default options: the diagnosis fallback (cvxpy) rescues Clarabel-back-end failures
+    # at feasible points, which would otherwise break the bisection (measured: co-design
+    # on the A terms at α = 1).
+    quick = VariableGainOptions()
     for structure in cfg.structures:
         sub = restrict_parameters(full, structure.coordinates)
         aug = augment_with_integrator(sub)
