@@ -38,11 +38,16 @@ def small_study():
 
 def test_certified_levels_are_ordered(small_study):
     """By construction: a fixed robust gain is a co-design point with K_i = 0, and Step 2
-    on the Step 1 K0 is a co-design with K0 fixed; K_i = 0 is a Step 2 point."""
+    on the Step 1 K0 is a co-design with K0 fixed; K_i = 0 is a Step 2 point; likewise
+    with the same bound on K0."""
     for r in small_study.rows:
         assert r.gamma_codesign <= r.gamma_fixed * (1 + RTOL)
         assert r.gamma_codesign <= r.gamma_step12 * (1 + RTOL)
         assert r.gamma_step12 <= r.gamma_k0_alone * (1 + RTOL)
+        # the same K0 bound on both: the bounded fixed gain is a bounded co-design point,
+        # and a bound can only raise the level
+        assert r.gamma_codesign_bounded <= r.gamma_fixed_bounded * (1 + RTOL)
+        assert r.gamma_fixed <= r.gamma_fixed_bounded * (1 + RTOL)
 
 
 def test_simulated_designs_are_certified_at_the_suboptimal_level(small_study):

@@ -30,6 +30,8 @@ _CURVES = (
     ("gamma_k0_alone", "Step 1 K0 alone", "C7", ":"),
     ("gamma_step12", "Step 1 + Step 2", "C1", "--"),
     ("gamma_codesign", "Step 2, K0 co-designed", "C2", "-."),
+    ("gamma_fixed_bounded", "fixed robust, bounded K0", "C0", (0, (1, 1))),
+    ("gamma_codesign_bounded", "co-design, bounded K0", "C2", (0, (1, 1))),
 )
 #: (attribute, colour) of the empirical markers.
 _EMPIRICAL = (("empirical_fixed", "C0"), ("empirical_step12", "C1"),
@@ -63,7 +65,9 @@ def plot_adaptive_study(study: AdaptiveStudy, *, figure: Figure | None = None) -
         for attr, label, colour, style in _CURVES:
             y = np.array([getattr(r, attr) for r in rows], dtype=float)
             y[~np.isfinite(y)] = np.nan
-            ax.plot(alpha, y, style, color=colour, marker=".", label=label)
+            if np.all(np.isnan(y)):
+                continue
+            ax.plot(alpha, y, linestyle=style, color=colour, marker=".", label=label)
         for attr, colour in _EMPIRICAL:
             y = np.array([getattr(r, attr) for r in rows], dtype=float)
             ax.plot(alpha, y, "o", mfc="none", color=colour, ms=5)
@@ -84,11 +88,16 @@ def study_markdown(study: AdaptiveStudy) -> str:
     """The tables of the study and its crossovers as Markdown."""
     lines = [study.table_markdown(), "", study.limits_markdown(), ""]
     for lim in study.limits:
-        c = study.crossover(lim.structure)
-        lines.append(f"- {lim.structure}: "
-                     + ("the adaptive part never pays by more than "
-                        f"{100 * study.settings.pays_rtol:g} % in certified γ"
-                        if math.isnan(c) else f"the adaptive part pays from α = {c:.4g} on"))
+        for bounded, what in ((False, "minimum-γ designs"),
+                              (True, f"‖K0‖ <= {study.settings.gain_bound:g}")):
+            if bounded and study.settings.gain_bound is None:
+                continue
+            c = study.crossover(lim.structure, bounded=bounded)
+            lines.append(f"- {lim.structure}, {what}: "
+                         + ("the adaptive part never pays by more than "
+                            f"{100 * study.settings.pays_rtol:g} % in certified γ"
+                            if math.isnan(c) else
+                            f"the adaptive part pays from α = {c:.4g} on"))
     return "\n".join(lines) + "\n"
 
 

@@ -126,6 +126,10 @@ class AdaptiveStudySettings:
     pays_rtol : float
         The adaptive part "pays" when its certified ``γ`` is below the fixed robust gain's
         by more than this fraction (or when only it is feasible).
+    gain_bound : float or None
+        Also design the fixed robust gain and the co-design with ``‖K0‖₂ <= gain_bound``
+        (``VariableGainOptions.gain_bound``, a conservative sufficient condition that bounds
+        ``K0`` only); ``None`` skips these columns.
     limit_alpha_max, limit_rtol : float
         Search interval ``[1/limit_alpha_max, limit_alpha_max]`` (from ``α = 1`` outwards)
         and relative accuracy of the feasibility limits (:class:`FeasibilityLimit`).
@@ -143,6 +147,7 @@ class AdaptiveStudySettings:
     pays_rtol: float = 0.01
     limit_alpha_max: float = 128.0
     limit_rtol: float = 1e-3
+    gain_bound: float | None = 100.0
 
     def __post_init__(self) -> None:
         as_positive_scalar(self.limit_alpha_max, "limit_alpha_max")
@@ -175,6 +180,8 @@ class StudyRow:
         Step 1 + Step 2.
     gamma_codesign : float
         Step 2 with ``K0`` co-designed.
+    gamma_fixed_bounded, gamma_codesign_bounded : float
+        The same two designs with ``‖K0‖₂ <= settings.gain_bound`` (``nan``: not run).
     gamma_fixed_simulated, gamma_codesign_simulated : float
         Certified ``γ`` of the suboptimal versions that were simulated.
     empirical_fixed, empirical_step12, empirical_codesign : float
@@ -195,14 +202,21 @@ class StudyRow:
     empirical_step12: float
     empirical_codesign: float
     notes: tuple[str, ...] = ()
+    gamma_fixed_bounded: float = math.nan
+    gamma_codesign_bounded: float = math.nan
 
-    def pays(self, rtol: float) -> bool:
-        """Whether the co-designed adaptive gains beat the fixed robust gain by ``rtol``."""
-        if not np.isfinite(self.gamma_codesign):
+    def pays(self, rtol: float, *, bounded: bool = False) -> bool:
+        """Whether the co-designed adaptive gains beat the fixed robust gain by ``rtol``.
+
+        ``bounded``: compare the designs with ``‖K0‖ <= gain_bound`` instead.
+        """
+        co = self.gamma_codesign_bounded if bounded else self.gamma_codesign
+        fixed = self.gamma_fixed_bounded if bounded else self.gamma_fixed
+        if not np.isfinite(co):
             return False
-        if not np.isfinite(self.gamma_fixed):
+        if not np.isfinite(fixed):
             return True
-        return bool(self.gamma_codesign < self.gamma_fixed * (1.0 - rtol))
+        return bool(co < fixed * (1.0 - rtol))
 
 
 @dataclass(frozen=True, eq=False)
@@ -272,20 +286,28 @@ class AdaptiveStudy:
         return tuple(sorted((r for r in self.rows if r.structure == name),
                             key=lambda r: r.alpha))
 
-    def crossover(self, name: str) -> float:
+    def crossover(self, name: str, *, bounded: bool = False) -> float:
         """Smallest ``α`` from which on the adaptive part pays (``nan``: never).
 
         "Pays" is :meth:`StudyRow.pays` with ``settings.pays_rtol`` at this and every larger
         ``α`` of the grid at which any design is feasible; failing that, the feasibility
         limit of the fixed robust gain when the co-design's lies beyond it by more than
-        ``limit_rtol`` (past it only the adaptive design exists).
+        ``limit_rtol`` (past it only the adaptive design exists). ``bounded``: the same
+        for the designs with ``‖K0‖ <= gain_bound`` (grid only).
         """
-        rows = [r for r in self.for_structure(name)
-                if np.isfinite(r.gamma_codesign) or np.isfinite(r.gamma_fixed)]
         rtol = self.settings.pays_rtol
+        if bounded:
+            rows = [r for r in self.for_structure(name)
+                    if np.isfinite(r.gamma_codesign_bounded)
+                    or np.isfinite(r.gamma_fixed_bounded)]
+        else:
+            rows = [r for r in self.for_structure(name)
+                    if np.isfinite(r.gamma_codesign) or np.isfinite(r.gamma_fixed)]
         for k, r in enumerate(rows):
-            if all(s.pays(rtol) for s in rows[k:]):
+            if all(s.pays(rtol, bounded=bounded) for s in rows[k:]):
                 return r.alpha
+        if bounded:
+            return math.nan
         lim = self.limit(name)
         if lim.alpha_codesign > lim.alpha_fixed * (1 + 2 * self.settings.limit_rtol):
             return lim.alpha_fixed
@@ -298,19 +320,24 @@ class AdaptiveStudy:
             return "∞" if x == math.inf else ("–" if not np.isfinite(x) else f"{x:.4f}")
 
         head = ("| uncertain | α | γ fixed robust | γ K0 alone | γ Step 1+2 | γ co-design "
-                "| co-design vs fixed robust | emp. fixed | emp. Step 1+2 | emp. co-design |\n"
-                "|---|---|---|---|---|---|---|---|---|---|\n")
+                "| co-design vs fixed robust | γ fixed, bounded K0 | γ co-design, bounded K0 "
+                "| bounded: co-design vs fixed | emp. fixed | emp. Step 1+2 "
+                "| emp. co-design |\n"
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+
+        def rel(co: float, fixed: float) -> str:
+            if np.isfinite(fixed) and np.isfinite(co):
+                return f"{100 * (co / fixed - 1):+.2f} %"
+            return "only adaptive feasible" if np.isfinite(co) else "–"
+
         lines = []
         for r in self.rows:
-            if np.isfinite(r.gamma_fixed) and np.isfinite(r.gamma_codesign):
-                gain = f"{100 * (r.gamma_codesign / r.gamma_fixed - 1):+.2f} %"
-            elif np.isfinite(r.gamma_codesign):
-                gain = "only adaptive feasible"
-            else:
-                gain = "–"
             lines.append(
                 f"| {r.structure} | {r.alpha:g} | {f(r.gamma_fixed)} | {f(r.gamma_k0_alone)} "
-                f"| {f(r.gamma_step12)} | {f(r.gamma_codesign)} | {gain} "
+                f"| {f(r.gamma_step12)} | {f(r.gamma_codesign)} "
+                f"| {rel(r.gamma_codesign, r.gamma_fixed)} | {f(r.gamma_fixed_bounded)} "
+                f"| {f(r.gamma_codesign_bounded)} "
+                f"| {rel(r.gamma_codesign_bounded, r.gamma_fixed_bounded)} "
                 f"| {f(r.empirical_fixed)} | {f(r.empirical_step12)} "
                 f"| {f(r.empirical_codesign)} |")
         return head + "\n".join(lines) + "\n"
@@ -559,6 +586,12 @@ def adaptive_study(
                 law: StateFeedbackLaw = (AdaptiveLaw.from_design(d) if variable
                                          else FixedGainLaw(d.K0))
                 sims[key] = (d.gamma, law)
+            bounded = {"fixed": math.nan, "codesign": math.nan}
+            if cfg.gain_bound is not None:
+                gb = VariableGainOptions(gain_bound=cfg.gain_bound)
+                bounded["fixed"] = _gamma(robust_state_feedback(aug, ell, w, options=gb))
+                bounded["codesign"] = _gamma(variable_gain_synthesis(aug, ell, w, None,
+                                                                     options=gb))
             scenarios = _scenarios(ell, cfg, w, rng)
             step12_law = (AdaptiveLaw.from_design(step12)
                           if step12 is not None and step12.success else None)
@@ -575,7 +608,8 @@ def adaptive_study(
                                             "step12"),
                 empirical_codesign=_empirical(sub, sims["codesign"][1], scenarios, cfg.dt,
                                               notes, "codesign"),
-                notes=tuple(notes))
+                notes=tuple(notes), gamma_fixed_bounded=bounded["fixed"],
+                gamma_codesign_bounded=bounded["codesign"])
             rows.append(row)
             if progress is not None:
                 progress(f"{structure.name} α={alpha:g}: γ fixed {row.gamma_fixed:.4f}, "
