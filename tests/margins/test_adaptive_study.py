@@ -50,21 +50,13 @@ def test_certified_levels_are_ordered(small_study):
         assert r.gamma_fixed <= r.gamma_fixed_bounded * (1 + RTOL)
 
 
-def test_simulated_designs_are_certified_at_the_suboptimal_level(small_study):
-    """The simulated fixed gain and co-design are certified at (1 + s)γ* or better."""
-    s = small_study.settings.suboptimality
-    for r in small_study.rows:
-        assert r.gamma_fixed_simulated <= (1 + s) * r.gamma_fixed * (1 + RTOL)
-        assert r.gamma_codesign_simulated <= (1 + s) * r.gamma_codesign * (1 + RTOL)
-
-
 def test_empirical_gains_respect_the_certificates(small_study):
     """Theorem 1: from a zero initial state ‖z‖₂ <= γ‖ω_a‖₂ for every θ(t) in Δ."""
     for r in small_study.rows:
         assert np.isfinite(r.empirical_fixed) and np.isfinite(r.empirical_step12)
-        assert r.empirical_fixed <= r.gamma_fixed_simulated
+        assert r.empirical_fixed <= r.gamma_fixed_bounded
         assert r.empirical_step12 <= r.gamma_step12
-        assert r.empirical_codesign <= r.gamma_codesign_simulated
+        assert r.empirical_codesign <= r.gamma_codesign_bounded
 
 
 def test_input_gain_limit_is_below_the_loss_of_control(small_study):
@@ -80,7 +72,7 @@ def test_input_gain_limit_is_below_the_loss_of_control(small_study):
 
 def _row(alpha, fixed, codesign):
     nan = math.nan
-    return StudyRow("s", alpha, fixed, nan, nan, codesign, nan, nan, nan, nan, nan)
+    return StudyRow("s", alpha, fixed, nan, nan, codesign, nan, nan, nan)
 
 
 @pytest.mark.parametrize(("fixed", "codesign", "limits", "expected"), [

@@ -19,10 +19,9 @@ controllers that can be run: the fixed robust gain, Step 1 + Step 2 and the co-d
 
 The minimum-``γ`` designs with ``K0`` free have gains of order 1e8 (like the minimum-``γ``
 Step 1 gain); they are not implementable and a fixed-step simulation of them diverges. The
-*simulated* fixed robust gain and co-design are therefore the ``γ``-suboptimal versions
-(``γ = (1 + suboptimality) γ*`` with a gain bound), built by
-:func:`suboptimal_gains` below and certified by
-:func:`~adaptive_hinf.synthesis.evaluate_variable_gains`.
+*simulated* fixed robust gain and co-design are therefore the designs with a bounded
+``‖K0‖₂ <= gain_bound`` (``VariableGainOptions.gain_bound``), whose certified ``γ`` are
+reported too.
 
 Data only: :mod:`adaptive_hinf.report.study_plots` draws and tabulates it.
 """
@@ -33,14 +32,12 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-import cvxpy as cp
 import numpy as np
 
 from .._exceptions import ParameterError
-from .._validation import FloatArray, as_positive_scalar
+from .._validation import as_positive_scalar
 from ..control import AdaptiveLaw, FixedGainLaw, StateFeedbackLaw
 from ..models import (
-    AugmentedSystem,
     Ellipsoid,
     PerformanceWeights,
     UncertainAffineSystem,
@@ -59,7 +56,6 @@ from ..synthesis import (
     NominalHinfOptions,
     VariableGainDesign,
     VariableGainOptions,
-    corner_pairs,
     evaluate_variable_gains,
     nominal_hinf_lmi,
     robust_state_feedback,
@@ -74,7 +70,6 @@ __all__ = [
     "UncertaintyStructure",
     "adaptive_study",
     "restrict_parameters",
-    "suboptimal_gains",
 ]
 
 ProgressCallback = Callable[[str], None]
@@ -115,8 +110,6 @@ class AdaptiveStudySettings:
     structures : tuple of UncertaintyStructure
     step1 : NominalHinfOptions
         Step 1 of the paper's chain (default 5 % above ``γ_min``).
-    suboptimality : float
-        Level of the simulated fixed robust gain and co-design, ``(1 + s) γ*``.
     n_constant : int
         Constant ``θ`` on the boundary of ``αΔ`` per case (random directions, seeded), in
         addition to one time-varying ``θ(t)``; 0 disables the Monte Carlo.
@@ -139,7 +132,6 @@ class AdaptiveStudySettings:
     structures: tuple[UncertaintyStructure, ...] = PAPER_STRUCTURES
     step1: NominalHinfOptions = field(
         default_factory=lambda: NominalHinfOptions(suboptimality=0.05))
-    suboptimality: float = 0.05
     n_constant: int = 3
     t_final: float = 8.0
     dt: float = 1e-3
@@ -156,7 +148,6 @@ class AdaptiveStudySettings:
             raise ParameterError("alphas and structures must not be empty")
         for a in self.alphas:
             as_positive_scalar(a, "alphas")
-        as_positive_scalar(self.suboptimality, "suboptimality")
         as_positive_scalar(self.pays_rtol, "pays_rtol", allow_zero=True)
         if self.n_constant < 0:
             raise ParameterError(f"n_constant must be >= 0; got {self.n_constant}")
@@ -181,11 +172,11 @@ class StudyRow:
     gamma_codesign : float
         Step 2 with ``K0`` co-designed.
     gamma_fixed_bounded, gamma_codesign_bounded : float
-        The same two designs with ``‖K0‖₂ <= settings.gain_bound`` (``nan``: not run).
-    gamma_fixed_simulated, gamma_codesign_simulated : float
-        Certified ``γ`` of the suboptimal versions that were simulated.
+        The same two designs with ``‖K0‖₂ <= settings.gain_bound`` (``nan``: not run); these
+        are the ones simulated.
     empirical_fixed, empirical_step12, empirical_codesign : float
-        Largest empirical L2 gain over the Monte Carlo runs (``nan`` if not run or a run
+        Largest empirical L2 gain over the Monte Carlo runs of the bounded fixed gain, Step
+        1 + Step 2 and the bounded co-design (``nan`` if not run or a run
         did not finish).
     notes : tuple of str
     """
@@ -196,8 +187,6 @@ class StudyRow:
     gamma_k0_alone: float
     gamma_step12: float
     gamma_codesign: float
-    gamma_fixed_simulated: float
-    gamma_codesign_simulated: float
     empirical_fixed: float
     empirical_step12: float
     empirical_codesign: float
@@ -358,75 +347,6 @@ def restrict_parameters(
         output_names=plant.output_names, parameter_names=names)
 
 
-#: ``μ`` of :func:`suboptimal_gains`, half decades from 1e-1 down to 1e-7.
-_MU_GRID: tuple[float, ...] = tuple(10.0 ** (-j / 2) for j in range(2, 15))
-
-
-def suboptimal_gains(
-    aug: AugmentedSystem, ellipsoid: Ellipsoid, weights: PerformanceWeights, gamma: float,
-    *, variable: bool, strictness: float = 1e-9,
-    mu_grid: Sequence[float] = _MU_GRID,
-) -> tuple[FloatArray, FloatArray] | None:
-    r"""Implementable gains ``(K0, K)`` that satisfy LMI (16) at the level ``gamma``.
-
-    ``K0`` is free; with ``variable=False`` the ``K_i`` are 0 (the fixed robust gain),
-    otherwise free (the co-design). For each ``μ`` of ``mu_grid`` (decreasing) it minimises
-    ``‖[Y0, Y1, …, YN]‖₂`` subject to LMI (16) at the relevant corner pairs and ``X ≽ μI``,
-    and stops at the first feasible ``μ``: then ``‖K_i‖ <= ‖Y_i‖/μ``, the smallest gain
-    bound this parametrisation gives. Returns ``None`` if no ``μ`` is feasible. The caller
-    certifies the gains (:func:`evaluate_variable_gains`): nothing here is trusted.
-
-    Notes
-    -----
-    LOCAL FORMULATION, for the lead to replace: the synthesis package's co-design and
-    robust gain (``variable_gain_synthesis(..., K0=None)``, ``robust_state_feedback``)
-    return the minimum-``γ`` point only, whose gains are of order 1e8, and maximising
-    ``trace X`` at a suboptimal level (Step 1's choice) still gives gains of order 1e7 on
-    the paper's problem (measured). This is the same LMI (16) in cvxpy with the gain bound
-    of :class:`~adaptive_hinf.synthesis.NominalHinfOptions` (``X ≽ μI``, a small ``Y``).
-    Replace it by a ``suboptimality=``/``gain_bound=`` option of those functions when
-    there is one.
-    """
-    from ..synthesis import relevant_coordinates
-
-    w = weights.checked_for(aug)
-    nbar, m, n_par = aug.n_states, aug.n_inputs, aug.n_params
-    zero_k = np.zeros((n_par, m, nbar))
-    th_c, thh_c = relevant_coordinates(aug, variable, None if variable else zero_k)
-    theta, theta_hat = corner_pairs(ellipsoid.bounding_box(), th_c, thh_c)
-    X = cp.Variable((nbar, nbar), symmetric=True)
-    Y0 = cp.Variable((m, nbar))
-    Ys = [cp.Variable((m, nbar)) for _ in range(n_par)] if variable else []
-    mu = cp.Parameter(nonneg=True)
-    la, q = aug.n_exogenous, w.n_outputs
-    delta = float(gamma) ** 2
-    cons = [X >> mu * np.eye(nbar)]
-    for th, thh in zip(theta, theta_hat, strict=True):
-        a_h, b_h, _ = aug.at(thh)
-        _, b_t, bw_t = aug.at(th)
-        dy = sum((thh[i] * Ys[i] for i in range(len(Ys))), start=0 * Y0)
-        M = a_h @ X + b_h @ Y0 + b_t @ dy
-        Z = w.C @ X + w.D @ (Y0 + dy)
-        F = cp.bmat([[M + M.T, bw_t, Z.T],
-                     [bw_t.T, -delta * np.eye(la), w.Gamma.T],
-                     [Z, w.Gamma, -np.eye(q)]])
-        cons.append(0.5 * (F + F.T) << -strictness * np.eye(nbar + la + q))
-    prob = cp.Problem(cp.Minimize(cp.sigma_max(cp.hstack([Y0, *Ys]))), cons)
-    for value in mu_grid:
-        mu.value = float(value)
-        try:
-            prob.solve(solver="CLARABEL")
-        except cp.SolverError:
-            continue
-        if prob.status != "optimal" or X.value is None:
-            continue
-        x_inv = np.linalg.inv(X.value)
-        k0 = np.asarray(Y0.value @ x_inv, dtype=np.float64)
-        kk = np.array([y.value @ x_inv for y in Ys]) if variable else zero_k
-        return k0, kk
-    return None
-
-
 def _scenarios(ellipsoid: Ellipsoid, settings: AdaptiveStudySettings,
                weights: PerformanceWeights, rng: np.random.Generator) -> list[Scenario]:
     """The Monte Carlo: constant θ on ∂(αΔ) and one θ(t) inside; paper-like r_d and ζ1."""
@@ -569,29 +489,17 @@ def adaptive_study(
                       else None)
             k0_alone = (evaluate_variable_gains(aug, ell, w, step1.K, zero_k)
                         if step1.success else None)
-            sims: dict[str, tuple[float, StateFeedbackLaw | None]] = {}
-            for key, base, variable in (("fixed", fixed, False), ("codesign", codesign, True)):
-                sims[key] = (math.inf, None)
-                if not base.success:
-                    continue
-                gains = suboptimal_gains(aug, ell, w, (1 + cfg.suboptimality) * base.gamma,
-                                         variable=variable)
-                if gains is None:
-                    notes.append(f"{key}: no suboptimal point found")
-                    continue
-                d = evaluate_variable_gains(aug, ell, w, gains[0], gains[1])
-                if not d.success:
-                    notes.append(f"{key}: suboptimal gains not certified ({d.message})")
-                    continue
-                law: StateFeedbackLaw = (AdaptiveLaw.from_design(d) if variable
-                                         else FixedGainLaw(d.K0))
-                sims[key] = (d.gamma, law)
-            bounded = {"fixed": math.nan, "codesign": math.nan}
+            # the simulated fixed gain and co-design: the designs with a bounded K0 (the
+            # minimum-γ ones have gains of order 1e8 and diverge at any usable step)
+            sims: dict[str, tuple[float, StateFeedbackLaw | None]] = {
+                "fixed": (math.nan, None), "codesign": (math.nan, None)}
             if cfg.gain_bound is not None:
                 gb = VariableGainOptions(gain_bound=cfg.gain_bound)
-                bounded["fixed"] = _gamma(robust_state_feedback(aug, ell, w, options=gb))
-                bounded["codesign"] = _gamma(variable_gain_synthesis(aug, ell, w, None,
-                                                                     options=gb))
+                fb = robust_state_feedback(aug, ell, w, options=gb)
+                cb = variable_gain_synthesis(aug, ell, w, None, options=gb)
+                sims["fixed"] = (_gamma(fb), FixedGainLaw(fb.K0) if fb.success else None)
+                sims["codesign"] = (_gamma(cb),
+                                    AdaptiveLaw.from_design(cb) if cb.success else None)
             scenarios = _scenarios(ell, cfg, w, rng)
             step12_law = (AdaptiveLaw.from_design(step12)
                           if step12 is not None and step12.success else None)
@@ -600,16 +508,14 @@ def adaptive_study(
                 gamma_k0_alone=_gamma(k0_alone) if k0_alone is not None else math.inf,
                 gamma_step12=_gamma(step12) if step12 is not None else math.inf,
                 gamma_codesign=_gamma(codesign),
-                gamma_fixed_simulated=sims["fixed"][0],
-                gamma_codesign_simulated=sims["codesign"][0],
                 empirical_fixed=_empirical(sub, sims["fixed"][1], scenarios, cfg.dt, notes,
                                            "fixed"),
                 empirical_step12=_empirical(sub, step12_law, scenarios, cfg.dt, notes,
                                             "step12"),
                 empirical_codesign=_empirical(sub, sims["codesign"][1], scenarios, cfg.dt,
                                               notes, "codesign"),
-                notes=tuple(notes), gamma_fixed_bounded=bounded["fixed"],
-                gamma_codesign_bounded=bounded["codesign"])
+                notes=tuple(notes), gamma_fixed_bounded=sims["fixed"][0],
+                gamma_codesign_bounded=sims["codesign"][0])
             rows.append(row)
             if progress is not None:
                 progress(f"{structure.name} α={alpha:g}: γ fixed {row.gamma_fixed:.4f}, "
