@@ -52,12 +52,16 @@ from .synthesis import design_for_sample_interval as design_for_sample_interval
 from .synthesis import evaluate_variable_gains as evaluate_variable_gains
 from .synthesis import hinf_norm as hinf_norm
 from .synthesis import load_design as load_design
+from .synthesis import loop_margins as loop_margins
 from .synthesis import max_sample_interval as max_sample_interval
 from .synthesis import nominal_hinf_lmi as nominal_hinf_lmi
 from .synthesis import nominal_hinf_riccati as nominal_hinf_riccati
 from .synthesis import robust_state_feedback as robust_state_feedback
+from .synthesis import robustness_summary as robustness_summary
 from .synthesis import save_design as save_design
+from .synthesis import uncertainty_scale_margin as uncertainty_scale_margin
 from .synthesis import variable_gain_synthesis as variable_gain_synthesis
+from .synthesis import worst_frozen_pair as worst_frozen_pair
 from .workflows import paper_scenario as paper_scenario
 
 __version__ = "0.1.0"
@@ -110,12 +114,16 @@ __all__ = [
     "export_c",
     "hinf_norm",
     "load_design",
+    "loop_margins",
     "max_sample_interval",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "paper_scenario",
     "robust_state_feedback",
+    "robustness_summary",
     "save_design",
     "simulate",
+    "uncertainty_scale_margin",
     "variable_gain_synthesis",
+    "worst_frozen_pair",
 ]

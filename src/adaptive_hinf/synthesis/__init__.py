@@ -6,9 +6,25 @@ from .certificate import certify_nominal as certify_nominal
 from .certificate import certify_variable_gains as certify_variable_gains
 from .certificate import corner_pairs as corner_pairs
 from .certificate import relevant_coordinates as relevant_coordinates
+from .closed_loop import ClosedLoopForm as ClosedLoopForm
+from .closed_loop import closed_loop_matrices as closed_loop_matrices
+from .closed_loop import closed_loop_signal_names as closed_loop_signal_names
+from .closed_loop import closed_loop_statespace as closed_loop_statespace
 from .design_file import DeploymentOptions as DeploymentOptions
 from .design_file import load_design as load_design
 from .design_file import save_design as save_design
+from .margins import LoopMargins as LoopMargins
+from .margins import MarginStatus as MarginStatus
+from .margins import RobustnessSummary as RobustnessSummary
+from .margins import UncertaintyMargin as UncertaintyMargin
+from .margins import UncertaintyMarginOptions as UncertaintyMarginOptions
+from .margins import WorstFrozenPair as WorstFrozenPair
+from .margins import XPolicy as XPolicy
+from .margins import loop_margins as loop_margins
+from .margins import peak_frequency as peak_frequency
+from .margins import robustness_summary as robustness_summary
+from .margins import uncertainty_scale_margin as uncertainty_scale_margin
+from .margins import worst_frozen_pair as worst_frozen_pair
 from .nominal_lmi import NominalHinfOptions as NominalHinfOptions
 from .nominal_lmi import nominal_hinf_lmi as nominal_hinf_lmi
 from .nominal_riccati import hinf_riccati_solution as hinf_riccati_solution
@@ -48,29 +64,40 @@ from .variable_gain import variable_gain_synthesis as variable_gain_synthesis
 
 __all__ = [
     "ChatteringMeasurement",
+    "ClosedLoopForm",
     "DampingCone",
     "DecayRate",
     "DeploymentOptions",
     "DesignStatus",
     "Disk",
     "FrozenSampledCheck",
+    "LoopMargins",
+    "MarginStatus",
     "NominalCertificate",
     "NominalDesign",
     "NominalHinfOptions",
     "PoleRegion",
+    "RobustnessSummary",
     "SampleRateLimits",
     "SampledCertificate",
     "SampledDataOptions",
     "SampledDesign",
     "SampledDesignOptions",
     "SampledLoopData",
+    "UncertaintyMargin",
+    "UncertaintyMarginOptions",
     "VariableGainCertificate",
     "VariableGainDesign",
     "VariableGainOptions",
     "VariableGainProblem",
+    "WorstFrozenPair",
+    "XPolicy",
     "certify_nominal",
     "certify_sampled",
     "certify_variable_gains",
+    "closed_loop_matrices",
+    "closed_loop_signal_names",
+    "closed_loop_statespace",
     "continuous_limit_gamma",
     "corner_pairs",
     "design_for_sample_interval",
@@ -79,16 +106,21 @@ __all__ = [
     "hinf_norm",
     "hinf_riccati_solution",
     "load_design",
+    "loop_margins",
     "max_sample_interval",
     "measure_chattering",
     "min_unstable_sample_interval",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
+    "peak_frequency",
     "relevant_coordinates",
     "robust_state_feedback",
+    "robustness_summary",
     "sample_rate_limits",
     "sampled_lmi_blocks",
     "sampled_loop_data",
     "save_design",
+    "uncertainty_scale_margin",
     "variable_gain_synthesis",
+    "worst_frozen_pair",
 ]

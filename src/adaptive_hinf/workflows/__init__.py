@@ -3,12 +3,18 @@ study and the whole reproduction. Workflows may import every package below them 
 identification, simulation, synthesis, control, models); only ``campaign`` (which flies the
 paper's design), ``report`` and ``cli`` import workflows."""
 
+from .adaptive_study import AdaptiveStudy as AdaptiveStudy
+from .adaptive_study import AdaptiveStudySettings as AdaptiveStudySettings
+from .adaptive_study import UncertaintyStructure as UncertaintyStructure
+from .adaptive_study import adaptive_study as adaptive_study
 from .paper import PaperReproduction as PaperReproduction
 from .paper import ReproductionSettings as ReproductionSettings
 from .paper import ScenarioRun as ScenarioRun
 from .paper import reproduce_paper as reproduce_paper
 from .paper_design import paper_design as paper_design
 from .paper_scenario import paper_scenario as paper_scenario
+from .robustness import paper_designs as paper_designs
+from .robustness import paper_robustness as paper_robustness
 from .saturation_study import PAPER_ANTI_WINDUP as PAPER_ANTI_WINDUP
 from .saturation_study import PAPER_HALF_WIDTHS as PAPER_HALF_WIDTHS
 from .saturation_study import SaturationCase as SaturationCase
@@ -20,13 +26,19 @@ from .saturation_study import saturation_study as saturation_study
 __all__ = [
     "PAPER_ANTI_WINDUP",
     "PAPER_HALF_WIDTHS",
+    "AdaptiveStudy",
+    "AdaptiveStudySettings",
     "PaperReproduction",
     "ReproductionSettings",
     "SaturationCase",
     "SaturationStudy",
     "ScenarioRun",
+    "UncertaintyStructure",
+    "adaptive_study",
     "certified_step_amplitude",
     "paper_design",
+    "paper_designs",
+    "paper_robustness",
     "paper_saturation_study",
     "paper_scenario",
     "reproduce_paper",
