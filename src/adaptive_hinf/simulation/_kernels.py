@@ -230,8 +230,10 @@ def _compile(cache: bool) -> Callable[..., Any]:
     import numba
 
     global _law, _prange
-    flags = {"reassoc", "contract", "nsz"}  # no "nnan"/"ninf": the NaN checks must stay
-    opts: dict[str, Any] = {"cache": cache, "error_model": "numpy", "fastmath": flags}
+    # IEEE arithmetic, no fast-math: with "reassoc"/"contract" LLVM may reorder or fuse
+    # differently for each compiled specialisation (array layout, process), and a campaign's
+    # result must be bit-for-bit the same whichever process or executor computes it.
+    opts: dict[str, Any] = {"cache": cache, "error_model": "numpy", "fastmath": False}
     compiled = {name: numba.njit(**opts)(fn) for name, fn in _PYTHON.items()}
     law = numba.njit(**opts)(evaluate_variable_gain_law)
     advance = numba.njit(parallel=True, **opts)(_advance)
@@ -260,6 +262,10 @@ def compiled_kernel() -> Callable[..., Any] | None:
                        "writable directory to keep it")
                 warnings.warn(msg, RuntimeWarning, stacklevel=2)
                 logger.warning("%s", msg)
+                kernel = _compile(cache=False)
+            except Exception as err:  # e.g. a cache file truncated by a killed process
+                logger.warning("numba could not load its cached kernel (%s); compiling it "
+                               "in memory", err)
                 kernel = _compile(cache=False)
         except Exception as err:
             msg = f"numba could not compile the simulation kernel ({err}); using NumPy"
