@@ -215,7 +215,10 @@ def open_executor(*, scheduler: str | None = None, n_workers: int | None = None
     from distributed import Client, LocalCluster
 
     workers = n_workers or os.cpu_count() or 1
-    single = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    # one thread per worker process: the workers already fill the cores, so neither BLAS
+    # nor the compiled kernel's parallel loop over runs may start more threads
+    single = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+              "NUMBA_NUM_THREADS": "1"}
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            host="127.0.0.1", dashboard_address=None, env=single)
     client = Client(cluster, set_as_default=False)
