@@ -64,9 +64,8 @@ BACKENDS: tuple[str, ...] = get_args(Backend)
 
 _BAND, _FINAL_FRACTION = 0.02, 0.1
 #: Grid steps per kernel call (signals are sampled per block; a constant, so that a run's
-#: arithmetic does not depend on the batch). 10240 covers 10 s at 1 kHz in one block: the
-#: signals of a run are then sampled in one call per table instead of three.
-_BLOCK = 10240
+#: arithmetic does not depend on the batch).
+_BLOCK = 4096
 #: Runs per kernel call (memory of the signal tables only; runs are independent).
 _GROUP = 256
 _METRIC_NAMES = ("ise", "iae", "overshoot_percent", "settling_time", "steady_state_error",
