@@ -127,3 +127,23 @@ def test_a_run_does_not_depend_on_its_position_in_the_batch(design, runs, kind: 
         np.testing.assert_array_equal(together.xbar[pos], alone.xbar[0])
         np.testing.assert_array_equal(together.theta_hat[pos], alone.theta_hat[0])
         np.testing.assert_array_equal(together.metrics.l2_gain[pos], alone.metrics.l2_gain[0])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_several_laws_equal_each_law_alone(design, runs, backend) -> None:
+    """Oracle: ``simulate_batch`` with one law. A sequence of laws shares the signal tables
+    only, so each law's result must equal its own call bit for bit (tolerance 0)."""
+    laws = [build_law(design, ControllerSpec("nominal", "nominal")),
+            build_law(design, ControllerSpec("adaptive", "adaptive"))]
+    together = simulate_batch(design.system, laws, runs, dt=DT, record_every=50,
+                              backend=backend)
+    assert isinstance(together, list) and len(together) == 2
+    for law, got in zip(laws, together, strict=True):
+        alone = simulate_batch(design.system, law, runs, dt=DT, record_every=50,
+                               backend=backend)
+        for key in ("xbar", "u", "theta_hat", "theta", "reference", "disturbance", "last"):
+            np.testing.assert_array_equal(getattr(got, key), getattr(alone, key))
+        for key in ("ise", "l2_gain", "z_l2", "peak_input", "settling_time"):
+            np.testing.assert_array_equal(getattr(got.metrics, key),
+                                          getattr(alone.metrics, key))
+        assert list(got.status) == list(alone.status)

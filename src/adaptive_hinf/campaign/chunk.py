@@ -87,11 +87,12 @@ def _scenario(spec: CampaignSpec, design: CampaignDesign,
 def compute_chunk(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> ChunkResult:
     """Simulate chunk ``chunk`` of ``spec`` with every controller.
 
-    Every controller flies all runs of the chunk in one call of
+    All controllers fly all runs of the chunk in one call of
     :func:`~adaptive_hinf.simulation.simulate_batch` (the compiled back-end when numba is
-    installed); a run's row does not depend on the chunk it is in. The ``status`` column
-    is ``"success"``, ``"diverged"`` (the closed loop left the divergence bound with a
-    step the integrator is stable with: ``l2_gain = inf``) or ``"numerically_unstable"``
+    installed; the signals are sampled once for all of them); a run's row does not depend
+    on the chunk it is in. The ``status`` column is ``"success"``, ``"diverged"`` (the
+    closed loop left the divergence bound with a step the integrator is stable with:
+    ``l2_gain = inf``) or ``"numerically_unstable"``
     (the step-size check had flagged ``dt``: the run says nothing about the certificate,
     its ``l2_gain`` is NaN and it is never counted as a violation).
 
@@ -118,10 +119,10 @@ def compute_chunk(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> Chu
     idx = np.unique(np.round(np.linspace(0, n_steps, spec.trajectory_samples)).astype(int))
     steps = np.diff(idx)
     stride = int(steps[0]) if steps.size and np.all(steps == steps[0]) else 1
-    for ctrl in spec.controllers:
-        bt = simulate_batch(design.system, build_law(design, ctrl), scenarios_in, dt=spec.dt,
-                            method=spec.method, record_every=stride,  # type: ignore[arg-type]
-                            step_check="warn")
+    flown = simulate_batch(  # type: ignore[call-overload]
+        design.system, [build_law(design, c) for c in spec.controllers], scenarios_in,
+        dt=spec.dt, method=spec.method, record_every=stride, step_check="warn")
+    for bt in flown:
         met = {name: np.asarray(getattr(bt.metrics, name), dtype=np.float64).copy()
                for name in METRIC_NAMES if name != "theta_radius_max"}
         met["theta_radius_max"] = np.asarray(bt.theta_radius_max, dtype=np.float64)
@@ -136,7 +137,7 @@ def compute_chunk(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> Chu
             shared = {k: getattr(bt, k)[:, idx // stride].astype(f32)
                       for k in ("theta", "reference", "disturbance")}
         t = bt.t[idx // stride]
-        del bt
+    del flown
     cols: dict[str, list[Any]] = {k: [] for k in ("run_index", "controller", "chunk",
                                                    "status", *METRIC_NAMES, "theta_family",
                                                    "disturbance_family", "reference_family",

@@ -236,8 +236,9 @@ def worst_case_search(
     def objective(xs: FloatArray) -> FloatArray:
         nonlocal evaluations
         pop = np.atleast_2d(xs.T)
-        bt = simulate_batch(design.system, law, [dec.scenario(x, design) for x in pop],
-                            dt=spec.dt, method=method, step_check="warn")  # type: ignore[arg-type]
+        bt = simulate_batch(  # type: ignore[call-overload]
+            design.system, law, [dec.scenario(x, design) for x in pop], dt=spec.dt,
+            method=method, step_check="warn")
         evaluations += pop.shape[0]
         gains = _gains(bt)
         history.append(float(np.max(gains)) if not history
@@ -256,8 +257,9 @@ def worst_case_search(
                                  polish=False, vectorized=True, updating="deferred", tol=0.0,
                                  x0=x0, init="latinhypercube")
     best = np.asarray(res.x)
-    bt = simulate_batch(design.system, law, [dec.scenario(best, design)], dt=spec.dt,
-                        method=method, record_every=1, step_check="warn")  # type: ignore[arg-type]
+    bt = simulate_batch(  # type: ignore[call-overload]
+        design.system, law, [dec.scenario(best, design)], dt=spec.dt, method=method,
+        record_every=1, step_check="warn")
     gain = float(_gains(bt)[0])
     times, levels, ref, dist = dec.decode(best)
     gamma = certificate.gamma

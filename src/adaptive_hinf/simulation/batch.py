@@ -14,7 +14,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal, get_args
+from typing import Any, Literal, get_args, overload
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -270,9 +270,25 @@ def as_plant_model(plant: PlantModel | UncertainAffineSystem) -> PlantModel:
     return plant
 
 
+@overload
+def simulate_batch(
+    plant: PlantModel | UncertainAffineSystem, law: StateFeedbackLaw,
+    scenarios: Sequence[Scenario], *, dt: float = ..., method: Method = ...,
+    record_every: int | None = ..., backend: Backend = ..., step_check: StepCheck = ...,
+    memory_limit: float | None = ...) -> BatchSimulationResult: ...
+
+
+@overload
+def simulate_batch(
+    plant: PlantModel | UncertainAffineSystem, law: Sequence[StateFeedbackLaw],
+    scenarios: Sequence[Scenario], *, dt: float = ..., method: Method = ...,
+    record_every: int | None = ..., backend: Backend = ..., step_check: StepCheck = ...,
+    memory_limit: float | None = ...) -> list[BatchSimulationResult]: ...
+
+
 def simulate_batch(
     plant: PlantModel | UncertainAffineSystem,
-    law: StateFeedbackLaw,
+    law: StateFeedbackLaw | Sequence[StateFeedbackLaw],
     scenarios: Sequence[Scenario],
     *,
     dt: float = 1e-3,
@@ -281,7 +297,7 @@ def simulate_batch(
     backend: Backend = "auto",
     step_check: StepCheck = "error",
     memory_limit: float | None = MEMORY_LIMIT,
-) -> BatchSimulationResult:
+) -> BatchSimulationResult | list[BatchSimulationResult]:
     r"""Simulate ``B`` closed-loop runs, each :class:`Scenario` with its own signals.
 
     Each run is the run of :func:`~adaptive_hinf.simulation.simulate` with the law
@@ -291,7 +307,9 @@ def simulate_batch(
     ----------
     plant : PlantModel or UncertainAffineSystem
         An ``UncertainAffineSystem`` is wrapped in :class:`LinearUncertainPlant`.
-    law : StateFeedbackLaw
+    law : StateFeedbackLaw or sequence of StateFeedbackLaw
+        A sequence flies every law over the same runs: the signal tables are then sampled
+        once for all the laws (a campaign's controllers), and a list of results is returned.
     scenarios : sequence of Scenario, length B
         One per run, all with the same ``t_final`` and ``weights``.
     dt : float
@@ -308,7 +326,9 @@ def simulate_batch(
 
     Returns
     -------
-    BatchSimulationResult
+    BatchSimulationResult, or list of BatchSimulationResult
+        One per law when ``law`` is a sequence (each result equal to that of the law alone;
+        ``elapsed`` is then the wall time of the whole call).
 
     Notes
     -----
@@ -319,8 +339,12 @@ def simulate_batch(
     its metrics are NaN.
     """
     plant = as_plant_model(plant)
-    if not isinstance(law, StateFeedbackLaw):
-        raise ParameterError(f"law must be a StateFeedbackLaw; got {type(law).__name__}")
+    laws = [law] if isinstance(law, StateFeedbackLaw) else list(law)
+    for one in laws:
+        if not isinstance(one, StateFeedbackLaw):
+            raise ParameterError(f"law must be a StateFeedbackLaw; got {type(one).__name__}")
+    if not laws:
+        raise ParameterError("law must be a StateFeedbackLaw or a non-empty sequence of them")
     scenarios = list(scenarios)
     if not scenarios or not all(isinstance(s, Scenario) for s in scenarios):
         raise ParameterError("scenarios must be a non-empty sequence of Scenario")
@@ -329,7 +353,8 @@ def simulate_batch(
             s.weights is not scenarios[0].weights for s in scenarios):
         raise ParameterError("the scenarios of a batch must share t_final and weights")
     get_integrator(method)
-    why = kernel_refusal(plant, law, method=method, continuous=True, actuator=None)
+    why = "; ".join(w for w in (kernel_refusal(plant, one, method=method, continuous=True,
+                                               actuator=None) for one in laws) if w)
     chosen = resolve_backend(backend, compiled_ok=not why, why=why)
     n_steps = step_count(t_final, as_positive_scalar(dt, "dt"))
     rec = 0 if record_every is None else int(record_every)
@@ -343,14 +368,17 @@ def simulate_batch(
     check_memory(8.0 * min(len(scenarios), _GROUP) * (min(n_steps, _BLOCK) + 1) * 3 * width,
                  memory_limit, f"simulate_batch's signal tables ({n_steps} steps)")
     grid = time_grid(t_final, float(dt))
-    unstable = _step_unsafe(plant, law, scenarios, grid, method, step_check)
+    unstable = [_step_unsafe(plant, one, scenarios, grid, method, step_check) for one in laws]
     t0 = time.perf_counter()
     if chosen == "numba" and isinstance(plant, LinearUncertainPlant):
-        out = _compiled_batch(plant, law, scenarios, grid, method, rec, unstable)
+        outs = _compiled_batch(plant, laws, scenarios, grid, method, rec, unstable)
     else:
-        out = _numpy_batch(plant, law, scenarios, grid, method, rec, unstable, step_check)
-    return BatchSimulationResult(**out, n_steps=grid.n_steps, backend=chosen,
-                                 elapsed=time.perf_counter() - t0)
+        outs = [_numpy_batch(plant, one, scenarios, grid, method, rec, bad, step_check)
+                for one, bad in zip(laws, unstable, strict=True)]
+    elapsed = time.perf_counter() - t0
+    results = [BatchSimulationResult(**out, n_steps=grid.n_steps, backend=chosen,
+                                     elapsed=elapsed) for out in outs]
+    return results[0] if isinstance(law, StateFeedbackLaw) else results
 
 
 def _step_unsafe(plant: PlantModel, law: StateFeedbackLaw, scenarios: list[Scenario],
@@ -427,12 +455,18 @@ def _radius(sc: Scenario, times: FloatArray, theta: FloatArray,
     return worst
 
 
-def _compiled_batch(plant: LinearUncertainPlant, law: StateFeedbackLaw,
+def _compiled_batch(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
                     scenarios: list[Scenario], grid: TimeGrid, method: str, rec: int,
-                    unstable: bool) -> dict[str, Any]:
-    """The ``"numba"`` back-end: the kernel over groups of runs and blocks of steps."""
-    parts = [_compiled_group(plant, law, scenarios[i:i + _GROUP], grid, method, rec,
-                             unstable) for i in range(0, len(scenarios), _GROUP)]
+                    unstable: list[bool]) -> list[dict[str, Any]]:
+    """The ``"numba"`` back-end: the kernel over groups of runs and blocks of steps, every
+    law of ``laws`` on the same signal tables (one output per law)."""
+    groups = [_compiled_group(plant, laws, scenarios[i:i + _GROUP], grid, method, rec,
+                              unstable) for i in range(0, len(scenarios), _GROUP)]
+    return [_concatenate([g[j] for g in groups]) for j in range(len(laws))]
+
+
+def _concatenate(parts: list[dict[str, Any]]) -> dict[str, Any]:
+    """The outputs of consecutive groups of runs as one."""
     out: dict[str, Any] = {"t": parts[0]["t"]}
     for key in parts[0]:
         if key != "t":
@@ -442,9 +476,25 @@ def _compiled_batch(plant: LinearUncertainPlant, law: StateFeedbackLaw,
     return out
 
 
-def _compiled_group(plant: LinearUncertainPlant, law: StateFeedbackLaw,
+def _law_state(law: StateFeedbackLaw, y0: FloatArray, n_rec: int, p: int, m: int,
+               big_n: int) -> tuple[tuple[Any, ...], list[Any]]:
+    """The kernel's law tuple and the per-run state arrays of one law (see ``_advance``)."""
+    a = law.law_arrays()
+    law_t = (a.adaptive, np.ascontiguousarray(a.G, dtype=np.float64),
+             np.ascontiguousarray(a.Kall, dtype=np.float64),
+             np.ascontiguousarray(a.sigma, dtype=np.float64), float(a.hold_factor),
+             float(a.layer_factor))
+    n_b, nbar = y0.shape
+    state = [y0.copy(), np.repeat(np.asarray(a.theta_hat0, np.float64)[None], n_b, axis=0),
+             np.full(n_b, -1, dtype=np.int64), np.zeros((n_b, 7)), np.full((n_b, p), -np.inf),
+             np.full((n_b, p), -1, dtype=np.int64), np.zeros((n_b, p)),
+             np.full((n_b, max(n_rec, 1), nbar + m + big_n), np.nan)]
+    return law_t, state
+
+
+def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
                     scenarios: list[Scenario], grid: TimeGrid, method: str, rec: int,
-                    unstable: bool) -> dict[str, Any]:
+                    unstable: list[bool]) -> list[dict[str, Any]]:
     kernel = _kernels.compiled_kernel()
     if kernel is None:  # pragma: no cover - resolve_backend checked
         raise ParameterError("the compiled kernel is not available")
@@ -452,12 +502,8 @@ def _compiled_group(plant: LinearUncertainPlant, law: StateFeedbackLaw,
     n, m, p = system.n_states, system.n_inputs, system.n_outputs
     l, big_n, nbar = system.n_disturbances, system.n_params, p + n
     for sc in scenarios:
-        _check_sizes(plant, law, sc)
-    a = law.law_arrays()
-    law_t = (a.adaptive, np.ascontiguousarray(a.G, dtype=np.float64),
-             np.ascontiguousarray(a.Kall, dtype=np.float64),
-             np.ascontiguousarray(a.sigma, dtype=np.float64), float(a.hold_factor),
-             float(a.layer_factor))
+        for law in laws:
+            _check_sizes(plant, law, sc)
     dirs = np.concatenate([system.A, system.B, system.Bw], axis=2)
     nz = np.argwhere(dirs != 0)  # the entries some direction F_k touches (3 of 24 here)
     plant_t = (np.ascontiguousarray(np.hstack([system.A0, system.B0, system.Bw0])),
@@ -475,16 +521,10 @@ def _compiled_group(plant: LinearUncertainPlant, law: StateFeedbackLaw,
     n_b = len(scenarios)
     x0 = np.array([np.zeros(n) if sc.x0 is None else np.asarray(sc.x0, np.float64)
                    for sc in scenarios]).reshape(n_b, n)
-    y_all = np.zeros((n_b, nbar))
-    y_all[:, p:] = x0
-    mem = np.repeat(np.asarray(a.theta_hat0, np.float64)[None], n_b, axis=0)
-    div = np.full(n_b, -1, dtype=np.int64)
-    sums = np.zeros((n_b, 7))
-    over = np.full((n_b, p), -np.inf)
-    lastout = np.full((n_b, p), -1, dtype=np.int64)
-    esum = np.zeros((n_b, p))
+    y0 = np.zeros((n_b, nbar))
+    y0[:, p:] = x0
     n_rec = grid.n_steps // rec + 1 if rec else 0
-    recs = np.full((n_b, max(n_rec, 1), nbar + m + big_n), np.nan)
+    per_law = [_law_state(law, y0, n_rec, p, m, big_n) for law in laws]
     sizes = (p, l, big_n)
     t = grid.t
     r_final = np.zeros((n_b, p))
@@ -515,12 +555,15 @@ def _compiled_group(plant: LinearUncertainPlant, law: StateFeedbackLaw,
             r_final = np.ascontiguousarray(np.array(end).reshape(n_b, p))
         run_scale = running_scale(scale, sig_grid[:, :, :p], sig_grid[:, :, p:p + l])
         scale = run_scale[:, -1]
-        bound = DIVERGENCE_FACTOR * run_scale
-        kernel(k0, k1, grid.n_steps, grid.h, law_t, plant_t, tab_t, sig_grid, sig_mid, wmat,
-               _BAND, final_start, r_final, y_start, np.ascontiguousarray(bound), rec, y_all,
-               mem, div, sums, over, lastout, esum, recs)
-    return _finish(scenarios, grid, rec, recs, nbar, m, p, l, big_n, div, sums, over, lastout,
-                   esum, r_final, y_start, unstable, radius)
+        bound = np.ascontiguousarray(DIVERGENCE_FACTOR * run_scale)
+        for law_t, (y_all, mem, div, sums, over, lastout, esum, recs) in per_law:
+            kernel(k0, k1, grid.n_steps, grid.h, law_t, plant_t, tab_t, sig_grid, sig_mid,
+                   wmat, _BAND, final_start, r_final, y_start, bound, rec, y_all, mem, div,
+                   sums, over, lastout, esum, recs)
+    return [_finish(scenarios, grid, rec, recs, nbar, m, p, l, big_n, div, sums, over,
+                    lastout, esum, r_final, y_start, bad, radius)
+            for (_, (_, _, div, sums, over, lastout, esum, recs)), bad
+            in zip(per_law, unstable, strict=True)]
 
 
 def _weights_matrix(sc: Scenario, nbar: int, m: int, p: int, l: int) -> FloatArray:
