@@ -24,8 +24,8 @@ from adaptive_hinf.synthesis import (
     SampledDesignOptions,
     evaluate_variable_gains,
     frozen_sampled_check,
-    measure_chattering,
 )
+from adaptive_hinf.workflows import measure_chattering
 
 
 @pytest.fixture(scope="module")

@@ -52,9 +52,7 @@ from .sampled_data import sampled_loop_data as sampled_loop_data
 from .sampled_design import SampledDesign as SampledDesign
 from .sampled_design import SampledDesignOptions as SampledDesignOptions
 from .sampled_design import design_for_sample_interval as design_for_sample_interval
-from .sampled_study import ChatteringMeasurement as ChatteringMeasurement
 from .sampled_study import SampleRateLimits as SampleRateLimits
-from .sampled_study import measure_chattering as measure_chattering
 from .sampled_study import sample_rate_limits as sample_rate_limits
 from .variable_gain import VariableGainOptions as VariableGainOptions
 from .variable_gain import VariableGainProblem as VariableGainProblem
@@ -63,7 +61,6 @@ from .variable_gain import robust_state_feedback as robust_state_feedback
 from .variable_gain import variable_gain_synthesis as variable_gain_synthesis
 
 __all__ = [
-    "ChatteringMeasurement",
     "ClosedLoopForm",
     "DampingCone",
     "DecayRate",
@@ -108,7 +105,6 @@ __all__ = [
     "load_design",
     "loop_margins",
     "max_sample_interval",
-    "measure_chattering",
     "min_unstable_sample_interval",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",

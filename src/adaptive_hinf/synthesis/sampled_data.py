@@ -537,12 +537,11 @@ def certify_sampled(
     --------
     >>> from adaptive_hinf.models import augment_with_integrator
     >>> from adaptive_hinf.plants import paper_yaw_ellipsoid, paper_yaw_system
-    >>> from adaptive_hinf.plants import paper_yaw_weights
-    >>> from adaptive_hinf.workflows.paper import published_gains
+    >>> from adaptive_hinf.plants import paper_gains, paper_yaw_weights
     >>> from adaptive_hinf.synthesis import evaluate_variable_gains
     >>> aug = augment_with_integrator(paper_yaw_system())
     >>> d = evaluate_variable_gains(aug, paper_yaw_ellipsoid(), paper_yaw_weights(),
-    ...                             *published_gains())
+    ...                             *paper_gains())
     >>> c = certify_sampled(d, 0.01)  # 100 Hz
     >>> c.passed, round(c.gamma_certified, 2), c.frozen.unstable
     (True, 2.54, False)

@@ -7,6 +7,8 @@ from .adaptive_study import AdaptiveStudy as AdaptiveStudy
 from .adaptive_study import AdaptiveStudySettings as AdaptiveStudySettings
 from .adaptive_study import UncertaintyStructure as UncertaintyStructure
 from .adaptive_study import adaptive_study as adaptive_study
+from .chattering import ChatteringMeasurement as ChatteringMeasurement
+from .chattering import measure_chattering as measure_chattering
 from .paper import PaperReproduction as PaperReproduction
 from .paper import ReproductionSettings as ReproductionSettings
 from .paper import ScenarioRun as ScenarioRun
@@ -28,6 +30,7 @@ __all__ = [
     "PAPER_HALF_WIDTHS",
     "AdaptiveStudy",
     "AdaptiveStudySettings",
+    "ChatteringMeasurement",
     "PaperReproduction",
     "ReproductionSettings",
     "SaturationCase",
@@ -36,6 +39,7 @@ __all__ = [
     "UncertaintyStructure",
     "adaptive_study",
     "certified_step_amplitude",
+    "measure_chattering",
     "paper_design",
     "paper_designs",
     "paper_robustness",
