@@ -7,6 +7,8 @@ import sys
 import time
 from typing import Any
 
+from ._main import check_output_directory
+
 __all__ = ["add_parser", "run"]
 
 
@@ -25,6 +27,16 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="Step 1 level as a fraction above γ_min (default 0.05)")
     p.add_argument("--saturation", action="store_true",
                    help="also run the tail-pitch saturation study on eq (22) (about 1 min)")
+    p.add_argument("--sampled", action="store_true",
+                   help="also compute the sample-rate limits of both designs: certified up "
+                   "to h1, frozen ZOH loop unstable beyond h2, certified γ_h against the "
+                   "rate (about 30 SDPs, 2-4 min)")
+    p.add_argument("--robustness", action="store_true",
+                   help="also compute the robustness margins of both designs: certified Σ "
+                   "scale α*, worst frozen corner pair, loop margins (2-4 min)")
+    p.add_argument("--study", action="store_true",
+                   help="also run the adaptive-versus-fixed study over the Σ scale α "
+                   "(adaptive_study.md/.png; several minutes)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=run)
@@ -37,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
     from ..synthesis import NominalHinfOptions
     from ..workflows import ReproductionSettings, reproduce_paper
 
+    check_output_directory(args.out)  # before any computation: fail in a second, not a minute
     t0 = time.perf_counter()
 
     def say(msg: str) -> None:
@@ -44,7 +57,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
 
     settings = ReproductionSettings(step1=NominalHinfOptions(suboptimality=args.suboptimality),
-                                    dt=args.dt, saturation=args.saturation)
+                                    dt=args.dt, saturation=args.saturation,
+                                    sampled=args.sampled, robustness=args.robustness,
+                                    study=args.study)
     rep = reproduce_paper(settings, progress=say)
     say(f"writing outputs to {args.out}")
     paths = write_reproduction(rep, args.out, plots=not args.no_plots)

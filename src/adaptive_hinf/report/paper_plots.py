@@ -84,9 +84,10 @@ def _figure(rep: PaperReproduction, design: str, plant: str, what: str, ylabel: 
                 sel = (t >= 2.5) & (t <= 7.0)
                 vals = np.concatenate([_series(run, r, what, True)[sel]
                                        for r in (run.nominal, run.adaptive)])
-                lo, hi = float(np.min(vals)), float(np.max(vals))
-                pad = 0.1 * (hi - lo) if hi > lo else 1e-6
-                ax.set_ylim(lo - pad, hi + pad)
+                if vals.size:  # a run shorter than 2.5 s has nothing in the zoom window
+                    lo, hi = float(np.min(vals)), float(np.max(vals))
+                    pad = 0.1 * (hi - lo) if hi > lo else 1e-6
+                    ax.set_ylim(lo - pad, hi + pad)
                 ax.set_title("zoom: " + ("tracking error φ_d − φ" if what == "yaw"
                                          else ylabel), fontsize=9)
             else:
@@ -157,6 +158,12 @@ def plot_reproduction(rep: PaperReproduction, out_dir: Path) -> dict[str, list[P
 
         for key, path in save_saturation_figures(rep.saturation, out_dir).items():
             written[f"saturation_{key}"] = [Path(path)]
+    if rep.sample_rates is not None:
+        from .sampled_plots import plot_certified_gamma_vs_rate
+
+        fig = plot_certified_gamma_vs_rate(
+            rep.sample_rates, title="Sampled-data certificate: γ_h against the sample rate")
+        written["sampled_gamma"] = save_figure(fig, out_dir / "sampled_gamma", ("png",))
     if rep.chain is not None:
         from .plant_plots import save_plant_figures
 

@@ -175,6 +175,19 @@ def _report_md(rep: Any, figures: dict[str, list[Path]] | None, plot_error: str 
                  "not cover saturated intervals (docs/actuators.md §4).\n")
         L.append(rep.saturation.to_markdown())
         L.append("")
+    if rep.sample_rates is not None:
+        _sampled_section(L, rep.sample_rates)
+    if rep.robustness is not None:
+        _robustness_section(L, rep.robustness)
+    if rep.adaptive_study is not None:
+        from .study_plots import study_markdown
+
+        L.append("## Where the adaptive part pays: fixed robust gain against Step 1 + Step 2\n")
+        L.append("Certified γ of the best fixed gain for the whole of Δ (K_i = 0), of Step 1 + "
+                 "Step 2 and of Step 2 with K0 co-designed, over the Σ scale α and over which "
+                 "coordinates are uncertain, with the empirical L2 gains of short runs "
+                 "(docs/results.md). Also in adaptive_study.md.\n")
+        L.append(study_markdown(rep.adaptive_study))
     if figures:
         L.append("## Figures\n")
         for key, paths in figures.items():
@@ -190,6 +203,53 @@ def _report_md(rep: Any, figures: dict[str, list[Path]] | None, plot_error: str 
         L.append(f"| {k} | {v:.3f} |")
     L.append("")
     return "\n".join(L)
+
+
+def _sampled_section(L: list[str], limits: Any) -> None:
+    L.append("## Sampled-data control: what is guaranteed at which rate\n")
+    L.append("The controller run digitally: state sampled every h, law (17) evaluated at the "
+             "samples, input held by a zero-order hold (docs/deployment.md). h₁ is the "
+             "longest interval the sampled-data certificate (`certify_sampled`, input-delay "
+             "LMI over all corner pairs) passes, found by bisection; h₂ the shortest at which "
+             "an exact ZOH discretisation of a frozen corner loop is unstable (a necessary "
+             "condition fails). Between them nothing is claimed; the ratio h₂/h₁ is the "
+             "certificate's conservatism.\n")
+    L.append("| design | certified up to h₁ (Hz) | γ_h at h₁ | certainly unstable beyond h₂ "
+             "(Hz) | gap h₂/h₁ | continuous-time γ |")
+    L.append("|---|---|---|---|---|---|")
+    for r in limits:
+        cert = (f"h₁ = {_f(1e3 * r.h_certified, 4)} ms ({_f(r.rate_certified_hz, 4)} Hz "
+                "and faster)" if np.isfinite(r.h_certified) else "not certified at any h")
+        unst = (f"h₂ = {_f(1e3 * r.h_unstable, 4)} ms (below {_f(r.rate_unstable_hz, 4)} Hz)"
+                if np.isfinite(r.h_unstable) else "no frozen instability found")
+        L.append(f"| {r.name} | {cert} | {_f(r.gamma_at_h_certified, 5)} | {unst} | "
+                 f"{_f(r.gap, 3)} | {_f(r.gamma_continuous, 6)} |")
+    L.append("")
+    rates = limits[0].rates_hz
+    L.append("Certified γ_h at each sample rate (— : not certified; the status says why) and "
+             "the largest spectral radius of the frozen ZOH corner loops (≥ 1: unstable):\n")
+    L.append("| rate (Hz) | " + " | ".join(f"{r.name}: γ_h | {r.name}: max ρ" for r in limits)
+             + " |")
+    L.append("|---|" + "---|---|" * len(limits))
+    for i, rate in enumerate(rates):
+        cells = []
+        for r in limits:
+            g = _f(float(r.gamma[i]), 5) if np.isfinite(r.gamma[i]) else f"— ({r.status[i]})"
+            cells.append(f"{g} | {_f(float(r.frozen_radius[i]), 4)}")
+        L.append(f"| {_f(float(rate), 4)} | " + " | ".join(cells) + " |")
+    L.append("")
+
+
+def _robustness_section(L: list[str], summaries: Any) -> None:
+    from .study_plots import robustness_markdown
+
+    L.append("## Robustness margins of the paper's designs\n")
+    L.append("α* is the largest scale of Σ at which the design still passes Theorem 1 (by "
+             "bisection on the certificate), with what it means in the yaw model's terms "
+             "(θ_i are relative: ± per cent on k5, k1 and the input gain); the worst frozen "
+             "corner pair is the one with the largest H∞ gain (the `wcgain` question); the "
+             "classical margins are those of the nominal loop broken at the plant input.\n")
+    L.append(robustness_markdown(summaries))
 
 
 def _identification_section(L: list[str], rep: Any) -> None:
@@ -297,6 +357,11 @@ def write_reproduction(rep: Any, out_dir: str | Path, *, plots: bool = True) -> 
             plot_error = str(err)
         else:
             figures = plot_reproduction(rep, out)
+            if rep.adaptive_study is not None:
+                from .study_plots import write_adaptive_study
+
+                study = write_adaptive_study(rep.adaptive_study, out)
+                figures["adaptive_study"] = [study["figure"]]
     else:
         plot_error = "plots disabled (--no-plots)"
     report_path = atomic_write_text(out / "report.md", _report_md(rep, figures, plot_error))

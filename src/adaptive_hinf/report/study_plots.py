@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._atomic import atomic_write, atomic_write_text
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -87,11 +89,12 @@ def plot_adaptive_study(study: AdaptiveStudy, *, figure: Figure | None = None) -
 def study_markdown(study: AdaptiveStudy) -> str:
     """The tables of the study and its crossovers as Markdown."""
     lines = [study.table_markdown(), "", study.limits_markdown(), ""]
+    bound = study.settings.gain_bound
+    cases = [(False, "minimum-γ designs")]
+    if bound is not None:  # no bounded columns without a bound
+        cases.append((True, f"‖K0‖ <= {bound:g}"))
     for lim in study.limits:
-        for bounded, what in ((False, "minimum-γ designs"),
-                              (True, f"‖K0‖ <= {study.settings.gain_bound:g}")):
-            if bounded and study.settings.gain_bound is None:
-                continue
+        for bounded, what in cases:
             c = study.crossover(lim.structure, bounded=bounded)
             lines.append(f"- {lim.structure}, {what}: "
                          + ("the adaptive part never pays by more than "
@@ -112,10 +115,10 @@ def write_adaptive_study(study: AdaptiveStudy, out_dir: str | Path, *,
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    md = out / f"{stem}.md"
-    md.write_text(study_markdown(study), encoding="utf-8")
+    md = atomic_write_text(out / f"{stem}.md", study_markdown(study))
     png = out / f"{stem}.png"
-    plot_adaptive_study(study).savefig(png, dpi=120)
+    fig = plot_adaptive_study(study)
+    atomic_write(png, lambda tmp: fig.savefig(tmp, format="png", dpi=120))
     return {"markdown": md, "figure": png}
 
 

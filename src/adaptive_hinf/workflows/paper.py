@@ -34,13 +34,18 @@ from ..simulation import LinearUncertainPlant, NonlinearPlant, SimulationResult,
 from ..synthesis import (
     NominalDesign,
     NominalHinfOptions,
+    RobustnessSummary,
+    SampleRateLimits,
     VariableGainDesign,
     evaluate_variable_gains,
     nominal_hinf_lmi,
     nominal_hinf_riccati,
+    sample_rate_limits,
     variable_gain_synthesis,
 )
+from .adaptive_study import AdaptiveStudy, adaptive_study
 from .paper_scenario import paper_scenario
+from .robustness import paper_robustness
 from .saturation_study import SaturationStudy, paper_saturation_study
 
 __all__ = ["PaperReproduction", "ReproductionSettings", "ScenarioRun", "reproduce_paper"]
@@ -75,6 +80,18 @@ class ReproductionSettings:
         Also run the tail-pitch saturation study on eq (22) (limits ±1° and ±0.5° about the
         trim, command stepped back at 5 s, anti-windup off / back-calculation /
         conditional; see docs/actuators.md). Off by default: it takes about a minute.
+    sampled : bool
+        Also compute the sample-rate limits of the published gains and of our Step 2
+        (:func:`~adaptive_hinf.synthesis.sample_rate_limits`: certified up to h₁, frozen
+        ZOH loop unstable beyond h₂, certified γ_h over a grid of rates; issue 11). Off by
+        default: about 30 SDPs, 2-4 minutes.
+    robustness : bool
+        Also compute the robustness margins of both designs
+        (:func:`~adaptive_hinf.workflows.paper_robustness`: certified Σ scale α*, the worst
+        frozen corner pair, the nominal loop's margins). Off by default: 2-4 minutes.
+    study : bool
+        Also run the adaptive-versus-fixed study over the Σ scale
+        (:func:`~adaptive_hinf.workflows.adaptive_study`). Off by default: several minutes.
     """
 
     step1: NominalHinfOptions = field(default_factory=lambda: NominalHinfOptions(
@@ -86,6 +103,9 @@ class ReproductionSettings:
     nonlinear: bool = True
     identification: bool = True
     saturation: bool = False
+    sampled: bool = False
+    robustness: bool = False
+    study: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,6 +156,12 @@ class PaperReproduction:
         Step 2 on our ``K0`` with the identified ellipsoid in place of the paper's Σ.
     saturation : SaturationStudy or None
         The saturation study (``settings.saturation``).
+    sample_rates : tuple of SampleRateLimits or None
+        Rate limits of the published gains and of our Step 2 (``settings.sampled``).
+    robustness : dict of str to RobustnessSummary or None
+        Margins of ``"published"`` and ``"ours"`` (``settings.robustness``).
+    adaptive_study : AdaptiveStudy or None
+        The adaptive-versus-fixed study (``settings.study``).
     timings : dict of str to float
     """
 
@@ -156,6 +182,9 @@ class PaperReproduction:
     identified: VariableGainDesign | None
     saturation: SaturationStudy | None
     timings: dict[str, float]
+    sample_rates: tuple[SampleRateLimits, ...] | None = None
+    robustness: dict[str, RobustnessSummary] | None = None
+    adaptive_study: AdaptiveStudy | None = None
 
 
 def reproduce_paper(
@@ -263,11 +292,28 @@ def reproduce_paper(
         say("saturation study on eq (22): ±1° and ±0.5° pitch limits, anti-windup off/on")
         study = timed("saturation_study", paper_saturation_study, (1.0, 0.5),
                       command_off=5.0, dt=s.dt, t_final=s.t_final)
+    designs = {"published": published, "ours": ours}
+    passed = {k: d for k, d in designs.items() if d.success}
+    rates = None
+    if s.sampled and passed:
+        say("sampled data: certified h₁, frozen-unstable h₂ and γ_h over rates (SDPs)")
+        names = {"published": "published gains", "ours": "our Step 2"}
+        rates = tuple(timed("sample_rate_limits", sample_rate_limits,
+                            {names[k]: d for k, d in passed.items()}))
+    margins = None
+    if s.robustness and passed:
+        say("robustness: certified Σ scale α*, worst frozen pair, loop margins")
+        margins = timed("robustness", paper_robustness, passed)
+    adaptive = None
+    if s.study:
+        say("adaptive-versus-fixed study over the Σ scale α")
+        adaptive = timed("adaptive_study", adaptive_study, progress=say)
     return PaperReproduction(
         settings=s, plant=plant, aug=aug, ellipsoid=ell, weights=w, step1_min=step1_min,
         step1_riccati=step1_riccati, step1=step1, ours=ours, ours_on_published_k0=ours_pub,
         published=published, runs=tuple(runs), chain=chain, identification=ident,
-        identified=identified, saturation=study, timings=timings)
+        identified=identified, saturation=study, timings=timings, sample_rates=rates,
+        robustness=margins, adaptive_study=adaptive)
 
 
 def _nonlinear_runs(
