@@ -75,13 +75,15 @@ def test_cli_identify(tmp_path, experiment, capsys):
 
 
 def test_cli_errors(tmp_path, experiment, capsys):
+    from adaptive_hinf.cli import main
     from adaptive_hinf.cli._identify import run
 
     bad = _write(tmp_path / "bad.csv", "t,phi\n0,0\n")
-    assert run(_args(["identify", str(bad), "--noise-phi", "1e-3", "--noise-r", "1e-3"])) == 2
+    assert main(["identify", str(bad), "--noise-phi", "1e-3", "--noise-r", "1e-3"]) == 2
     assert "missing column" in capsys.readouterr().err
     missing = tmp_path / "nope.csv"
-    assert run(_args(["identify", str(missing), "--noise-phi", "1", "--noise-r", "1"])) == 2
+    # exit statuses of cli._main: 66 = an input file is missing (EX_NOINPUT)
+    assert main(["identify", str(missing), "--noise-phi", "1", "--noise-r", "1"]) == 66
     # Noise bounds far too small: the data contradict them -> status, exit code 1.
     data = save_yaw_csv(tmp_path / "d.csv", experiment.data)
     assert run(_args(["identify", str(data), "--noise-phi", "1e-7", "--noise-r",
@@ -135,12 +137,13 @@ def test_cli_identify_redesigns_through_the_design_file(tmp_path, experiment, ca
 
 
 def test_cli_identify_refuses_a_bad_design_file(tmp_path, experiment, capsys):
-    from adaptive_hinf.cli._identify import run
+    from adaptive_hinf.cli import main
 
     data = save_yaw_csv(tmp_path / "d.csv", experiment.data)
     bad = _write(tmp_path / "design.json", '{"K0": [[1, 2, 3]]}')
-    assert run(_args(["identify", str(data), "--noise-phi", "0.05", "--noise-r", "0.1",
-                      "--design", str(bad)])) == 2
+    assert main(["identify", str(data), "--noise-phi", "0.05", "--noise-r", "0.1",
+                 "--design", str(bad)]) == 2
     assert "rerun `adaptive-hinf reproduce" in capsys.readouterr().err
-    assert run(_args(["identify", str(data), "--noise-phi", "0.05", "--noise-r", "0.1",
-                      "--design-out", str(tmp_path / "x.json")])) == 2
+    assert main(["identify", str(data), "--noise-phi", "0.05", "--noise-r", "0.1",
+                 "--design-out", str(tmp_path / "x.json")]) == 2
+    assert "--design-out needs --design" in capsys.readouterr().err

@@ -6,26 +6,27 @@ design.json`` (the file :func:`~adaptive_hinf.load_design` reads), Step 2 of The
 redone on the identified plant and ellipsoid with the file's ``K0`` and weights, and with
 ``--design-out`` the new design is written by :func:`~adaptive_hinf.save_design` (its
 deployment block carried over). Exit status 0 on success, 1 when the identification or the
-redesign has a non-success status (e.g. the data contradict the noise bounds), 2 on bad
-input or an OS error.
+redesign has a non-success status (e.g. the data contradict the noise bounds); bad input
+and OS errors get the exit statuses of :mod:`adaptive_hinf.cli._main` (2 bad input, 66 a
+missing or directory input, 73 an output that cannot be created, ...).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .._atomic import atomic_write_text
-from .._exceptions import AdaptiveHinfError, ParameterError
+from .._exceptions import ParameterError
 from ..identification import OBEOptions
 from ..models import PerformanceWeights
 from ..plants import PAPER_YAW_TRIM, YawUncertainty, identify_yaw_uncertainty, load_yaw_csv
 from ..synthesis import VariableGainDesign, load_design, save_design
+from ._main import check_output_directory, check_output_file
 
 __all__ = ["add_parser", "run"]
 
@@ -102,11 +103,6 @@ def _summary(report: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _error(message: object) -> int:
-    print(f"adaptive-hinf identify: error: {message}", file=sys.stderr)
-    return 2
-
-
 def _redesign(ident: YawUncertainty, base: VariableGainDesign, data: Path) -> VariableGainDesign:
     """Step 2 (Theorem 1) with ``base``'s ``K0`` and weights on the identified problem."""
     from ..models import augment_with_integrator
@@ -124,39 +120,46 @@ def _redesign(ident: YawUncertainty, base: VariableGainDesign, data: Path) -> Va
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the ``identify`` subcommand; returns the exit status."""
+    """Run the ``identify`` subcommand; returns the exit status.
+
+    Every output path is checked before the data are read, so a bad ``--output`` costs a
+    second, not the identification; errors propagate to
+    :func:`~adaptive_hinf.cli._main.run_guarded` (one line on stderr, its exit status).
+    """
     if args.design_out is not None and args.design is None:
-        return _error("--design-out needs --design (the design whose K0 and weights to use)")
-    try:
-        base = None if args.design is None else load_design(args.design)
-        data = load_yaw_csv(args.data)
-        options = OBEOptions(noise_inflation=args.noise_inflation)
-        ident = identify_yaw_uncertainty(
-            data, noise_phi=args.noise_phi, noise_r=args.noise_r, theta_trim=args.theta_trim,
-            prior_center=args.prior_center, prior_relative=args.prior_relative,
-            method=args.method, parameterisation=args.parameterisation, options=options)
-    except (OSError, AdaptiveHinfError) as err:
-        return _error(err)
+        raise ParameterError("--design-out needs --design (the design whose K0 and weights "
+                             "to use)")
+    if args.output is not None:
+        check_output_file(args.output, option="--output")
+    if args.design_out is not None:  # its directory is created, as save_design would
+        check_output_directory(args.design_out.parent, option="--design-out")
+        check_output_file(args.design_out, option="--design-out")
+    if args.plots is not None:
+        check_output_directory(args.plots, option="--plots")
+    base = None if args.design is None else load_design(args.design)
+    data = load_yaw_csv(args.data)
+    options = OBEOptions(noise_inflation=args.noise_inflation)
+    ident = identify_yaw_uncertainty(
+        data, noise_phi=args.noise_phi, noise_r=args.noise_r, theta_trim=args.theta_trim,
+        prior_center=args.prior_center, prior_relative=args.prior_relative,
+        method=args.method, parameterisation=args.parameterisation, options=options)
     report = ident.as_dict()
     print(_summary(report))
     ok = ident.result.success
-    try:
-        if args.output is not None:
-            atomic_write_text(args.output, json.dumps(report, indent=2) + "\n")
-            print(f"wrote {args.output}")
-        if base is not None and ok:
-            design = _redesign(ident, base, args.data)
-            print(f"Step 2 on the identified plant with {args.design.name}'s K0: "
-                  f"{design.status.value}, gamma = {design.gamma:.6g} (the file's: "
-                  f"{base.gamma:.6g}); {design.message}")
-            ok = design.success
-            if args.design_out is not None and design.success:
-                print(f"wrote {save_design(design, args.design_out)}")
-        if args.plots is not None:
-            from ..report.identification_plots import save_identification_figures
+    if args.output is not None:
+        atomic_write_text(args.output, json.dumps(report, indent=2) + "\n")
+        print(f"wrote {args.output}")
+    if base is not None and ok:
+        design = _redesign(ident, base, args.data)
+        print(f"Step 2 on the identified plant with {args.design.name}'s K0: "
+              f"{design.status.value}, gamma = {design.gamma:.6g} (the file's: "
+              f"{base.gamma:.6g}); {design.message}")
+        ok = design.success
+        if args.design_out is not None and design.success:
+            print(f"wrote {save_design(design, args.design_out)}")
+    if args.plots is not None:
+        from ..report.identification_plots import save_identification_figures
 
-            for path in save_identification_figures(ident.result, args.plots):
-                print(f"wrote {path}")
-    except (OSError, AdaptiveHinfError) as err:
-        return _error(err)
+        for path in save_identification_figures(ident.result, args.plots):
+            print(f"wrote {path}")
     return 0 if ok else 1
