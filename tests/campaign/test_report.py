@@ -122,3 +122,72 @@ window.addEventListener('load', function () {
     for name in HOSTILE_NAMES:
         assert name.replace("\f", " ") in check["text"].replace("\f", " ") or \
             name in check["text"], name
+
+
+def _with_unstable_runs(results, runs: tuple[int, ...], gain: float):
+    """``results`` with ``runs`` (every controller) marked numerically unstable.
+
+    Their ``l2_gain`` is set to ``gain``: NaN as the engine writes it, or a huge number as a
+    numerically unstable RK4 would have produced before the status existed (issue 10: gains
+    up to 2e40). Either way the status column must decide, not the number.
+    """
+    import dataclasses
+
+    import numpy as np
+
+    metrics = {k: v.copy() for k, v in results.metrics.items()}
+    sel = np.isin(metrics["run_index"], runs)
+    metrics["status"][sel] = "numerically_unstable"
+    metrics["l2_gain"][sel] = gain
+    return dataclasses.replace(results, metrics=metrics)
+
+
+@pytest.mark.parametrize("gain", [float("nan"), 2e40])
+def test_numerically_unstable_runs_are_counted_apart(small_local_results, gain) -> None:
+    from adaptive_hinf.campaign import controller_verdict
+    from adaptive_hinf.cli._campaign import _summary
+
+    res = _with_unstable_runs(small_local_results, (0, 2), gain)
+    n_ctrl = len(res.controllers)
+    for name in res.controllers:
+        v = controller_verdict(res, name)
+        assert v.n_numerically_unstable == 2 and v.gains.size == v.n_runs - 2
+        assert v.verdict == "within" and not v.exceeded  # the rest are within γ (fixture)
+    text = campaign_report_html(res)
+    assert "EXCEEDS" not in text and "contradicts the certificate" not in text
+    assert text.count("2 runs numerically unstable (integration step too large for the "
+                      "loop): not evidence against the certificate") == n_ctrl
+    lines, exceeded = _summary(res)
+    assert not exceeded and not any("EXCEEDS" in ln for ln in lines)
+    assert sum("2 runs numerically unstable" in ln for ln in lines) == n_ctrl
+
+
+def test_all_runs_numerically_unstable_is_no_evidence(small_local_results) -> None:
+    import dataclasses
+
+    from adaptive_hinf.cli._campaign import _summary
+
+    res = dataclasses.replace(_with_unstable_runs(
+        small_local_results, tuple(range(small_local_results.n_runs)), float("nan")),
+        worst_cases={})
+    text = campaign_report_html(res)
+    assert "no evidence (every run numerically unstable)" in text
+    assert "within the certified γ of its controller." not in text  # no false all-clear
+    lines, exceeded = _summary(res)
+    assert not exceeded and all("<= γ" not in ln for ln in lines)
+
+
+def test_a_diverged_run_is_still_a_finding(small_local_results) -> None:
+    """Counting unstable runs apart must not hide a real violation: a run that diverged
+    with a stable step (l2_gain = inf, status "diverged") exceeds every finite γ."""
+    import dataclasses
+
+    from adaptive_hinf.cli._campaign import _summary
+
+    metrics = {k: v.copy() for k, v in small_local_results.metrics.items()}
+    metrics["status"][0] = "diverged"
+    metrics["l2_gain"][0] = float("inf")
+    res = dataclasses.replace(small_local_results, metrics=metrics)
+    _, exceeded = _summary(res)
+    assert exceeded
+    assert "EXCEEDS the certified γ" in campaign_report_html(res)

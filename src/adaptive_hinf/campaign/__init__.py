@@ -22,7 +22,10 @@ from .families import run_generators as run_generators
 from .progress import CampaignProgress as CampaignProgress
 from .progress import NullProgress as NullProgress
 from .progress import TextProgressBar as TextProgressBar
+from .results import NUMERICALLY_UNSTABLE as NUMERICALLY_UNSTABLE
 from .results import CampaignResults as CampaignResults
+from .results import ControllerVerdict as ControllerVerdict
+from .results import controller_verdict as controller_verdict
 from .results import load_results as load_results
 from .runner import CampaignOutcome as CampaignOutcome
 from .runner import DaskExecutor as DaskExecutor
@@ -50,6 +53,7 @@ from .worst_case import worst_case_search as worst_case_search
 
 __all__ = [
     "METRIC_NAMES",
+    "NUMERICALLY_UNSTABLE",
     "CampaignDesign",
     "CampaignEstimate",
     "CampaignLockedError",
@@ -60,6 +64,7 @@ __all__ = [
     "ChunkResult",
     "ControllerCertificate",
     "ControllerSpec",
+    "ControllerVerdict",
     "DaskExecutor",
     "DesignSpec",
     "FamilyMixture",
@@ -78,6 +83,7 @@ __all__ = [
     "certify_controller",
     "compute_chunk",
     "connect_scheduler",
+    "controller_verdict",
     "draw_run_signals",
     "estimate_campaign",
     "load_campaign",

@@ -20,7 +20,13 @@ from .store import (
 )
 from .worst_case import WorstCaseResult
 
-__all__ = ["CampaignResults", "load_results"]
+__all__ = ["NUMERICALLY_UNSTABLE", "CampaignResults", "ControllerVerdict", "controller_verdict",
+           "load_results"]
+
+#: The ``status`` of a run whose integration step was too large for its closed loop
+#: (:func:`~adaptive_hinf.campaign.compute_chunk`): its ``l2_gain`` is NaN and it is no
+#: evidence for or against the certificate.
+NUMERICALLY_UNSTABLE = "numerically_unstable"
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,6 +93,107 @@ class CampaignResults:
         """Every (run, controller) exactly once."""
         missing, dup = self.missing_or_duplicated()
         return not missing and not dup
+
+
+@dataclass(frozen=True)
+class ControllerVerdict:
+    """One controller's runs and worst-case search held against its certified ``γ``.
+
+    Numerically unstable runs are counted apart and never compared with ``γ``; the gains,
+    maxima and counts are over the other runs.
+
+    Attributes
+    ----------
+    controller : str
+    gamma : float
+        Certified ``γ`` (``nan``: no certificate).
+    gains : ndarray, shape (R,)
+        Empirical L2 gains of the runs that count (``inf`` for a run that diverged).
+    run_max : float
+        Largest of ``gains`` (``nan`` when no run counts).
+    run_argmax : int
+        Its run index (``-1`` when no run counts).
+    n_runs : int
+        All runs of the controller, numerically unstable ones included.
+    n_numerically_unstable : int
+    n_above : int
+        Runs whose gain exceeds ``γ`` (0 without a certificate).
+    worst_case_gain : float
+        Of the worst-case search (``nan`` if not run).
+    verdict : str
+        ``"exceeds"`` (a run or the search above ``γ``: a finding), ``"within"``,
+        ``"no certificate"`` or ``"no evidence"`` (every run numerically unstable and no
+        search result).
+    """
+
+    controller: str
+    gamma: float
+    gains: np.ndarray
+    run_max: float
+    run_argmax: int
+    n_runs: int
+    n_numerically_unstable: int
+    n_above: int
+    worst_case_gain: float
+    verdict: str
+
+    @property
+    def exceeded(self) -> bool:
+        """An empirical gain above the certified ``γ`` (a finding against the certificate)."""
+        return self.verdict == "exceeds"
+
+    @property
+    def worst(self) -> float:
+        """The larger of ``run_max`` and ``worst_case_gain`` (``nan`` if neither)."""
+        vals = [v for v in (self.run_max, self.worst_case_gain) if not np.isnan(v)]
+        return max(vals) if vals else float("nan")
+
+    def unstable_note(self) -> str:
+        """The sentence a report prints for the numerically unstable runs ('' if none)."""
+        n = self.n_numerically_unstable
+        if n == 0:
+            return ""
+        return (f"{n} run{'s' if n != 1 else ''} numerically unstable (integration step too "
+                "large for the loop): not evidence against the certificate")
+
+
+def controller_verdict(results: CampaignResults, controller: str) -> ControllerVerdict:
+    """The :class:`ControllerVerdict` of ``controller`` in ``results``.
+
+    A run counts as numerically unstable when its ``status`` column says so, or (chunks
+    without the column) when its ``l2_gain`` is NaN.
+    """
+    m = results.controller_metrics(controller)
+    gains_all = np.asarray(m["l2_gain"], dtype=np.float64)
+    status = m.get("status")
+    unstable = (np.asarray([s == NUMERICALLY_UNSTABLE for s in status], dtype=bool)
+                if status is not None else np.zeros(gains_all.shape, dtype=bool))
+    unstable |= np.isnan(gains_all)
+    gains = gains_all[~unstable]
+    runs = np.asarray(m["run_index"])[~unstable]
+    cert = results.certificates[controller]
+    gamma = float(cert.gamma)
+    if gains.size:
+        k = int(np.argmax(gains))
+        run_max, run_argmax = float(gains[k]), int(runs[k])
+    else:
+        run_max, run_argmax = float("nan"), -1
+    wc = results.worst_cases.get(controller)
+    wc_gain = float(wc.gain) if wc is not None else float("nan")
+    n_above = int(np.sum(gains > gamma)) if cert.certified else 0
+    worst = max([v for v in (run_max, wc_gain) if not np.isnan(v)], default=float("nan"))
+    if not cert.certified:
+        verdict = "no certificate"
+    elif np.isnan(worst):
+        verdict = "no evidence"
+    elif worst > gamma:
+        verdict = "exceeds"
+    else:
+        verdict = "within"
+    return ControllerVerdict(controller=controller, gamma=gamma, gains=gains, run_max=run_max,
+                             run_argmax=run_argmax, n_runs=int(gains_all.size),
+                             n_numerically_unstable=int(np.sum(unstable)), n_above=n_above,
+                             worst_case_gain=wc_gain, verdict=verdict)
 
 
 def load_results(out_dir: str | Path) -> CampaignResults:

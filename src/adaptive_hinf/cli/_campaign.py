@@ -27,8 +27,6 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ._main import (
     EXIT_FINDING,
     EXIT_INCOMPLETE,
@@ -80,30 +78,24 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def _summary(results: Any) -> tuple[list[str], bool]:
+    """The verdict table; numerically unstable runs are counted apart, never as a finding."""
+    from ..campaign.results import controller_verdict
+
     lines: list[str] = []
+    notes: list[str] = []
     exceeded = False
+    labels = {"exceeds": "EXCEEDS γ", "within": "<= γ", "no certificate": "no certificate",
+              "no evidence": "no evidence (no run counts)"}
     lines.append(f"{'controller':>12s}  {'certified γ':>11s}  {'max run gain':>12s}  "
                  f"{'(run)':>7s}  {'worst case':>10s}  verdict")
     for name in results.controllers:
-        m = results.controller_metrics(name)
-        gamma = results.certificates[name].gamma
-        gains = m["l2_gain"]
-        finite = np.where(np.isnan(gains), -np.inf, gains)
-        k = int(np.argmax(finite))
-        run_max, run_id = float(gains[k]), int(m["run_index"][k])
-        wc = results.worst_cases.get(name)
-        wc_gain = wc.gain if wc is not None else float("nan")
-        worst = max(run_max, wc_gain if np.isfinite(wc_gain) else -np.inf)
-        if not np.isfinite(gamma):
-            verdict = "no certificate"
-        elif worst > gamma:
-            verdict = "EXCEEDS γ"
-            exceeded = True
-        else:
-            verdict = "<= γ"
-        lines.append(f"{name:>12s}  {gamma:11.5f}  {run_max:12.5f}  {run_id:7d}  "
-                     f"{wc_gain:10.5f}  {verdict}")
-    return lines, exceeded
+        v = controller_verdict(results, name)
+        exceeded |= v.exceeded
+        lines.append(f"{name:>12s}  {v.gamma:11.5f}  {v.run_max:12.5f}  {v.run_argmax:7d}  "
+                     f"{v.worst_case_gain:10.5f}  {labels[v.verdict]}")
+        if v.n_numerically_unstable:
+            notes.append(f"{name}: {v.unstable_note()}")
+    return lines + notes, exceeded
 
 
 @contextlib.contextmanager

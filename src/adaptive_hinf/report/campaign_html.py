@@ -26,7 +26,7 @@ from markupsafe import Markup
 from matplotlib.figure import Figure
 
 from ..campaign.chunk import METRIC_NAMES
-from ..campaign.results import CampaignResults
+from ..campaign.results import CampaignResults, controller_verdict
 from ..campaign.store import atomic_write_text
 
 __all__ = ["campaign_report_html", "write_campaign_report"]
@@ -117,44 +117,46 @@ def _stats(v: np.ndarray) -> list[float]:
 
 
 def _verdict(results: CampaignResults) -> tuple[list[_Block], bool]:
-    rows, classes = [], []
+    """Banner and table; numerically unstable runs are counted apart, never as a finding."""
+    rows, classes, notes = [], [], []
     exceeded = False
+    labels = {"exceeds": "EXCEEDS the certified γ", "within": "within the certified γ",
+              "no certificate": "no certificate",
+              "no evidence": "no evidence (every run numerically unstable)"}
+    row_cls = {"exceeds": "bad", "within": "ok"}
     for name in results.controllers:
-        m = results.controller_metrics(name)
+        v = controller_verdict(results, name)
         cert = results.certificates[name]
-        gains = m["l2_gain"]
-        finite = np.where(np.isnan(gains), -np.inf, gains)
-        k = int(np.argmax(finite))
-        wc = results.worst_cases.get(name)
-        wc_gain = wc.gain if wc is not None else float("nan")
-        top = max(float(gains[k]), wc_gain if np.isfinite(wc_gain) else -np.inf)
-        n_above = int(np.sum(gains > cert.gamma)) if cert.certified else 0
-        if not cert.certified:
-            verdict, cls = "no certificate", ""
-        elif top > cert.gamma:
-            verdict, cls = "EXCEEDS the certified γ", "bad"
-            exceeded = True
-        else:
-            verdict, cls = "within the certified γ", "ok"
-        rows.append([name, cert.gamma, cert.method, float(np.nanmean(_finite(gains)))
-                     if _finite(gains).size else float("nan"),
-                     float(np.percentile(_finite(gains), 99)) if _finite(gains).size
-                     else float("nan"), float(gains[k]), int(m["run_index"][k]), n_above,
-                     wc_gain, (top / cert.gamma) if cert.certified else float("nan"), verdict])
-        classes.append(cls)
+        exceeded |= v.exceeded
+        g = _finite(v.gains)
+        rows.append([name, v.gamma, cert.method, float(np.mean(g)) if g.size else float("nan"),
+                     float(np.percentile(g, 99)) if g.size else float("nan"), v.run_max,
+                     v.run_argmax, v.n_above, v.n_numerically_unstable, v.worst_case_gain,
+                     (v.worst / v.gamma) if cert.certified else float("nan"),
+                     labels[v.verdict]])
+        classes.append(row_cls.get(v.verdict, ""))
+        if v.n_numerically_unstable:
+            notes.append(_p(f"{name}: {v.unstable_note()}. They are left out of the gains "
+                            "above; a smaller dt in the campaign file integrates them."))
     table = _table(["controller", "certified γ", "certificate", "mean run gain",
                     "p99 run gain", "max run gain", "argmax run", "runs above γ",
-                    "worst-case search gain", "max / γ", "verdict"], rows, classes=classes)
+                    "numerically unstable runs", "worst-case search gain", "max / γ",
+                    "verdict"], rows, classes=classes)
     if exceeded:
         banner = _Block("banner", cls="bad", text=(
             "An empirical L2 gain EXCEEDS its certified γ. This contradicts the certificate: "
             "see the worst runs and the worst-case search below for the trajectory that "
             "produced it."))
+    elif notes:
+        banner = _Block("banner", cls="ok", text=(
+            "Every empirical L2 gain that counts, of the runs and of the worst-case search, "
+            "is within the certified γ of its controller; some runs were numerically "
+            "unstable (see below) and are no evidence either way."))
     else:
         banner = _Block("banner", cls="ok", text=(
             "Every empirical L2 gain, of all runs and of the worst-case search, is within "
             "the certified γ of its controller."))
-    return [banner, table], exceeded
+    return [banner, table, *notes], exceeded
 
 
 def _gain_histogram(results: CampaignResults) -> _Block:
@@ -201,7 +203,8 @@ def _metric_section(results: CampaignResults) -> list[_Block]:
                 ax.hist(v, bins=40, alpha=0.5, color=_COLORS[i % len(_COLORS)], label=name)
         ax.set_title(key, fontsize=9)
         ax.tick_params(labelsize=7)
-    fig.axes[0].legend(fontsize=7)
+    if fig.axes[0].get_legend_handles_labels()[0]:  # none when no run has a finite metric
+        fig.axes[0].legend(fontsize=7)
     fig.tight_layout()
     parts.append(_figure(fig, "Histograms of the metrics per controller."))
     # per family
@@ -284,7 +287,7 @@ def _envelopes(results: CampaignResults, traj: dict[str, np.ndarray]) -> _Block:
             ax.set_title(f"{labels[j]} — {name}", fontsize=9)
             ax.set_xlabel("t [s]", fontsize=8)
             ax.tick_params(labelsize=7)
-            if j == 0 and c == 0:
+            if j == 0 and c == 0 and v.shape[0]:
                 ax.legend(fontsize=7)
     fig.tight_layout()
     return _figure(fig, f"Envelopes of {', '.join(labels)} over all {x.shape[1]} runs "
