@@ -66,10 +66,12 @@ def test_fixed_law_and_float(design_file, tmp_path):
 
 
 def test_uncertified_sample_time_warns_on_stderr(design_file, tmp_path, capsys):
-    assert main(["export", str(design_file), "--out", str(tmp_path), "--sample-time", "0.02",
+    # 15 ms: beyond the certified 12.5 ms, short of the published gains' frozen
+    # instability at 17.07 ms (docs/results.md), so it is written with a warning
+    assert main(["export", str(design_file), "--out", str(tmp_path), "--sample-time", "0.015",
                  "--certified-interval", "0.0125"]) == 0
     err = capsys.readouterr().err
-    assert "warning" in err and "NOT CERTIFIED for the sample time T_s = 0.02 s" in err
+    assert "warning" in err and "NOT CERTIFIED for the sample time T_s = 0.015 s" in err
     assert "the certified limit is 0.0125 s" in (tmp_path / "ahinf.h").read_text()
 
 
@@ -138,16 +140,52 @@ def test_deployment_block_fills_the_options(tmp_path, capsys):
     from adaptive_hinf.synthesis import DeploymentOptions
 
     path = tmp_path / "design.json"
-    dep = DeploymentOptions(sample_time=0.02, integration="trapezoid", u_trim=(0.25,),
+    dep = DeploymentOptions(sample_time=0.01, integration="trapezoid", u_trim=(0.25,),
                             actuator=ActuatorLimits(-3.0, 4.0, rate=150.0),
                             anti_windup=AntiWindup("back_calculation"))
+    # 10 ms: the published gains' frozen ZOH loops are stable there (unstable from 17 ms)
     save_design(paper_design(gains="published"), path, deployment=dep)
     assert main(["export", str(path), "--out", str(tmp_path / "a"), "--name", "yaw"]) == 0
     assert main(["export", str(path), "--out", str(tmp_path / "b"), "--name", "yaw",
-                 "--sample-time", "0.02", "--integration", "trapezoid", "--u-trim", "0.25",
+                 "--sample-time", "0.01", "--integration", "trapezoid", "--u-trim", "0.25",
                  "--lower", "-3", "--upper", "4", "--rate", "150",
                  "--anti-windup", "back_calculation"]) == 0
     a = (tmp_path / "a" / "yaw.c").read_text().split("*/", 1)[1]
     b = (tmp_path / "b" / "yaw.c").read_text().split("*/", 1)[1]
     assert a == b
-    assert "T_s = 0.02" in capsys.readouterr().out
+    assert "T_s = 0.01" in capsys.readouterr().out
+
+
+def test_frozen_unstable_sample_time_is_refused_unless_forced(design_file, tmp_path, capsys):
+    """At 50 Hz a frozen corner loop of the published gains is unstable (oracle: the exact
+    ZOH check itself, spectral radius >= 1, computed here independently of the CLI)."""
+    from adaptive_hinf.synthesis import frozen_sampled_check
+
+    assert frozen_sampled_check(load_design(design_file), 0.02).unstable
+    err = _refused(["export", str(design_file), "--out", str(tmp_path / "o"),
+                    "--sample-time", "0.02"], capsys)
+    assert "refused" in err and "50 Hz" in err and "--force" in err
+    assert not (tmp_path / "o").exists()
+    assert main(["export", str(design_file), "--out", str(tmp_path / "o"), "--sample-time",
+                 "0.02", "--force"]) == 0
+    assert "exported because of --force" in capsys.readouterr().err
+    assert (tmp_path / "o" / "ahinf.h").exists()
+
+
+def test_certify_writes_the_computed_interval(design_file, tmp_path, capsys):
+    """``--certify``: the header holds the h1 that max_sample_interval found (oracle: the
+    sampled-data certificate, run again here, passes at that h, and h >= T_s = 10 ms,
+    which the published gains are certified for; docs/results.md: h1 = 12.6 ms)."""
+    import re
+
+    from adaptive_hinf import certify_sampled
+
+    assert main(["export", str(design_file), "--out", str(tmp_path), "--sample-time", "0.01",
+                 "--certify"]) == 0
+    printed = capsys.readouterr().out
+    h1 = float(re.search(r"certified up to h1 = (\S+) s", printed).group(1))
+    assert h1 >= 0.01
+    head = (tmp_path / "ahinf.h").read_text()
+    limit = float(re.search(r"CERTIFIED for sample intervals up to h = (\S+) s", head).group(1))
+    assert limit == pytest.approx(h1, rel=1e-5)  # printed with 6 digits
+    assert certify_sampled(load_design(design_file), limit).passed

@@ -3,13 +3,16 @@
 A thin layer over :func:`adaptive_hinf.export_c`: load the design, build the
 :class:`~adaptive_hinf.control.SampledController` the options describe, write
 ``<name>.h`` and ``<name>.c``. Exit status 0 on success, 2 on bad input (a file that is
-not a design, a bad option); a sample time beyond ``--certified-interval`` is written
-(the header says NOT CERTIFIED) with a warning on stderr.
+not a design, a bad option, or a sample time at which a frozen corner loop is unstable,
+unless ``--force``); a sample time beyond ``--certified-interval`` (or the interval that
+``--certify`` computes with :func:`adaptive_hinf.max_sample_interval`) is written (the
+header says NOT CERTIFIED) with a warning on stderr.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import warnings
 from dataclasses import dataclass
@@ -76,6 +79,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--certified-interval", type=float, default=None, metavar="H_MAX",
                    help="the longest sample interval a sampled-data certificate covers; "
                         "written into the header (NOT CERTIFIED if --sample-time exceeds it)")
+    p.add_argument("--certify", action="store_true",
+                   help="without --certified-interval: compute that interval with "
+                        "max_sample_interval (a bisection of sampled-data SDPs, seconds to "
+                        "a minute) and write it into the header")
+    p.add_argument("--force", action="store_true",
+                   help="export even when a frozen corner loop sampled at --sample-time is "
+                        "unstable (exact ZOH check of the adaptive law)")
     p.set_defaults(func=run)
     return p
 
@@ -86,6 +96,8 @@ class _Loaded:
     gamma: float | None
     source: str
     certified_interval: float | None
+    design: Any
+    law: str
 
 
 def _controller_from_design_file(path: Path, args: argparse.Namespace) -> _Loaded:
@@ -135,7 +147,44 @@ def _controller_from_design_file(path: Path, args: argparse.Namespace) -> _Loade
         integration=args.integration or dep.integration, actuator=limits, anti_windup=aw)
     gamma = float(design.gamma)
     return _Loaded(controller=ctrl, gamma=gamma if gamma == gamma and gamma > 0 else None,
-                   source=str(path.name), certified_interval=args.certified_interval)
+                   source=str(path.name), certified_interval=args.certified_interval,
+                   design=design, law=law_name)
+
+
+def _sampled_checks(loaded: _Loaded, args: argparse.Namespace) -> _Loaded:
+    """The frozen ZOH check at ``T_s`` (refuse unless ``--force``) and ``--certify``.
+
+    The frozen check (exact ZOH discretisation of every corner loop, a necessary condition)
+    covers the adaptive law's gains at the corners of ``θ̂``; the fixed law is ``θ̂ = 0``,
+    not a corner, so it is not checked here.
+    """
+    from ..synthesis import frozen_sampled_check, max_sample_interval
+
+    ts = loaded.controller.sample_time
+    if loaded.law == "adaptive":
+        frozen = frozen_sampled_check(loaded.design, ts)
+        if frozen.unstable:
+            text = (f"at T_s = {ts:g} s ({1.0 / ts:.4g} Hz) a frozen corner loop of the "
+                    f"sampled controller is unstable (spectral radius "
+                    f"{frozen.max_spectral_radius:.4g} >= 1 at θ = "
+                    f"{frozen.worst_theta.round(4).tolist()}, θ̂ = "
+                    f"{frozen.worst_theta_hat.round(4).tolist()}): sample faster")
+            if not args.force:
+                raise ParameterError(f"refused: {text}, or pass --force to export anyway")
+            print(f"{PROG}: warning: {text} (exported because of --force)", file=sys.stderr)
+    if args.certify and loaded.certified_interval is None:
+        if loaded.law != "adaptive":
+            raise ParameterError("--certify certifies the adaptive law of the design; with "
+                                 "--law fixed give --certified-interval yourself")
+        cert = max_sample_interval(loaded.design)
+        if not cert.passed:
+            print(f"{PROG}: warning: --certify: no sample interval certified "
+                  f"(tried down to {cert.sample_time:g} s: {cert.message})", file=sys.stderr)
+            return loaded
+        print(f"certified up to h1 = {cert.sample_time:.6g} s ({1.0 / cert.sample_time:.4g} "
+              f"Hz), γ_h = {cert.gamma_certified:.6g}")
+        return dataclasses.replace(loaded, certified_interval=float(cert.sample_time))
+    return loaded
 
 
 def run(args: argparse.Namespace) -> int:
@@ -143,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         if not args.design.is_file():
             raise ParameterError(f"{args.design}: no such file (or not a regular file)")
-        loaded = _controller_from_design_file(args.design, args)
+        loaded = _sampled_checks(_controller_from_design_file(args.design, args), args)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             res = export_c(loaded.controller, args.out, name=args.name,
