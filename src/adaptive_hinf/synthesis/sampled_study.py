@@ -112,7 +112,7 @@ def sample_rate_limits(
 
     Examples
     --------
-    The figures of docs/results-sampled.md (several minutes)::
+    The figures of docs/results.md, "Sampled-data control" (several minutes)::
 
         from adaptive_hinf.synthesis import sample_rate_limits
         rows = sample_rate_limits({"published gains": pub, "our Step 2": ours})
