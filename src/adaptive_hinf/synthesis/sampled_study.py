@@ -196,10 +196,16 @@ def measure_chattering(
     import dataclasses
 
     from ..control import AdaptiveLaw
-    from ..simulation import LinearUncertainPlant, paper_scenario, simulate
+    from ..simulation import LinearUncertainPlant, simulate
 
     h = check_sample_time(sample_time)
-    scen = paper_scenario() if scenario is None else scenario
+    if scenario is None:
+        # the paper's scenario moved to workflows/ (issue 9); imported at call time only,
+        # since workflows imports synthesis
+        from ..workflows.paper_scenario import paper_scenario
+
+        scenario = paper_scenario()
+    scen = scenario
     base = options or SampledDataOptions()
     out = []
     for beta in boundary_layers:

@@ -304,16 +304,16 @@ def reproduce_paper(
     if s.robustness and passed:
         say("robustness: certified Σ scale α*, worst frozen pair, loop margins")
         margins = timed("robustness", paper_robustness, passed)
-    adaptive = None
+    study_result = None
     if s.study:
         say("adaptive-versus-fixed study over the Σ scale α")
-        adaptive = timed("adaptive_study", adaptive_study, progress=say)
+        study_result = timed("adaptive_study", adaptive_study, progress=say)
     return PaperReproduction(
         settings=s, plant=plant, aug=aug, ellipsoid=ell, weights=w, step1_min=step1_min,
         step1_riccati=step1_riccati, step1=step1, ours=ours, ours_on_published_k0=ours_pub,
         published=published, runs=tuple(runs), chain=chain, identification=ident,
         identified=identified, saturation=study, timings=timings, sample_rates=rates,
-        robustness=margins, adaptive_study=adaptive)
+        robustness=margins, adaptive_study=study_result)
 
 
 def _nonlinear_runs(
