@@ -55,6 +55,16 @@ def run_cli(*args: str | Path, timeout: float = 300, **kw: object
     return proc
 
 
+def one_line_error(proc: subprocess.CompletedProcess[str], code: int, *words: str) -> None:
+    """Assert exit status ``code`` and exactly one ``error:`` line on stderr, holding
+    each of ``words``."""
+    assert proc.returncode == code, (proc.returncode, proc.stderr)
+    errors = [ln for ln in proc.stderr.splitlines() if "error:" in ln]
+    assert len(errors) == 1, proc.stderr
+    for w in words:
+        assert w in errors[0], errors[0]
+
+
 def campaign_args(path: Path, out: Path, *extra: str) -> list[str]:
     """The arguments of a quick in-process campaign run."""
     return ["campaign", str(path), "--out", str(out), "--workers", "0", "--quiet",

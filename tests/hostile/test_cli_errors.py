@@ -13,26 +13,18 @@ from pathlib import Path
 
 import pytest
 
-from .conftest import CLI, IS_ROOT, campaign_args, run_cli, tiny_campaign
-
-
-def _one_line_error(proc: subprocess.CompletedProcess[str], code: int, *words: str) -> None:
-    assert proc.returncode == code, (proc.returncode, proc.stderr)
-    errors = [ln for ln in proc.stderr.splitlines() if "error:" in ln]
-    assert len(errors) == 1, proc.stderr
-    for w in words:
-        assert w in errors[0], errors[0]
+from .conftest import CLI, IS_ROOT, campaign_args, one_line_error, run_cli, tiny_campaign
 
 
 def test_missing_campaign_file(tmp_path: Path) -> None:
     proc = run_cli(*campaign_args(tmp_path / "nope.toml", tmp_path / "out"))
-    _one_line_error(proc, 66, "nope.toml", "No such file")
+    one_line_error(proc, 66, "nope.toml", "No such file")
     assert not (tmp_path / "out").exists()  # nothing created before the input is read
 
 
 def test_campaign_file_is_a_directory(tmp_path: Path) -> None:
     proc = run_cli(*campaign_args(tmp_path, tmp_path / "out"))
-    _one_line_error(proc, 66, "directory")
+    one_line_error(proc, 66, "directory")
 
 
 @pytest.mark.skipif(IS_ROOT, reason="root reads a file of mode 000")
@@ -40,28 +32,28 @@ def test_unreadable_campaign_file(tmp_path: Path) -> None:
     path = tiny_campaign(tmp_path)
     path.chmod(0)
     proc = run_cli(*campaign_args(path, tmp_path / "out"))
-    _one_line_error(proc, 77, "Permission denied")
+    one_line_error(proc, 77, "Permission denied")
 
 
 def test_non_utf8_campaign_file(tmp_path: Path) -> None:
     path = tmp_path / "bad.toml"
     path.write_bytes(b'[campaign]\nname = "caf\xe9"\nruns = 2\nseed = 1\n')
     proc = run_cli(*campaign_args(path, tmp_path / "out"))
-    _one_line_error(proc, 2, "not UTF-8", "0xe9")
+    one_line_error(proc, 2, "not UTF-8", "0xe9")
 
 
 def test_malformed_toml(tmp_path: Path) -> None:
     path = tmp_path / "bad.toml"
     path.write_text("[campaign\nruns = 2\n", encoding="utf-8")
     proc = run_cli(*campaign_args(path, tmp_path / "out"))
-    _one_line_error(proc, 2, "not valid TOML")
+    one_line_error(proc, 2, "not valid TOML")
 
 
 def test_out_is_a_file(tmp_path: Path) -> None:
     target = tmp_path / "file"
     target.write_text("x")
     proc = run_cli(*campaign_args(tiny_campaign(tmp_path), target))
-    _one_line_error(proc, 73, "not a directory")
+    one_line_error(proc, 73, "not a directory")
     assert target.read_text() == "x"
 
 
@@ -73,7 +65,7 @@ def test_out_cannot_be_created(tmp_path: Path) -> None:
         locked.mkdir(mode=0o500)
         target = locked / "out"
     proc = run_cli(*campaign_args(tiny_campaign(tmp_path), target))
-    _one_line_error(proc, 73, "cannot create")
+    one_line_error(proc, 73, "cannot create")
 
 
 @pytest.mark.skipif(IS_ROOT, reason="root writes into a directory of mode 500")
@@ -81,7 +73,7 @@ def test_out_not_writable(tmp_path: Path) -> None:
     target = tmp_path / "ro"
     target.mkdir(mode=0o500)
     proc = run_cli(*campaign_args(tiny_campaign(tmp_path), target))
-    _one_line_error(proc, 73, "not writable")
+    one_line_error(proc, 73, "not writable")
 
 
 @pytest.mark.parametrize("option", [["--workers", "-1"], ["--max-chunks", "-1"],
@@ -95,7 +87,7 @@ def test_bad_counts_are_rejected_by_argparse(tmp_path: Path, option: list[str]) 
 def test_bad_scheduler_address(tmp_path: Path) -> None:
     proc = run_cli(*campaign_args(tiny_campaign(tmp_path), tmp_path / "out"),
                    "--scheduler", "not-an-address")
-    _one_line_error(proc, 2, "--scheduler", "tls://")
+    one_line_error(proc, 2, "--scheduler", "tls://")
     assert not (tmp_path / "out" / "design.json").exists()  # refused before any work
 
 
@@ -109,7 +101,7 @@ def test_unreachable_scheduler_fails_fast(tmp_path: Path) -> None:
         port = s.getsockname()[1]
     proc = run_cli(*campaign_args(tiny_campaign(tmp_path), tmp_path / "out"),
                    "--scheduler", f"tcp://127.0.0.1:{port}", timeout=120)
-    _one_line_error(proc, 69, "no Dask scheduler answered")
+    one_line_error(proc, 69, "no Dask scheduler answered")
     assert "warning:" in proc.stderr and "tls://" in proc.stderr
     assert not (tmp_path / "out" / "design.json").exists()
 
@@ -120,7 +112,7 @@ def test_busy_out_names_the_holder(tmp_path: Path) -> None:
     out = tmp_path / "out"
     with campaign_lock(out):
         proc = run_cli(*campaign_args(tiny_campaign(tmp_path), out))
-    _one_line_error(proc, 75, "in use by another campaign", f"PID {os.getpid()}")
+    one_line_error(proc, 75, "in use by another campaign", f"PID {os.getpid()}")
     assert not (out / "campaign.json").exists()
 
 

@@ -14,18 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from .conftest import IS_ROOT, run_cli
+from .conftest import IS_ROOT, one_line_error, run_cli
 
 #: A valid header and two rows: enough to get past the reader when the test is about paths.
 CSV = "t,phi,r,theta_tr\n0,0,0,5\n0.01,0,0,5\n"
-
-
-def _one_line_error(proc: subprocess.CompletedProcess[str], code: int, *words: str) -> None:
-    assert proc.returncode == code, (proc.returncode, proc.stderr)
-    errors = [ln for ln in proc.stderr.splitlines() if "error:" in ln]
-    assert len(errors) == 1, proc.stderr
-    for w in words:
-        assert w in errors[0], errors[0]
 
 
 def _identify(data: Path, *extra: str | Path) -> subprocess.CompletedProcess[str]:
@@ -39,7 +31,7 @@ def test_reproduce_out_is_a_file(tmp_path: Path) -> None:
     target = tmp_path / "file"
     target.write_text("x")
     proc = run_cli("reproduce", "--out", target, "-q", timeout=120)
-    _one_line_error(proc, 73, "--out", "not a directory")
+    one_line_error(proc, 73, "--out", "not a directory")
     assert target.read_text() == "x"
     assert proc.stdout == ""  # refused before any work: no design was printed
 
@@ -52,7 +44,7 @@ def test_reproduce_out_cannot_be_created(tmp_path: Path) -> None:
         locked.mkdir(mode=0o500)
         target = locked / "out"
     proc = run_cli("reproduce", "--out", target, "-q", timeout=120)
-    _one_line_error(proc, 73, "--out", "cannot create")
+    one_line_error(proc, 73, "--out", "cannot create")
     assert proc.stdout == ""
 
 
@@ -61,7 +53,7 @@ def test_reproduce_out_not_writable(tmp_path: Path) -> None:
     target = tmp_path / "ro"
     target.mkdir(mode=0o500)
     proc = run_cli("reproduce", "--out", target, "-q", timeout=120)
-    _one_line_error(proc, 73, "not writable")
+    one_line_error(proc, 73, "not writable")
     assert proc.stdout == ""
 
 
@@ -72,7 +64,7 @@ def test_identify_output_in_a_missing_directory(tmp_path: Path) -> None:
     data.write_text(CSV, encoding="utf-8")
     out = tmp_path / "missing" / "r.json"
     proc = _identify(data, "--output", out)
-    _one_line_error(proc, 73, "--output", "does not exist")
+    one_line_error(proc, 73, "--output", "does not exist")
     assert proc.stdout == ""  # refused before the identification, not after it
     assert not out.parent.exists()
 
@@ -81,7 +73,7 @@ def test_identify_output_is_a_directory(tmp_path: Path) -> None:
     data = tmp_path / "d.csv"
     data.write_text(CSV, encoding="utf-8")
     proc = _identify(data, "--output", tmp_path)
-    _one_line_error(proc, 73, "--output", "is a directory")
+    one_line_error(proc, 73, "--output", "is a directory")
 
 
 @pytest.mark.skipif(IS_ROOT, reason="root writes into a directory of mode 500")
@@ -91,24 +83,24 @@ def test_identify_output_not_writable(tmp_path: Path) -> None:
     locked = tmp_path / "ro"
     locked.mkdir(mode=0o500)
     proc = _identify(data, "--output", locked / "r.json")
-    _one_line_error(proc, 73, "not writable")
+    one_line_error(proc, 73, "not writable")
 
 
 def test_identify_non_utf8_csv(tmp_path: Path) -> None:
     data = tmp_path / "d.csv"
     data.write_bytes(b"t,phi,r,theta_tr\n0,0,0,5\n# caf\xe9\n")
     proc = _identify(data)
-    _one_line_error(proc, 2, "not UTF-8", "0xe9")
+    one_line_error(proc, 2, "not UTF-8", "0xe9")
 
 
 def test_identify_data_is_a_directory(tmp_path: Path) -> None:
     proc = _identify(tmp_path)
-    _one_line_error(proc, 66, str(tmp_path))
+    one_line_error(proc, 66, str(tmp_path))
 
 
 def test_identify_missing_data(tmp_path: Path) -> None:
     proc = _identify(tmp_path / "nope.csv")
-    _one_line_error(proc, 66, "nope.csv", "No such file")
+    one_line_error(proc, 66, "nope.csv", "No such file")
 
 
 @pytest.mark.skipif(IS_ROOT, reason="root reads a file of mode 000")
@@ -117,4 +109,4 @@ def test_identify_unreadable_data(tmp_path: Path) -> None:
     data.write_text(CSV, encoding="utf-8")
     data.chmod(0)
     proc = _identify(data)
-    _one_line_error(proc, 77, "Permission denied")
+    one_line_error(proc, 77, "Permission denied")
