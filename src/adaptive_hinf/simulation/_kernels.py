@@ -1,6 +1,6 @@
 r"""The compiled back-end: the closed loop "linear plant (7) + law (17)" for many runs.
 
-One fused loop per run and block of time steps, serial over runs: the law
+One fused loop per run and block of time steps, parallel over runs (``prange``): the law
 (:func:`~adaptive_hinf.control.evaluate_variable_gain_law`, compiled as it is), the
 explicit Runge-Kutta step of a :class:`~adaptive_hinf.simulation.ButcherTableau` (the law
 evaluated at every stage with the memory of the start of the step, as the NumPy core
@@ -18,6 +18,7 @@ the NumPy back-end).
 from __future__ import annotations
 
 import logging
+import os
 import warnings
 from collections.abc import Callable
 from typing import Any
@@ -170,7 +171,7 @@ def _advance(k0, k1, n_steps, h, law, plant, tab, sig_grid, sig_mid, W, band, fi
     nbar = p + n
     big_n = mem_all.shape[1]
     n_runs = y_all.shape[0]
-    for b in range(n_runs):
+    for b in _prange(n_runs):
         if diverged_at[b] >= 0:
             continue
         y = y_all[b].copy()
@@ -220,6 +221,7 @@ def _advance(k0, k1, n_steps, h, law, plant, tab, sig_grid, sig_mid, W, band, fi
             mem_all[b, i] = mem[i]
 
 
+_prange: Callable[..., Any] = range
 _PYTHON = {"_derivative": _derivative, "_rk_step": _rk_step, "_metrics": _metrics}
 
 
@@ -228,7 +230,7 @@ def _compile(cache: bool) -> Callable[..., Any]:
     numba finds no writable cache location)."""
     import numba
 
-    global _law
+    global _law, _prange
     # IEEE arithmetic, no fast-math: with "reassoc"/"contract" LLVM may reorder or fuse
     # differently for each compiled specialisation (array layout, process), and a campaign's
     # result must be bit-for-bit the same whichever process or executor computes it.
@@ -237,14 +239,16 @@ def _compile(cache: bool) -> Callable[..., Any]:
     # arguments and reference counts per stage; about 3.5x the throughput.
     compiled = {name: numba.njit(inline="always", **opts)(fn) for name, fn in _PYTHON.items()}
     law = numba.njit(inline="always", **opts)(evaluate_variable_gain_law)
-    # Serial over runs, on purpose: numba's parallel loop starts a GNU OpenMP pool here (the
-    # PyPI wheels ship no TBB), after which a fork() of the process aborts it ("fork()
-    # called from a process already using GNU OpenMP") and threads of one process may not
-    # launch it concurrently; campaigns get their parallelism from worker processes, and a
-    # serial kernel compiles in half the time.
-    advance = numba.njit(**opts)(_advance)
+    # Parallel over runs on numba's own "workqueue" threads unless the user chose a layer:
+    # the PyPI wheels bring GNU OpenMP as the default pool, after which a fork() of the
+    # process aborts it ("fork() called from a process already using GNU OpenMP"), e.g. a
+    # multiprocessing pool started after an in-process Monte Carlo. Campaign workers run it
+    # on one thread (NUMBA_NUM_THREADS=1): their parallelism is the worker processes.
+    if "NUMBA_THREADING_LAYER" not in os.environ and numba.config.THREADING_LAYER == "default":
+        numba.config.THREADING_LAYER = "workqueue"
+    advance = numba.njit(parallel=True, **opts)(_advance)
     globals().update(compiled)
-    _law = law
+    _law, _prange = law, numba.prange
     return advance
 
 
