@@ -244,8 +244,9 @@ def _compile(cache: bool) -> Callable[..., Any]:
     # process aborts it ("fork() called from a process already using GNU OpenMP"), e.g. a
     # multiprocessing pool started after an in-process Monte Carlo. Campaign workers run it
     # on one thread (NUMBA_NUM_THREADS=1): their parallelism is the worker processes.
-    if "NUMBA_THREADING_LAYER" not in os.environ and numba.config.THREADING_LAYER == "default":
-        numba.config.THREADING_LAYER = "workqueue"
+    config: Any = numba.config
+    if "NUMBA_THREADING_LAYER" not in os.environ and config.THREADING_LAYER == "default":
+        config.THREADING_LAYER = "workqueue"
     advance = numba.njit(parallel=True, **opts)(_advance)
     globals().update(compiled)
     _law, _prange = law, numba.prange
