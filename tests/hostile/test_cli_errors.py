@@ -165,7 +165,9 @@ def test_ctrl_c_ends_cleanly_and_resumes(tmp_path: Path, workers: str) -> None:
     assert "Traceback" not in err, err
     assert proc.returncode == 130, err
     assert "interrupted; resume with the same command" in err
-    assert not list(out.rglob(".*.tmp"))
     rerun = run_cli(*campaign_args(path, out))
     assert rerun.returncode == 0, rerun.stderr
     assert "resumed" in rerun.stdout
+    # A Dask worker interrupted mid-write may leave its temporary behind it (it can outlive
+    # the CLI by a moment); the next run, holding the lock, removes those of dead processes.
+    assert not list(out.rglob(".*.tmp"))

@@ -21,7 +21,9 @@ from __future__ import annotations
 import argparse
 import contextlib
 import logging
+import signal
 import sys
+import threading
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
@@ -98,20 +100,57 @@ def _summary(results: Any) -> tuple[list[str], bool]:
     return lines + notes, exceeded
 
 
+_TEARDOWN_LOGGERS = ("distributed", "tornado", "asyncio")
+
+
+def _silence_teardown_loggers() -> None:
+    # every logger below these, too: Dask's logging config gives some of them their own
+    # level (e.g. "tornado.application": "error"), which a parent's level does not override
+    names = [n for n in list(logging.root.manager.loggerDict)
+             if n.split(".", 1)[0] in _TEARDOWN_LOGGERS]
+    for name in (*_TEARDOWN_LOGGERS, *names):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
 @contextlib.contextmanager
 def _quiet_teardown_on_interrupt() -> Iterator[None]:
     """On Ctrl-C, silence Dask's loggers while the cluster is torn down.
 
-    Closing a cluster in the middle of a computation makes ``distributed`` log the closed
-    connections with their tracebacks; they say nothing the user needs (the interruption is
-    reported in one line) and would hide that line.
+    Closing a cluster in the middle of a computation makes ``distributed`` (and tornado's
+    callbacks on its event-loop thread) log the closed connections with their tracebacks;
+    they say nothing the user needs (the interruption is reported in one line) and would
+    hide that line. The terminal's SIGINT reaches the worker processes too, so their
+    connections may close before the main thread sees the interrupt: the loggers are
+    silenced in the signal handler itself, before anything is torn down.
     """
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        def _handler(signum: int, frame: object) -> None:
+            _silence_teardown_loggers()
+            raise KeyboardInterrupt
+
+        previous = signal.signal(signal.SIGINT, _handler)
     try:
         yield
     except KeyboardInterrupt:
-        for name in ("distributed", "tornado", "asyncio"):
-            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+        _silence_teardown_loggers()
         raise
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
+def _clean_temporaries_at_exit(out: Path) -> Iterator[None]:
+    """After the executor is closed (its workers gone) and while the lock is still held,
+    remove the temporaries of writes that an interruption cut short (issue 10, item 8)."""
+    from ..campaign.store import clean_temporaries
+
+    try:
+        yield
+    finally:
+        for d in (out, out / "chunks", out / "worst_case"):
+            clean_temporaries(d)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -130,8 +169,8 @@ def run(args: argparse.Namespace) -> int:
     estimate_campaign(spec).check(allow_large=args.allow_large)
     check_output_directory(args.out)
     progress = None if args.quiet else TextProgressBar(sys.stderr)
-    with campaign_lock(args.out), LazyExecutor(scheduler=args.scheduler,
-                                               n_workers=args.workers) as ex, \
+    with campaign_lock(args.out), _clean_temporaries_at_exit(args.out), \
+            LazyExecutor(scheduler=args.scheduler, n_workers=args.workers) as ex, \
             _quiet_teardown_on_interrupt():
         if args.scheduler is not None:  # connect (or fail) before any computation
             with warnings.catch_warnings(record=True) as caught:
