@@ -26,17 +26,10 @@ from ..identification import OBEOptions
 from ..models import PerformanceWeights
 from ..plants import PAPER_YAW_TRIM, YawUncertainty, identify_yaw_uncertainty, load_yaw_csv
 from ..synthesis import VariableGainDesign, load_design, save_design
+from ._argtypes import comma_floats
 from ._main import check_output_directory, check_output_file
 
 __all__ = ["add_parser", "run"]
-
-
-def _floats(text: str) -> list[float]:
-    try:
-        return [float(v) for v in text.split(",")]
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers; got {text!r}"
-                                         ) from err
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -61,7 +54,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    default="volume", help="OBE criterion (default: Fogel-Huang volume)")
     p.add_argument("--parameterisation", choices=("auto", "full", "lumped"), default="auto",
                    help="full k1..k5 or lumped k2+k4*Omega (default: auto from the data)")
-    p.add_argument("--prior-center", type=_floats, default=None, metavar="K1,..,K5",
+    p.add_argument("--prior-center", type=comma_floats, default=None, metavar="K1,..,K5",
                    help="prior guess of k1..k5 (default: the values printed with eq 22)")
     p.add_argument("--prior-relative", type=float, default=1.0,
                    help="prior box half width relative to |prior center| (default 1.0)")
