@@ -214,6 +214,7 @@ def open_executor(*, scheduler: str | None = None, n_workers: int | None = None
         raise ParameterError(f"n_workers must be >= 0; got {n_workers}")
     from distributed import Client, LocalCluster
 
+    _quiet_dask_loggers()
     workers = n_workers or os.cpu_count() or 1
     # one thread per worker process: the workers already fill the cores, so neither BLAS
     # nor the compiled kernel's parallel loop over runs may start more threads
@@ -227,6 +228,26 @@ def open_executor(*, scheduler: str | None = None, n_workers: int | None = None
     finally:
         client.close()
         cluster.close()
+
+
+def _quiet_dask_loggers() -> None:
+    """Keep the local cluster's start and stop notices (INFO) off the terminal.
+
+    Dask's loggers propagate to the root handler that the CLI installs; at INFO they would
+    print a dozen lines about scheduler, nannies and connections around every campaign.
+    Warnings still show; with debug logging (``-v``) nothing is changed.
+    """
+    if logging.getLogger().getEffectiveLevel() <= logging.DEBUG:
+        return
+    for name in ("distributed", "bokeh", "tornado"):
+        log = logging.getLogger(name)
+        if log.getEffectiveLevel() < logging.WARNING:
+            log.setLevel(logging.WARNING)
+    for name in list(logging.root.manager.loggerDict):
+        if name.startswith("distributed."):
+            log = logging.getLogger(name)
+            if log.level != logging.NOTSET and log.level < logging.WARNING:
+                log.setLevel(logging.WARNING)
 
 
 class LazyExecutor:

@@ -203,7 +203,7 @@ def run(args: argparse.Namespace) -> int:
                       f"{search.t_final:g} s at dt = {search.dt:g}; reused if already "
                       "done) ...", file=sys.stderr)
             run_worst_cases(spec, args.out, executor=ex)
-        results = load_results(args.out)
+            results = load_results(args.out)
         print(f"campaign {spec.name!r}: {spec.runs} runs × {len(spec.controllers)} "
               f"controllers in {args.out} ({len(outcome.computed)} chunks computed now, "
               f"{outcome.resumed} resumed"

@@ -49,14 +49,16 @@ def have_numba() -> bool:
     return bool(_STATE["have"])
 
 
-def _derivative(y, u, sig, F0, fd_idx, fd_val, C1, p, n, m, l, out):
-    """``[r - C1 x; (F0 + Σ θ_k F_k) [x; u; ω]]`` with ``sig = [r; ω; θ]``; the directions
-    ``F_k`` as their non-zero entries ``(k, i, j) -> fd_val``."""
+def _derivative(y, u, sig, at, F0, fd_idx, fd_val, C1, p, n, m, l, out, jo):
+    """``out[jo] = [r - C1 x; (F0 + Σ θ_k F_k) [x; u; ω]]`` with ``sig[at] = [r; ω; θ]``;
+    the directions ``F_k`` as their non-zero entries ``(k, i, j) -> fd_val``. Rows are
+    passed as (array, index), never as views: a view costs two atomic reference-count
+    updates, which at four stages per step dominated the step."""
     for i in range(p):
-        acc = sig[i]
+        acc = sig[at, i]
         for j in range(n):
             acc -= C1[i, j] * y[p + j]
-        out[i] = acc
+        out[jo, i] = acc
     for i in range(n):
         acc = 0.0
         for j in range(n):
@@ -64,8 +66,8 @@ def _derivative(y, u, sig, F0, fd_idx, fd_val, C1, p, n, m, l, out):
         for j in range(m):
             acc += F0[i, n + j] * u[j]
         for j in range(l):
-            acc += F0[i, n + m + j] * sig[p + j]
-        out[p + i] = acc
+            acc += F0[i, n + m + j] * sig[at, p + j]
+        out[jo, p + i] = acc
     for e in range(fd_val.shape[0]):
         k, i, j = fd_idx[e, 0], fd_idx[e, 1], fd_idx[e, 2]
         if j < n:
@@ -73,13 +75,14 @@ def _derivative(y, u, sig, F0, fd_idx, fd_val, C1, p, n, m, l, out):
         elif j < n + m:
             v = u[j - n]
         else:
-            v = sig[p + j - n - m]
-        out[p + i] += (sig[p + l + k] * fd_val[e]) * v
+            v = sig[at, p + j - n - m]
+        out[jo, p + i] += (sig[at, p + l + k] * fd_val[e]) * v
 
 
-def _rk_step(y, y_next, mem, law, plant, sig_grid, sig_mid, row, h, tab, ks, ys, us, ths, g,
-             sg):
-    """One explicit RK step from ``y`` (``ks[0]`` holds ``k1``) into ``y_next``."""
+def _rk_step(y, y_next, mem, law, plant, sig, row, n_slot, h, tab, ks, ys, us, ths, g, sg):
+    """One explicit RK step from ``y`` (``ks[0]`` holds ``k1``) into ``y_next``; ``sig`` is
+    the run's signal table (row ``i·n_slot + q``: grid sample ``i`` for ``q = 0``, its
+    interior stage node ``q - 1`` otherwise)."""
     adaptive, G, Kall, sigma, hold, layer = law
     F0, fd_idx, fd_val, C1, p, n, m, l = plant
     tab_a, tab_c, stage_mid, runs, denom = tab
@@ -94,12 +97,12 @@ def _rk_step(y, y_next, mem, law, plant, sig_grid, sig_mid, row, h, tab, ks, ys,
         _law(ys, mem, adaptive, G, Kall, sigma, hold, layer, ths, us, g, sg)
         cj = tab_c[j]
         if cj == 0.0:
-            s = sig_grid[row]
+            at = row * n_slot
         elif cj == 1.0:
-            s = sig_grid[row + 1]
+            at = (row + 1) * n_slot
         else:
-            s = sig_mid[row, stage_mid[j]]
-        _derivative(ys, us, s, F0, fd_idx, fd_val, C1, p, n, m, l, ks[j])
+            at = row * n_slot + 1 + stage_mid[j]
+        _derivative(ys, us, sig, at, F0, fd_idx, fd_val, C1, p, n, m, l, ks, j)
     for c in range(nbar):
         total = 0.0
         for r in range(runs.shape[0]):
@@ -110,7 +113,7 @@ def _rk_step(y, y_next, mem, law, plant, sig_grid, sig_mid, row, h, tab, ks, ys,
         y_next[c] = y[c] + (h / denom) * total
 
 
-def _metrics(b, k, n_steps, h, y, u, sig, W, C1, p, n, m, l, band, final_start, r_final,
+def _metrics(b, k, n_steps, h, y, u, sig, at, W, C1, p, n, m, l, band, final_start, r_final,
              y_start, sums, over, lastout, esum):
     """Add grid sample ``k`` to the running metric sums of run ``b`` (trapezoid)."""
     wk = 0.5 * h if (k == 0 or k == n_steps) else h
@@ -121,7 +124,7 @@ def _metrics(b, k, n_steps, h, y, u, sig, W, C1, p, n, m, l, band, final_start, 
         yi = 0.0
         for j in range(n):
             yi += C1[i, j] * y[p + j]
-        ei = sig[i] - yi
+        ei = sig[at, i] - yi
         e2 += ei * ei
         e1 += abs(ei)
         size = r_final[b, i] - y_start[b, i]
@@ -152,77 +155,87 @@ def _metrics(b, k, n_steps, h, y, u, sig, W, C1, p, n, m, l, band, final_start, 
         for j in range(m):
             acc += W[i, nbar + j] * u[j]
         for j in range(p + l):
-            acc += W[i, nbar + m + j] * sig[j]
+            acc += W[i, nbar + m + j] * sig[at, j]
         zz += acc * acc
     sums[b, 4] += wk * zz
     ww = 0.0
     for j in range(p + l):
-        ww += sig[j] * sig[j]
+        ww += sig[at, j] * sig[at, j]
     sums[b, 5] += wk * ww
 
 
-def _advance(k0, k1, n_steps, h, law, plant, tab, sig_grid, sig_mid, W, band, final_start,
-             r_final, y_start, bound_grid, record_every, y_all, mem_all, diverged_at, sums, over,
-             lastout, esum, rec):
-    """Advance every live run over the grid samples ``k0 <= k < k1`` (records, metrics)."""
+def _advance_run(b, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band, final_start,
+                 r_final, y_start, bound, record_every, y_all, mem_all, diverged_at, sums, over,
+                 lastout, esum, rec):
+    """Advance run ``b`` over the grid samples ``k0 <= k < k1`` (records, metrics);
+    ``sig`` and ``bound`` are the run's own rows."""
     adaptive, G, Kall, sigma, hold, layer = law
     F0, fd_idx, fd_val, C1, p, n, m, l = plant
     tab_c = tab[1]
     nbar = p + n
     big_n = mem_all.shape[1]
-    n_runs = y_all.shape[0]
-    for b in _prange(n_runs):
-        if diverged_at[b] >= 0:
-            continue
-        y = y_all[b].copy()
-        y_next = np.empty(nbar)
-        mem = mem_all[b].copy()
-        th = np.empty(big_n)
-        u = np.empty(m)
-        ks = np.empty((tab_c.shape[0], nbar))
-        ys = np.empty(nbar)
-        us = np.empty(m)
-        ths = np.empty(big_n)
-        g = np.empty(big_n)
-        sg = np.empty(big_n)
-        for k in range(k0, k1):
-            row = k - k0
-            _law(y, mem, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg)
-            for i in range(big_n):
-                mem[i] = th[i]
-            _metrics(b, k, n_steps, h, y, u, sig_grid[b, row], W, C1, p, n, m, l, band,
-                     final_start, r_final, y_start, sums, over, lastout, esum)
-            if record_every > 0 and k % record_every == 0:
-                idx = k // record_every
-                for j in range(nbar):
-                    rec[b, idx, j] = y[j]
-                for j in range(m):
-                    rec[b, idx, nbar + j] = u[j]
-                for j in range(big_n):
-                    rec[b, idx, nbar + m + j] = th[j]
-            if k == n_steps:
-                break
-            _derivative(y, u, sig_grid[b, row], F0, fd_idx, fd_val, C1, p, n, m, l, ks[0])
-            _rk_step(y, y_next, mem, law, plant, sig_grid[b], sig_mid[b], row, h, tab, ks, ys,
-                     us, ths, g, sg)
-            big = 0.0
-            for j in range(nbar):
-                a = abs(y_next[j])
-                if not a <= big:  # also catches NaN
-                    big = a
-            if not big <= bound_grid[b, row + 1]:
-                diverged_at[b] = k + 1
-                break
-            for j in range(nbar):
-                y[j] = y_next[j]
-        for j in range(nbar):
-            y_all[b, j] = y[j]
+    y = y_all[b].copy()
+    y_next = np.empty(nbar)
+    mem = mem_all[b].copy()
+    th = np.empty(big_n)
+    u = np.empty(m)
+    ks = np.empty((tab_c.shape[0], nbar))
+    ys = np.empty(nbar)
+    us = np.empty(m)
+    ths = np.empty(big_n)
+    g = np.empty(big_n)
+    sg = np.empty(big_n)
+    for k in range(k0, k1):
+        row = k - k0
+        at = row * n_slot
+        _law(y, mem, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg)
         for i in range(big_n):
-            mem_all[b, i] = mem[i]
+            mem[i] = th[i]
+        _metrics(b, k, n_steps, h, y, u, sig, at, W, C1, p, n, m, l, band, final_start, r_final,
+                 y_start, sums, over, lastout, esum)
+        if record_every > 0 and k % record_every == 0:
+            idx = k // record_every
+            for j in range(nbar):
+                rec[b, idx, j] = y[j]
+            for j in range(m):
+                rec[b, idx, nbar + j] = u[j]
+            for j in range(big_n):
+                rec[b, idx, nbar + m + j] = th[j]
+        if k == n_steps:
+            break
+        _derivative(y, u, sig, at, F0, fd_idx, fd_val, C1, p, n, m, l, ks, 0)
+        _rk_step(y, y_next, mem, law, plant, sig, row, n_slot, h, tab, ks, ys, us, ths, g, sg)
+        big = 0.0
+        for j in range(nbar):
+            a = abs(y_next[j])
+            if not a <= big:  # also catches NaN
+                big = a
+        if not big <= bound[row + 1]:
+            diverged_at[b] = k + 1
+            break
+        for j in range(nbar):
+            y[j] = y_next[j]
+    for j in range(nbar):
+        y_all[b, j] = y[j]
+    for i in range(big_n):
+        mem_all[b, i] = mem[i]
+
+
+def _advance(k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band, final_start, r_final,
+             y_start, bound_grid, record_every, y_all, mem_all, diverged_at, sums, over,
+             lastout, esum, rec):
+    """Advance every live run over the grid samples ``k0 <= k < k1``: :func:`_advance_run`
+    for each run, in parallel over runs (a run's result does not depend on the others)."""
+    for b in _prange(y_all.shape[0]):
+        if diverged_at[b] < 0:
+            _advance_run(b, k0, k1, n_steps, h, law, plant, tab, sig[b], n_slot, W, band,
+                         final_start, r_final, y_start, bound_grid[b], record_every, y_all,
+                         mem_all, diverged_at, sums, over, lastout, esum, rec)
 
 
 _prange: Callable[..., Any] = range
 _PYTHON = {"_derivative": _derivative, "_rk_step": _rk_step, "_metrics": _metrics}
+_advance_run_py = _advance_run
 
 
 def _compile(cache: bool) -> Callable[..., Any]:
@@ -239,6 +252,16 @@ def _compile(cache: bool) -> Callable[..., Any]:
     # arguments and reference counts per stage; about 3.5x the throughput.
     compiled = {name: numba.njit(inline="always", **opts)(fn) for name, fn in _PYTHON.items()}
     law = numba.njit(inline="always", **opts)(evaluate_variable_gain_law)
+    globals().update(compiled)
+    _law = law
+    # The run loop (the helpers inlined) is its own function, called once per run and block
+    # from the small parallel loop below: inlining it there as well made the parallel
+    # passes work on the whole step again (a third more cold compile time, same speed).
+    # It is compiled with the parallel pipeline too (it has no prange): compiled serially
+    # it ran at half the speed (measured, paper campaign chunk).
+    warnings.filterwarnings("ignore", message="The keyword argument 'parallel=True' was",
+                            category=numba.NumbaPerformanceWarning)
+    globals()["_advance_run"] = numba.njit(parallel=True, **opts)(_advance_run_py)
     # Parallel over runs on numba's own "workqueue" threads unless the user chose a layer:
     # the PyPI wheels bring GNU OpenMP as the default pool, after which a fork() of the
     # process aborts it ("fork() called from a process already using GNU OpenMP"), e.g. a
@@ -247,10 +270,8 @@ def _compile(cache: bool) -> Callable[..., Any]:
     config: Any = numba.config
     if "NUMBA_THREADING_LAYER" not in os.environ and config.THREADING_LAYER == "default":
         config.THREADING_LAYER = "workqueue"
-    advance = numba.njit(parallel=True, **opts)(_advance)
-    globals().update(compiled)
-    _law, _prange = law, numba.prange
-    return advance
+    _prange = numba.prange
+    return numba.njit(parallel=True, **opts)(_advance)
 
 
 def compiled_kernel() -> Callable[..., Any] | None:

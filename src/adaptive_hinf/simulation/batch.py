@@ -405,15 +405,22 @@ def _step_unsafe(plant: PlantModel, law: StateFeedbackLaw, scenarios: list[Scena
     return not report.safe
 
 
-def _signal_block(sc: Scenario, times: FloatArray, sizes: tuple[int, int, int]) -> FloatArray:
-    """``[r; ω; θ]`` of one scenario at ``times``, shape ``(T, p + l + N)``."""
+def _signal_block(sc: Scenario, times: FloatArray, sizes: tuple[int, int, int],
+                  out: FloatArray | None = None) -> FloatArray:
+    """``[r; ω; θ]`` of one scenario at ``times``, shape ``(T, p + l + N)`` (written into
+    ``out`` when given: one table per group of runs, reused block after block)."""
     p, l, big_n = sizes
-    out = np.zeros((times.shape[0], p + l + big_n))
+    if out is None:
+        out = np.empty((times.shape[0], p + l + big_n))
     out[:, :p] = sc.reference.sample(times, name="reference")
     if sc.disturbance is not None:
         out[:, p:p + l] = sc.disturbance.sample(times, name="disturbance")
+    else:
+        out[:, p:p + l] = 0.0
     if sc.theta is not None:
         out[:, p + l:] = sc.theta.sample(times, name="theta")
+    else:
+        out[:, p + l:] = 0.0
     return out
 
 
@@ -435,14 +442,23 @@ def _check_sizes(plant: PlantModel, law: StateFeedbackLaw, sc: Scenario) -> None
 def _radius(sc: Scenario, times: FloatArray, theta: FloatArray,
             inverses: dict[int, FloatArray]) -> float:
     """Largest ``sqrt(θᵀΣ⁻²θ)`` of ``theta`` rows (NaN without an ellipsoid); raises as
-    ``simulate`` does if ``θ`` leaves the ellipsoid (``inverses`` caches ``Σ⁻¹``)."""
+    ``simulate`` does if ``θ`` leaves the ellipsoid (``inverses`` caches ``Σ⁻¹``).
+
+    Elementwise arithmetic (no BLAS), so that a row's value does not depend on the rows
+    around it."""
     ell = sc.ellipsoid
     if ell is None or theta.shape[0] == 0:
         return math.nan
     if id(ell) not in inverses:
         inverses[id(ell)] = np.asarray(np.linalg.inv(ell.sigma), dtype=np.float64)
-    v = theta @ inverses[id(ell)].T
-    radius = np.sqrt(np.einsum("ti,ti->t", v, v))
+    inv = inverses[id(ell)]
+    r2 = np.zeros(theta.shape[0])
+    for i in range(inv.shape[0]):
+        v = theta[:, 0] * inv[i, 0]
+        for j in range(1, inv.shape[1]):
+            v = v + theta[:, j] * inv[i, j]
+        r2 += v * v
+    radius = np.sqrt(r2)
     worst = float(np.max(radius))
     if worst > 1.0 + 1e-9:
         bad = np.nonzero(radius > 1.0 + 1e-9)[0]
@@ -534,30 +550,31 @@ def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
     scale = np.maximum(1.0, np.max(np.abs(x0), axis=1, initial=0.0))
     radius = np.full(n_b, -np.inf)
     inverses: dict[int, FloatArray] = {}
+    # One table per group, reused block after block: row ``i·S + q`` of run ``b`` holds the
+    # signals at grid sample ``k0 + i`` (q = 0) and at its interior stage nodes (q >= 1).
+    n_slot = 1 + len(interior)
+    table = np.empty((n_b, min(grid.n_steps, _BLOCK) * n_slot + 1, p + l + big_n))
     for k0 in range(0, grid.n_steps + 1, _BLOCK):
         k1 = min(grid.n_steps + 1, k0 + _BLOCK)
-        rows = t[k0:min(k1 + 1, grid.n_steps + 1)]
-        sig_grid = np.stack([_signal_block(sc, rows, sizes) for sc in scenarios])
-        mids = mid_times[k0:min(k1, grid.n_steps)]
-        if len(interior) and mids.shape[0]:
-            sig_mid = np.stack([_signal_block(sc, mids.ravel(), sizes).reshape(
-                mids.shape[0], len(interior), -1) for sc in scenarios])
-        else:
-            sig_mid = np.zeros((n_b, 1, 1, p + l + big_n))
-        both = np.concatenate([rows, mids.ravel()]) if len(interior) else rows
+        n_int = min(k1, grid.n_steps) - k0  # steps of the block
+        slots = np.empty((n_int, n_slot))
+        slots[:, 0] = t[k0:k0 + n_int]
+        if n_slot > 1:
+            slots[:, 1:] = mid_times[k0:k0 + n_int]
+        times = np.concatenate([slots.ravel(), t[k0 + n_int:k0 + n_int + 1]])
+        sig = table[:, :times.shape[0]]
         for b, sc in enumerate(scenarios):
-            th_b = sig_grid[b, :, p + l:]
-            if len(interior) and mids.shape[0]:
-                th_b = np.vstack([th_b, sig_mid[b, :, :, p + l:].reshape(-1, big_n)])
-            radius[b] = max(radius[b], _radius(sc, both[:th_b.shape[0]], th_b, inverses))
+            _signal_block(sc, times, sizes, out=sig[b])
+            radius[b] = max(radius[b], _radius(sc, times, sig[b, :, p + l:], inverses))
         if k0 == 0:
             end = [_signal_block(sc, t[-1:], sizes)[0, :p] for sc in scenarios]
             r_final = np.ascontiguousarray(np.array(end).reshape(n_b, p))
-        run_scale = running_scale(scale, sig_grid[:, :, :p], sig_grid[:, :, p:p + l])
+        on_grid = sig[:, ::n_slot]
+        run_scale = running_scale(scale, on_grid[:, :, :p], on_grid[:, :, p:p + l])
         scale = run_scale[:, -1]
         bound = np.ascontiguousarray(DIVERGENCE_FACTOR * run_scale)
         for law_t, (y_all, mem, div, sums, over, lastout, esum, recs) in per_law:
-            kernel(k0, k1, grid.n_steps, grid.h, law_t, plant_t, tab_t, sig_grid, sig_mid,
+            kernel(k0, k1, grid.n_steps, grid.h, law_t, plant_t, tab_t, table, n_slot,
                    wmat, _BAND, final_start, r_final, y_start, bound, rec, y_all, mem, div,
                    sums, over, lastout, esum, recs)
     return [_finish(scenarios, grid, rec, recs, nbar, m, p, l, big_n, div, sums, over,

@@ -1,0 +1,8 @@
+"""``python -m adaptive_hinf.cli``: the ``adaptive-hinf`` command."""
+
+import sys
+
+from . import main
+
+if __name__ == "__main__":
+    sys.exit(main())
