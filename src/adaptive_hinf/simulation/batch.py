@@ -570,7 +570,7 @@ def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
             end = [_signal_block(sc, t[-1:], sizes)[0, :p] for sc in scenarios]
             r_final = np.ascontiguousarray(np.array(end).reshape(n_b, p))
         on_grid = sig[:, ::n_slot]
-        run_scale = running_scale(scale, on_grid[:, :, :p], on_grid[:, :, p:p + l])
+        run_scale = running_scale(scale, on_grid[:, :, :p + l])  # r and ω at once
         scale = run_scale[:, -1]
         bound = np.ascontiguousarray(DIVERGENCE_FACTOR * run_scale)
         for law_t, (y_all, mem, div, sums, over, lastout, esum, recs) in per_law:
