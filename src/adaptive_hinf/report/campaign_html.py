@@ -168,7 +168,8 @@ def _gain_histogram(results: CampaignResults) -> _Block:
     for i, name in enumerate(results.controllers):
         g = _finite(results.controller_metrics(name)["l2_gain"])
         color = _COLORS[i % len(_COLORS)]
-        ax.hist(g, bins=bins, alpha=0.5, color=color, label=f"{name} runs")
+        ax.hist(g, bins=bins, alpha=0.5, color=color, label=f"{name} runs",
+                histtype="stepfilled")  # one patch, not one per bar
         gamma = results.certificates[name].gamma
         if np.isfinite(gamma):
             ax.axvline(gamma, color=color, ls="--", lw=1.5, label=f"{name} certified γ")
@@ -200,7 +201,8 @@ def _metric_section(results: CampaignResults) -> list[_Block]:
         for i, name in enumerate(results.controllers):
             v = _finite(results.controller_metrics(name)[key])
             if v.size:
-                ax.hist(v, bins=40, alpha=0.5, color=_COLORS[i % len(_COLORS)], label=name)
+                ax.hist(v, bins=40, alpha=0.5, color=_COLORS[i % len(_COLORS)], label=name,
+                        histtype="stepfilled")
         ax.set_title(key, fontsize=9)
         ax.tick_params(labelsize=7)
     if fig.axes[0].get_legend_handles_labels()[0]:  # none when no run has a finite metric
@@ -250,7 +252,10 @@ def _paired(results: CampaignResults) -> list[_Block]:
         ax = fig.add_subplot(1, len(names) - 1, i + 1)
         a, b = base["l2_gain"], results.controller_metrics(other)["l2_gain"]
         ok = np.isfinite(a) & np.isfinite(b)
-        ax.plot(a[ok], b[ok], ".", ms=2, alpha=0.5, color=_COLORS[(i + 1) % len(_COLORS)])
+        # one marker per run: drawn as an image inside the SVG (10⁴ runs would be 10⁴
+        # elements for the browser to lay out)
+        ax.plot(a[ok], b[ok], ".", ms=2, alpha=0.5, color=_COLORS[(i + 1) % len(_COLORS)],
+                rasterized=True)
         if ok.any():
             lo, hi = float(min(a[ok].min(), b[ok].min())), float(max(a[ok].max(), b[ok].max()))
             ax.plot([lo, hi], [lo, hi], "k--", lw=0.8)
