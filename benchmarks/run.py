@@ -560,6 +560,67 @@ def batch_section(b: dict[str, Any]) -> str:
     ])
 
 
+# ---------------------------------------------------------------------------- 5b campaign
+CAMPAIGN = "examples/campaigns/paper_10k.toml"
+
+
+def _timed_campaign(out: Path, extra: list[str]) -> tuple[float, float, int]:
+    """Wall and CPU seconds (this process's children: the CLI and its Dask workers) of one
+    ``adaptive-hinf campaign`` into a fresh ``out``; and its exit status."""
+    import resource
+    import shutil
+    import subprocess
+    import sys
+
+    shutil.rmtree(out, ignore_errors=True)
+    cmd = [sys.executable, "-m", "adaptive_hinf.cli", "campaign", CAMPAIGN, "--out", str(out),
+           "--no-worst-case", "--quiet", *extra]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    if proc.returncode != 0:
+        print(proc.stderr[-2000:], flush=True)
+    return wall, cpu, proc.returncode
+
+
+def bench_campaign(repeat: int) -> dict[str, Any]:
+    """The 10,000-run campaign end to end, as a user types it (start-up, Dask cluster,
+    chunks, report): one warm-up run (it fills numba's cache, as any earlier run would),
+    then ``repeat`` timed runs into fresh output directories."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="ah-bench-campaign-") as tmp:
+        _timed_campaign(Path(tmp) / "warmup", [])
+        runs = [_timed_campaign(Path(tmp) / f"run{i}", []) for i in range(repeat)]
+    walls = sorted(r[0] for r in runs)
+    return {"repeat": repeat, "wall": float(np.median(walls)), "wall_min": walls[0],
+            "wall_max": walls[-1], "cpu": float(np.median([r[1] for r in runs])),
+            "ok": all(r[2] == 0 for r in runs)}
+
+
+def campaign_section(c: dict[str, Any]) -> str:
+    return "\n".join([
+        "### The 10,000-run campaign end to end",
+        "",
+        f"`adaptive-hinf campaign {CAMPAIGN} --out DIR --no-worst-case` (10,000 runs × 2 "
+        "controllers × 10 s at 1 kHz, RK4 with the law at every stage: 2·10⁸ steps; local "
+        "Dask cluster of 2 worker processes; report included), numba's cache warm (one "
+        f"warm-up run), {c['repeat']} runs into fresh directories:",
+        "",
+        table(["median wall s", "min", "max", "median CPU s (all processes)", "exit 0"],
+              [[fmt(c["wall"]), fmt(c["wall_min"]), fmt(c["wall_max"]), fmt(c["cpu"]),
+                "yes" if c["ok"] else "NO"]]),
+        "",
+        f"- Goal under 60 s: **{fmt(c['wall'])} s** — "
+        f"{'met' if c['wall'] < 60 and c['ok'] else 'NOT met'}.",
+        "- A first run on a fresh install also compiles the kernel (numba, on each worker): "
+        "see docs/performance.md's notes above the generated part.",
+    ])
+
+
 # ---------------------------------------------------------------------------- 6 OBE
 def bench_obe(ns: list[int], n_samples: int) -> list[dict[str, Any]]:
     from adaptive_hinf.identification import FogelHuangIdentifier, OBEOptions
@@ -706,6 +767,8 @@ def main(argv: list[str] | None = None) -> int:
     single = bench_single(repeat=3 if quick else 5)
     print("batch ...", flush=True)
     batch = bench_batch(n_runs=500 if quick else 10_000)
+    print("campaign (end to end) ...", flush=True)
+    campaign = bench_campaign(repeat=1 if quick else 3)
     print("identification ...", flush=True)
     obe = bench_obe([3, 5] if quick else [3, 4, 6, 8, 10], 500 if quick else 2000)
     print("latency ...", flush=True)
@@ -720,7 +783,8 @@ def main(argv: list[str] | None = None) -> int:
         "only (the machine is shared and noisy).",
     ])
     body = "\n\n".join([header, design_section(design), scaling_section(scaling),
-                        single_section(single), batch_section(batch), obe_section(obe),
+                        single_section(single), batch_section(batch),
+                        campaign_section(campaign), obe_section(obe),
                         latency_section(lat)])
     if args.no_write:
         print(body)
