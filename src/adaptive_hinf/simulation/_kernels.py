@@ -254,14 +254,10 @@ def _compile(cache: bool) -> Callable[..., Any]:
     law = numba.njit(inline="always", **opts)(evaluate_variable_gain_law)
     globals().update(compiled)
     _law = law
-    # The run loop (the helpers inlined) is its own function, called once per run and block
-    # from the small parallel loop below: inlining it there as well made the parallel
-    # passes work on the whole step again (a third more cold compile time, same speed).
-    # It is compiled with the parallel pipeline too (it has no prange): compiled serially
-    # it ran at half the speed (measured, paper campaign chunk).
-    warnings.filterwarnings("ignore", message="The keyword argument 'parallel=True' was",
-                            category=numba.NumbaPerformanceWarning)
-    globals()["_advance_run"] = numba.njit(parallel=True, **opts)(_advance_run_py)
+    # The run loop is inlined into the parallel loop over runs like the helpers (compiled
+    # on its own and called once per run and block, it ran at half the speed unless it was
+    # compiled with the parallel pipeline too, which took longer to compile).
+    globals()["_advance_run"] = numba.njit(inline="always", **opts)(_advance_run_py)
     # Parallel over runs on numba's own "workqueue" threads unless the user chose a layer:
     # the PyPI wheels bring GNU OpenMP as the default pool, after which a fork() of the
     # process aborts it ("fork() called from a process already using GNU OpenMP"), e.g. a
