@@ -2,7 +2,8 @@
 
 Oracles: the definitions of eq (14) (E1, E2 built column by column), the Cauchy-Schwarz
 argument in the proof of Theorem 1 (``gᵀθ <= ‖Σg‖ = gᵀθ̂`` for θ in Δ), Remark 1
-(``θ̂ᵀΣ⁻²θ̂ = 1``) and the hold rule of (17).
+(``θ̂ᵀΣ⁻²θ̂ = 1``), the hold rule of (17), and the NumPy form of the law that the library
+ran before it was written once (tests/oracles/adaptive_law.py).
 """
 
 from __future__ import annotations
@@ -22,7 +23,13 @@ from adaptive_hinf import (
     UncertainAffineSystem,
     augment_with_integrator,
 )
-from adaptive_hinf.control import AdaptiveLaw, FixedGainLaw, StateFeedbackLaw
+from adaptive_hinf._jit import have_numba
+from adaptive_hinf.control import (
+    AdaptiveLaw,
+    FixedGainLaw,
+    StateFeedbackLaw,
+    evaluate_variable_gain_law,
+)
 from adaptive_hinf.plants import PAPER_GAINS, paper_yaw_ellipsoid, paper_yaw_system
 
 PAPER_K0 = np.array([PAPER_GAINS["K0"]], dtype=float)
@@ -282,38 +289,93 @@ def test_both_laws_share_the_interface():
         assert (law.n_states, law.n_inputs, law.n_params) == (3, 1, 3)
 
 
-@given(seeds, st.booleans(), st.sampled_from([1e-150, 1e-60, 1e-3, 1.0, 1e3, 1e60, 1e150]),
-       st.sampled_from([0.0, 0.2]))
-@settings(max_examples=80, deadline=None)
-def test_array_form_of_the_law_equals_the_class(seed, full, scale, layer):
-    # Oracle: AdaptiveLaw itself (hold rule, scaled fallback, boundary layer). The loop
-    # form sums in another order: θ̂ and u agree to 1e-12 relative (away from the hold
-    # threshold, which random states do not hit).
-    from adaptive_hinf.control import evaluate_variable_gain_law
+SCALES = [1e-310, 1e-150, 1e-60, 1e-3, 1.0, 1e3, 1e60, 1e150]
+
+
+def _close(got, want, what):
+    # rtol 1e-12, and atol 1e-12 of the largest entry (an entry near zero by cancellation)
+    big = float(np.max(np.abs(want))) if np.size(want) else 0.0
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * big, err_msg=what)
+
+
+@given(seeds, st.booleans(), st.sampled_from(SCALES), st.sampled_from([0.0, 0.2]),
+       st.sampled_from(["random", "zero", "held"]))
+@settings(max_examples=150, deadline=None)
+def test_library_law_equals_the_numpy_oracle(seed, full, scale, layer, case):
+    # Oracle: tests/oracles/adaptive_law.py, the NumPy form the library ran before (17) was
+    # written once (matrix products, another summation order): θ̂, u and g agree to 1e-12
+    # relative, over states 1e-310..1e150 (the scaled fallback, a subnormal included),
+    # diagonal and full Σ, with and without the boundary layer, and the hold rule (x̄ = 0;
+    # hold_tol = 1 + 1e-9, above the bound ‖Σg‖ <= s‖x̄‖², holds every update).
+    from tests.oracles.adaptive_law import NumpyAdaptiveLaw
+
+    rng, aug, ell, K0, K, P, _ = random_problem(seed, full)
+    hold_tol = 1.0 + 1e-9 if case == "held" else 1e-10
+    law = AdaptiveLaw(aug, ell, K0, K, P, boundary_layer=layer, hold_tol=hold_tol)
+    oracle = NumpyAdaptiveLaw(law)
+    xbar = (rng.standard_normal(aug.n_states) * scale if case != "zero"
+            else np.zeros(aug.n_states))
+    prev = ell.boundary_point(rng.standard_normal(ell.dim))
+    u, th = law._evaluate(xbar, prev)
+    u_ref, th_ref = oracle._evaluate(xbar, prev)
+    _close(th, th_ref, "theta_hat")
+    _close(u, u_ref, "u")
+    _close(law.update(xbar, prev), oracle.update(xbar, prev), "update")
+    if case != "random":
+        np.testing.assert_array_equal(th, prev)  # the hold rule returns θ̂(t⁻) exactly
+    if 1e-150 <= scale <= 1e60:  # g ~ scale² is representable (and not subnormal)
+        _close(law.regressor(xbar), oracle.regressor(xbar), "regressor")
+    assert law.switching_scale == pytest.approx(oracle.scale, rel=1e-15)
+
+
+@pytest.mark.skipif(not have_numba(), reason="numba is not installed")
+@given(seeds, st.booleans(), st.sampled_from(SCALES), st.sampled_from([0.0, 0.2]))
+@settings(max_examples=60, deadline=None)
+def test_compiled_law_equals_its_python_function(seed, full, scale, layer):
+    # Oracle: evaluate_variable_gain_law run by the Python interpreter. numba compiles it
+    # with IEEE arithmetic (no fast-math: no reordering, no fused multiply-add), so the
+    # compiled law performs the same operations in the same order: bit for bit.
+    from adaptive_hinf.control.adaptive_law import compiled_variable_gain_law
 
     rng, aug, ell, K0, K, P, _ = random_problem(seed, full)
     law = AdaptiveLaw(aug, ell, K0, K, P, boundary_layer=layer)
     a = law.law_arrays()
     xbar = rng.standard_normal(aug.n_states) * scale
     prev = law.initial_memory()
-    u, th = law._evaluate(xbar, prev)
-    th2, u2 = np.empty(aug.n_params), np.empty(aug.n_inputs)
-    g, sg = np.empty(aug.n_params), np.empty(aug.n_params)
-    evaluate_variable_gain_law(xbar, prev, a.adaptive, a.G, a.Kall, a.sigma, a.hold_factor,
-                               a.layer_factor, th2, u2, g, sg)
-    np.testing.assert_allclose(th2, th, rtol=1e-12, atol=1e-12 * np.max(np.abs(th)))
-    np.testing.assert_allclose(u2, u, rtol=1e-12, atol=1e-12 * np.max(np.abs(u)))
+    out = []
+    for fn in (compiled_variable_gain_law(), evaluate_variable_gain_law):
+        th, u = np.empty(aug.n_params), np.empty(aug.n_inputs)
+        fn(xbar, prev, True, a.G, a.Kall, a.sigma, a.hold_factor, a.layer_factor, th, u,
+           np.empty(aug.n_params), np.empty(aug.n_params))
+        out.append((th, u))
+    assert compiled_variable_gain_law() is not evaluate_variable_gain_law
+    np.testing.assert_array_equal(out[0][0], out[1][0])
+    np.testing.assert_array_equal(out[0][1], out[1][1])
+
+
+def test_subnormal_state_gives_a_boundary_estimate():
+    # Oracle: θ̂(c x̄) = θ̂(x̄) (g is quadratic in x̄) and Remark 1; found by hypothesis: the
+    # loop form once scaled x̄ by 1/max|x̄_j|, which overflows for a subnormal state.
+    aug = augment_with_integrator(paper_yaw_system())
+    ell = paper_yaw_ellipsoid()
+    law = AdaptiveLaw(aug, ell, PAPER_K0, PAPER_K, np.eye(3))
+    prev = law.initial_memory()
+    x = np.array([0.0, 0.0, 1.0])
+    th = law.update(2.225073858507e-311 * x, prev)
+    np.testing.assert_allclose(th, law.update(x, prev), rtol=1e-12)
+    assert abs(ell.normalized_radius(th) - 1.0) < 1e-12
 
 
 def test_array_form_of_a_fixed_gain_is_k0():
-    # Oracle: FixedGainLaw (u = K0 x̄, θ̂ unchanged); exact.
-    from adaptive_hinf.control import evaluate_variable_gain_law
-
+    # Oracle: u = K0 x̄ by hand (small integers and halves: exact in any summation order),
+    # θ̂ unchanged.
     law = FixedGainLaw([[2.0, -1.0, 0.5]], n_params=2)
     a = law.law_arrays()
     x = np.array([1.0, 3.0, -2.0])
     th, u, g, sg = np.empty(2), np.empty(1), np.empty(2), np.empty(2)
     evaluate_variable_gain_law(x, a.theta_hat0, a.adaptive, a.G, a.Kall, a.sigma, 0.0, 0.0,
                                th, u, g, sg)
-    assert u.tolist() == law(x, law.initial_memory())[0].tolist()
+    assert u.tolist() == [2.0 - 3.0 - 1.0]
     assert th.tolist() == [0.0, 0.0]
+    u2, mem = law(x, np.array([0.25, -0.5]))
+    assert u2.tolist() == [-2.0] and mem.tolist() == [0.25, -0.5]

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .._exceptions import DimensionError, ParameterError
+from .._jit import compile_once, njit
 from .._validation import (
     FloatArray,
     as_matrix,
@@ -20,12 +22,12 @@ from .._validation import (
 from ..models import AugmentedSystem, Ellipsoid
 from .base import LawArrays, StateFeedbackLaw
 
-__all__ = ["AdaptiveLaw", "evaluate_variable_gain_law"]
+__all__ = ["AdaptiveLaw", "compiled_variable_gain_law", "evaluate_variable_gain_law"]
 
 #: Default relative threshold of the hold rule, see :class:`AdaptiveLaw`.
 DEFAULT_HOLD_TOL = 1e-10
 # A state with ‖x̄‖² outside this range is rescaled first (‖Σg‖² ~ ‖x̄‖⁴ would under- or
-# overflow).
+# overflow). Module constants are compile-time constants of the compiled law.
 _SAFE_LOW, _SAFE_HIGH = 1e-100, 1e100
 #: Default tolerance on ``|sqrt(θ̂ᵀΣ⁻²θ̂) - 1|`` for a user-supplied initial estimate.
 DEFAULT_BOUNDARY_TOL = 1e-8
@@ -168,10 +170,9 @@ class AdaptiveLaw(StateFeedbackLaw):
                                                   allow_zero=True)
         self._layer_factor = self._boundary_layer * self._scale
         self._sigma = sigma
-        self._diag_sigma = np.diag(sigma).copy() if ellipsoid.is_diagonal else None
-        k_all = np.vstack([k0, k.reshape(big_n * m, nbar)])
-        self._W = np.ascontiguousarray(np.vstack([self._G, k_all]))
-        self._n_g = big_n * nbar
+        self._zero_sigma = np.zeros_like(sigma)
+        # [K0; K_1; …; K_N], shape ((N + 1) m, n̄)
+        self._Kall = np.ascontiguousarray(np.vstack([k0, k.reshape(big_n * m, nbar)]))
         self._aug, self._ellipsoid = aug, ellipsoid
         self._K0, self._K, self._P, self._M = k0, k, p, m_dirs
         self._nbar, self._m, self._N = nbar, m, big_n
@@ -186,7 +187,7 @@ class AdaptiveLaw(StateFeedbackLaw):
                     "theta_hat0 must lie on the boundary of the ellipsoid (Theorem 1): "
                     f"sqrt(θ̂0ᵀΣ⁻²θ̂0) = {radius:.12g}, expected 1 within {btol:g}. "
                     "Use ellipsoid.boundary_point(direction).")
-        for arr in (k0, k, p, m_dirs, th0, self._G, self._W, sigma):
+        for arr in (k0, k, p, m_dirs, th0, self._G, self._Kall, sigma, self._zero_sigma):
             arr.setflags(write=False)
         self._theta_hat0 = th0
 
@@ -277,17 +278,35 @@ class AdaptiveLaw(StateFeedbackLaw):
         return self._theta_hat0.copy()
 
     # ------------------------------------------------------------------ the law
+    # Every evaluation below runs evaluate_variable_gain_law, compiled by numba on first use
+    # (compiled_variable_gain_law): the NumPy simulation back-end, the sampled controller,
+    # the campaign and the compiled kernel evaluate the same code.
     def regressor(self, xbar: ArrayLike) -> FloatArray:
         """``g = (E1 + E2)ᵀ P x̄`` of eq (17), shape ``(N,)``.
 
         Parameters
         ----------
         xbar : array_like, shape (n̄,)
-        """
-        return self._regressor(as_vector(xbar, "xbar", self._nbar))
 
-    def _regressor(self, xbar: FloatArray) -> FloatArray:
-        return np.asarray((self._G @ xbar).reshape(self._N, self._nbar) @ xbar)
+        Notes
+        -----
+        Computed by the law itself (:func:`evaluate_variable_gain_law` with ``Σ = 0``
+        holds and leaves ``g`` in its work array) on ``x̄ 2⁻ᵉ``, ``2ᵉ⁻¹ <= max|x̄_j| < 2ᵉ``,
+        then scaled by ``4ᵉ``: both scalings are exact, so tiny and huge states neither
+        underflow nor overflow before the result does.
+        """
+        xb = as_vector(xbar, "xbar", self._nbar)
+        big_n = self._N
+        g = np.zeros(big_n)
+        amax = float(np.abs(xb).max())
+        if amax == 0.0:
+            return g
+        e = math.frexp(amax)[1]
+        xs = np.ldexp(xb, -e)
+        compiled_variable_gain_law()(
+            xs, self._theta_hat0, True, self._G, self._Kall, self._zero_sigma, 0.0, 0.0,
+            np.empty(big_n), np.empty(self._m), g, np.empty(big_n))
+        return np.ldexp(g, 2 * e)
 
     def update(self, xbar: ArrayLike, theta_hat_prev: ArrayLike) -> FloatArray:
         """The estimate ``θ̂(t)`` of eq (17) given ``x̄(t)`` and the held ``θ̂(t⁻)``.
@@ -296,7 +315,7 @@ class AdaptiveLaw(StateFeedbackLaw):
         ----------
         xbar : array_like, shape (n̄,)
         theta_hat_prev : array_like, shape (N,)
-            Returned unchanged when the hold rule applies.
+            Returned (as a copy) when the hold rule applies.
 
         Returns
         -------
@@ -304,45 +323,7 @@ class AdaptiveLaw(StateFeedbackLaw):
         """
         xb = as_vector(xbar, "xbar", self._nbar)
         prev = as_vector(theta_hat_prev, "theta_hat_prev", self._N)
-        return self._update(xb, prev)
-
-    def _update(self, xbar: FloatArray, prev: FloatArray) -> FloatArray:
-        return self._theta_from(self._G @ xbar, xbar, prev)
-
-    def _theta_from(self, gx: FloatArray, xbar: FloatArray, prev: FloatArray) -> FloatArray:
-        # gx = [H_1ᵀx̄; ...; H_Nᵀx̄] so that g_i = (H_iᵀx̄)·x̄ = x̄ᵀ P M_i x̄.
-        xx = float(xbar @ xbar)
-        if not _SAFE_LOW < xx < _SAFE_HIGH:
-            return self._update_scaled(xbar, prev)
-        g = gx.reshape(self._N, self._nbar) @ xbar
-        ds = self._diag_sigma
-        sg = ds * g if ds is not None else self._sigma @ g
-        ss = float(sg @ sg)
-        if not ss < math.inf:
-            return self._update_scaled(xbar, prev)
-        threshold = self._hold_factor * xx
-        if ss <= threshold * threshold:
-            return prev
-        denom = max(math.sqrt(ss), self._layer_factor * xx)
-        return (ds * sg if ds is not None else self._sigma @ sg) / denom
-
-    def _update_scaled(self, xbar: FloatArray, prev: FloatArray) -> FloatArray:
-        # θ̂ depends on the direction of g only and g is quadratic in x̄: for very small or
-        # very large states, scale x̄ to unit max-norm so that ‖Σg‖² neither underflows nor
-        # overflows.
-        amax = float(np.abs(xbar).max())
-        if amax == 0.0 or not math.isfinite(amax):
-            return prev
-        xs = xbar / amax
-        g = (self._G @ xs).reshape(self._N, self._nbar) @ xs
-        ds = self._diag_sigma
-        sg = ds * g if ds is not None else self._sigma @ g
-        norm = math.sqrt(float(sg @ sg))
-        xx = float(xs @ xs)
-        if norm <= self._hold_factor * xx:
-            return prev
-        return (ds * sg if ds is not None else self._sigma @ sg) / max(norm,
-                                                                       self._layer_factor * xx)
+        return self._evaluate(xb, prev)[1]
 
     def gain(self, theta_hat: ArrayLike) -> FloatArray:
         """``K(θ̂) = K0 + Σ θ̂_i K_i``, shape ``(m, n̄)``."""
@@ -350,19 +331,18 @@ class AdaptiveLaw(StateFeedbackLaw):
         return self._K0 + np.tensordot(th, self._K, axes=1)
 
     def _evaluate(self, xbar: FloatArray, memory: FloatArray) -> tuple[FloatArray, FloatArray]:
-        wx = self._W @ xbar  # one product: [H_iᵀx̄ ...; K0 x̄; K_1 x̄; ...; K_N x̄]
-        ng, m = self._n_g, self._m
-        th = self._theta_from(wx[:ng], xbar, memory)
-        if m == 1:
-            return wx[ng:ng + 1] + th @ wx[ng + 1:], th
-        return wx[ng:ng + m] + th @ wx[ng + m:].reshape(self._N, m), th
+        big_n = self._N
+        th, u = np.empty(big_n), np.empty(self._m)
+        compiled_variable_gain_law()(
+            xbar, memory, True, self._G, self._Kall, self._sigma, self._hold_factor,
+            self._layer_factor, th, u, np.empty(big_n), np.empty(big_n))
+        return u, th
 
     def law_arrays(self) -> LawArrays:
         """The law as :class:`~adaptive_hinf.control.LawArrays`, for
         :func:`evaluate_variable_gain_law` and the compiled simulation back-end."""
-        return LawArrays(True, self._G, np.ascontiguousarray(self._W[self._n_g:]),
-                         self._sigma, self._hold_factor, self._layer_factor,
-                         self._theta_hat0)
+        return LawArrays(True, self._G, self._Kall, self._sigma, self._hold_factor,
+                         self._layer_factor, self._theta_hat0)
 
     def __repr__(self) -> str:
         return f"AdaptiveLaw(m={self._m}, n̄={self._nbar}, N={self._N})"
@@ -411,16 +391,17 @@ def evaluate_variable_gain_law(
         for attempt in range(2):
             if scaled and (amax == 0.0 or not math.isfinite(amax)):
                 break  # x̄ = 0 (or non-finite): hold
-            inv = 1.0 / amax if scaled else 1.0
             if attempt == 1 and not scaled:
                 break
+            # x̄_j / max|x̄_j| is a division, not a product with 1/max|x̄_j|, which overflows
+            # for a subnormal max|x̄_j|.
             for i in range(big_n):  # g_i = Σ_j (G x̄)_{i n̄ + j} x̄_j
                 acc = 0.0
                 for j in range(nbar):
                     row = 0.0
                     for c in range(nbar):
-                        row += G[i * nbar + j, c] * (xbar[c] * inv)
-                    acc += row * (xbar[j] * inv)
+                        row += G[i * nbar + j, c] * (xbar[c] / amax if scaled else xbar[c])
+                    acc += row * (xbar[j] / amax if scaled else xbar[j])
                 g[i] = acc
             ss = 0.0
             for i in range(big_n):
@@ -435,7 +416,7 @@ def evaluate_variable_gain_law(
             if scaled:
                 xs2 = 0.0
                 for j in range(nbar):
-                    xs2 += (xbar[j] * inv) * (xbar[j] * inv)
+                    xs2 += (xbar[j] / amax) * (xbar[j] / amax)
                 norm = math.sqrt(ss)
                 if norm <= hold_factor * xs2:
                     break
@@ -462,3 +443,32 @@ def evaluate_variable_gain_law(
                     kx += Kall[m + i * m + r, c] * xbar[c]
                 acc += th_out[i] * kx
         u_out[r] = acc
+
+
+def _build_law(cache: bool) -> Callable[..., None]:
+    compiled: Callable[..., None] = njit(evaluate_variable_gain_law, cache=cache)
+    return compiled
+
+
+_COMPILED: list[Callable[..., None]] = []
+
+
+def compiled_variable_gain_law() -> Callable[..., None]:
+    """:func:`evaluate_variable_gain_law` compiled by numba, compiled on the first call.
+
+    The one form of law (17) that every caller runs (:class:`AdaptiveLaw`,
+    :class:`~adaptive_hinf.control.FixedGainLaw`, hence the NumPy simulation back-end and
+    :class:`~adaptive_hinf.control.SampledController`); the compiled simulation kernel
+    inlines the same Python function into its loop. Compiled with numba's on-disk cache when
+    a cache location is writable, in memory otherwise (one warning); without numba, or if
+    numba cannot compile it, the Python function itself (same arithmetic, slower).
+
+    Returns
+    -------
+    callable
+        With the signature of :func:`evaluate_variable_gain_law`.
+    """
+    if not _COMPILED:
+        built = compile_once("variable-gain law", _build_law, "the adaptive law (17)")
+        _COMPILED.append(built if built is not None else evaluate_variable_gain_law)
+    return _COMPILED[0]

@@ -9,6 +9,7 @@ from numpy.typing import ArrayLike
 
 from .._exceptions import ParameterError
 from .._validation import FloatArray, as_matrix
+from .adaptive_law import compiled_variable_gain_law
 from .base import LawArrays, StateFeedbackLaw
 
 __all__ = ["FixedGainLaw"]
@@ -45,8 +46,9 @@ class FixedGainLaw(StateFeedbackLaw):
         k0.setflags(write=False)
         self._K0 = k0
         self._n_params = int(n_params)
-        self._zero = np.zeros(self._n_params)
-        self._zero.setflags(write=False)
+        self._arrays = self.law_arrays()
+        for arr in self._arrays[1:4]:
+            arr.setflags(write=False)
 
     @classmethod
     def from_design(cls, design: Any) -> FixedGainLaw:
@@ -75,7 +77,13 @@ class FixedGainLaw(StateFeedbackLaw):
         return np.zeros(self._n_params)
 
     def _evaluate(self, xbar: FloatArray, memory: FloatArray) -> tuple[FloatArray, FloatArray]:
-        return self._K0 @ xbar, memory
+        # The variable-gain law with adaptive=False: u = K0 x̄, the memory unchanged.
+        a, big_n = self._arrays, self._n_params
+        u = np.empty(self.n_inputs)
+        compiled_variable_gain_law()(
+            xbar, memory, False, a.G, a.Kall, a.sigma, 0.0, 0.0, np.empty(big_n), u,
+            np.empty(big_n), np.empty(big_n))
+        return u, memory
 
     def law_arrays(self) -> LawArrays:
         """``K0`` as :class:`LawArrays` (not adaptive, ``θ̂ ≡ 0``)."""

@@ -17,36 +17,19 @@ the NumPy back-end).
 
 from __future__ import annotations
 
-import logging
 import os
-import warnings
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from .._jit import JIT_OPTIONS, compile_once, have_numba
 from ..control.adaptive_law import evaluate_variable_gain_law
 
 __all__ = ["compiled_kernel", "have_numba"]
 
-logger = logging.getLogger(__name__)
-
-_STATE: dict[str, Any] = {}
-
 # Module globals the kernels call; replaced by their compiled versions in compiled_kernel().
 _law: Callable[..., Any] = evaluate_variable_gain_law
-
-
-def have_numba() -> bool:
-    """Whether numba can be imported (nothing is compiled)."""
-    if "have" not in _STATE:
-        try:
-            import numba  # noqa: F401
-        except ImportError:  # pragma: no cover - depends on the environment
-            _STATE["have"] = False
-        else:
-            _STATE["have"] = True
-    return bool(_STATE["have"])
 
 
 def _derivative(y, u, sig, F0, fd_idx, fd_val, C1, p, n, m, l, out):
@@ -231,10 +214,8 @@ def _compile(cache: bool) -> Callable[..., Any]:
     import numba
 
     global _law, _prange
-    # IEEE arithmetic, no fast-math: with "reassoc"/"contract" LLVM may reorder or fuse
-    # differently for each compiled specialisation (array layout, process), and a campaign's
-    # result must be bit-for-bit the same whichever process or executor computes it.
-    opts: dict[str, Any] = {"cache": cache, "error_model": "numpy", "fastmath": False}
+    # IEEE arithmetic, no fast-math (JIT_OPTIONS, the options of every compiled function).
+    opts: dict[str, Any] = {"cache": cache, **JIT_OPTIONS}
     # The helpers are inlined into the block loop (numba IR): no call with a dozen array
     # arguments and reference counts per stage; about 3.5x the throughput.
     compiled = {name: numba.njit(inline="always", **opts)(fn) for name, fn in _PYTHON.items()}
@@ -260,28 +241,6 @@ def compiled_kernel() -> Callable[..., Any] | None:
     without it and warns once (a read-only install: neither the package directory, nor
     ``NUMBA_CACHE_DIR``, nor the home directory is writable).
     """
-    if "kernel" in _STATE:
-        return _STATE["kernel"]
-    kernel: Callable[..., Any] | None = None
-    if have_numba():
-        try:
-            try:
-                kernel = _compile(cache=True)
-            except RuntimeError as err:  # "cannot cache function ...: no locator available"
-                msg = (f"numba cannot cache the simulation kernel ({err}); it is compiled in "
-                       "memory at every start (read-only install?). Set NUMBA_CACHE_DIR to a "
-                       "writable directory to keep it")
-                warnings.warn(msg, RuntimeWarning, stacklevel=2)
-                logger.warning("%s", msg)
-                kernel = _compile(cache=False)
-            except Exception as err:  # e.g. a cache file truncated by a killed process
-                logger.warning("numba could not load its cached kernel (%s); compiling it "
-                               "in memory", err)
-                kernel = _compile(cache=False)
-        except Exception as err:
-            msg = f"numba could not compile the simulation kernel ({err}); using NumPy"
-            warnings.warn(msg, RuntimeWarning, stacklevel=2)
-            logger.warning("%s", msg)
-            kernel = None
-    _STATE["kernel"] = kernel
+    kernel: Callable[..., Any] | None = compile_once("simulation kernel", _compile,
+                                                      "the simulation kernel")
     return kernel

@@ -1,0 +1,1 @@
+"""Reference implementations the tests trust, kept apart from the library they check."""
