@@ -1,7 +1,8 @@
 """The actuator hook of ``simulate``: position saturation and slew-rate limit.
 
 Oracles: the simulator before the hook (SHA-256 digests of the paper runs recorded at
-commit d744fd0), the run without an actuator (exact equality when no limit binds),
+commit d744fd0, now of the runs with the NumPy form of the law, tests/oracles/adaptive_law.py;
+the library's runs within 1e-12 of them, and their own digests), the run without an actuator (exact equality when no limit binds),
 closed-form trajectories of an integrator plant driven at its limits, and the limits
 themselves (bounds checked to a few ulps).
 """
@@ -57,7 +58,9 @@ def mode_options(mode):
 
 
 # Recorded with the simulator of commit d744fd0 (before the actuator hook), numpy 2.4.6:
-# sha256 over the bytes of t, x, xbar, u, theta_hat, z of the time-varying paper run.
+# sha256 over the bytes of t, x, xbar, u, theta_hat, z of the time-varying paper run. The
+# law was then the NumPy form, now the oracle tests/oracles/adaptive_law.py: these are the
+# digests of the oracle's runs.
 DIGESTS = {
     ("fixed", "continuous"): "b0070f8d070d9fcce70da26db83b7ace564ad9bda269050ced54faa2088f8707",
     ("fixed", "sampled"): "a918374d500b21f60786163c9c09231fcb0cfa8f4ae41207181ab6907dd9b941",
@@ -65,23 +68,78 @@ DIGESTS = {
         "bb2bb0fc9a69c1fd8d38147149103062ac3d100f0b9ca39254dd4cb21c87e230",
     ("adaptive", "sampled"): "664ff5dc98d7d68606f68e77cfe4645adf456dec33193a1e64c768237c7ad67d",
 }
+# The same runs with the library's law since it is written once (the loop form of law (17),
+# compiled by numba: another summation order than the oracle's matrix products). Recorded on
+# branch s2-law (2026-12-16) with numpy 2.4.6 and numba 0.68.1, after
+# test_library_runs_equal_the_oracle_runs showed them within 1e-12 of the runs above.
+LIBRARY_DIGESTS = {
+    ("fixed", "continuous"): "4f92715face03e6cf33d07e6ff00758deed14809f8a8467514d5aa8aa8cc1cee",
+    ("fixed", "sampled"): "95cf3a67b9c128af216922b4b3f006789b611216e63328bf86f9ddcd214c9b7f",
+    ("adaptive", "continuous"):
+        "8e0bd394849dcdbacb92d1963c1e8ffa8099522444511fca8dce03684d374892",
+    ("adaptive", "sampled"): "8f9a560292f73b5856d29b589fdd298d06f2bcafc97f49aa95faef4c28971ffd",
+}
 DIGEST_NUMPY = "2.4.6"
 
 
-@pytest.mark.skipif(np.__version__ != DIGEST_NUMPY,
-                    reason=f"bitwise digests were recorded with numpy {DIGEST_NUMPY}; "
-                           "the equality tests below still cover the unchanged path")
-@pytest.mark.parametrize("kind", ["fixed", "adaptive"])
-@pytest.mark.parametrize("mode", ["continuous", "sampled"])
-def test_paper_run_without_actuator_is_bitwise_as_before(kind, mode):
-    # Oracle: the trajectories of the simulator before this feature (digest of the raw
-    # bytes; exact equality), with the back-end that recorded them (the NumPy core).
-    res = simulate(LinearUncertainPlant(paper_yaw_system()), make_law(kind),
-                   paper_scenario(time_varying=True), backend="numpy", **mode_options(mode))
+def oracle_law(kind):
+    """The NumPy form of the law (the oracle) with the settings of make_law(kind)."""
+    from tests.oracles.adaptive_law import NumpyAdaptiveLaw, NumpyFixedGainLaw
+
+    law = make_law(kind)
+    if isinstance(law, AdaptiveLaw):
+        return NumpyAdaptiveLaw(law)
+    return NumpyFixedGainLaw(law.K0, law.n_params)
+
+
+def paper_run(law, mode):
+    return simulate(LinearUncertainPlant(paper_yaw_system()), law,
+                    paper_scenario(time_varying=True), backend="numpy", **mode_options(mode))
+
+
+def digest(res):
     h = hashlib.sha256()
     for f in ("t", "x", "xbar", "u", "theta_hat", "z"):
         h.update(np.ascontiguousarray(getattr(res, f)).tobytes())
-    assert h.hexdigest() == DIGESTS[(kind, mode)]
+    return h.hexdigest()
+
+
+needs_digest_numpy = pytest.mark.skipif(
+    np.__version__ != DIGEST_NUMPY,
+    reason=f"bitwise digests were recorded with numpy {DIGEST_NUMPY}; the equality tests "
+           "below still cover the unchanged path")
+
+
+@needs_digest_numpy
+@pytest.mark.parametrize("kind", ["fixed", "adaptive"])
+@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+def test_oracle_paper_run_is_bitwise_as_before(kind, mode):
+    # Oracle: the trajectories of the simulator before the actuator hook (digest of the raw
+    # bytes; exact equality), with the back-end and the law that recorded them (the NumPy
+    # core and the NumPy form of the law, now tests/oracles/adaptive_law.py).
+    assert digest(paper_run(oracle_law(kind), mode)) == DIGESTS[(kind, mode)]
+
+
+@pytest.mark.parametrize("kind", ["fixed", "adaptive"])
+@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+def test_library_runs_equal_the_oracle_runs(kind, mode):
+    # Oracle: the runs with the NumPy form of the law (whose digests are pinned above).
+    # Tolerance: 1e-12 of each field's largest magnitude (measured 5e-14 at most, on θ̂).
+    lib, ref = paper_run(make_law(kind), mode), paper_run(oracle_law(kind), mode)
+    for f in FIELDS:
+        want = getattr(ref, f)
+        np.testing.assert_allclose(getattr(lib, f), want, rtol=0,
+                                   atol=1e-12 * float(np.max(np.abs(want))), err_msg=f)
+
+
+@needs_digest_numpy
+@pytest.mark.parametrize("kind", ["fixed", "adaptive"])
+@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+def test_paper_run_without_actuator_is_bitwise_as_before(kind, mode):
+    # Oracle: the library's runs recorded when the law was written once (LIBRARY_DIGESTS,
+    # within 1e-12 of the oracle's runs); exact equality, NumPy core.
+    res = paper_run(make_law(kind), mode)
+    assert digest(res) == LIBRARY_DIGESTS[(kind, mode)]
     assert res.u_applied is res.u
     assert res.saturated_fraction == 0.0
     assert res.options.actuator is None and res.options.anti_windup is None
