@@ -44,7 +44,7 @@ def test_constants_read_back_exactly(laws, tmp_path, precision):
     law = ctrl.law
     expected = {
         "C1": ctrl.C1, "X_TRIM": ctrl.x_trim, "U_TRIM": ctrl.u_trim,
-        "W": np.vstack([law._W]),  # white box: the one product of AdaptiveLaw._evaluate
+        "W": np.vstack([law.law_arrays().G, law.law_arrays().Kall]),  # [G; K0; K_1; …]
         "SIGMA_DIAG": np.diag(law.ellipsoid.sigma), "THETA_HAT0": law.theta_hat0,
     }
     for cname, values in expected.items():
@@ -61,11 +61,11 @@ def test_constants_read_back_exactly(laws, tmp_path, precision):
     defines = dict(DEFINE.findall(text))
     hold = defines["HOLD_FACTOR"]
     value = float(hold.rstrip("f"))
-    # white box: the hold threshold factor hold_tol·s of AdaptiveLaw, same bits
+    # the hold threshold factor hold_tol·s of AdaptiveLaw, same bits
     if precision == "double":
-        assert value == law._hold_factor
+        assert value == law.law_arrays().hold_factor
     else:
-        assert np.float32(value) == np.float32(law._hold_factor)
+        assert np.float32(value) == np.float32(law.law_arrays().hold_factor)
     assert f"typedef {precision} ahinf_real;" in res.header.read_text()
 
 

@@ -120,19 +120,6 @@ def _supported_names() -> str:
     return ", ".join(cls.__name__ for cls in SUPPORTED_LAWS)
 
 
-def _adaptive_constants(law: AdaptiveLaw) -> tuple[FloatArray, float, FloatArray]:
-    """``G``, ``s`` and ``Σ`` of law (17), by the expressions of :class:`AdaptiveLaw`."""
-    aug, k0, p = law.aug, law.K0, law.P
-    sigma = np.array(law.ellipsoid.sigma, dtype=np.float64)
-    big_n, nbar = aug.n_params, aug.n_states
-    m_dirs = aug.A + aug.B @ k0  # M_i = Ā_i + B̄_i K0 (eq 14)
-    h = np.einsum("jk,ikl->ijl", p, m_dirs)  # H_i = P M_i
-    g_rows = np.ascontiguousarray(np.transpose(h, (0, 2, 1)).reshape(big_n * nbar, nbar))
-    scale = float(np.linalg.norm(sigma, 2)) * math.sqrt(
-        sum(float(np.linalg.norm(h[i], 2)) ** 2 for i in range(big_n)))
-    return g_rows, scale, sigma
-
-
 def controller_spec(controller: SampledController) -> ControllerSpec:
     """Read a sampled controller into a :class:`ControllerSpec`.
 
@@ -168,13 +155,13 @@ def controller_spec(controller: SampledController) -> ControllerSpec:
     k0 = np.array(law.K0, dtype=np.float64)
     empty = np.zeros((0, 0))
     if isinstance(law, AdaptiveLaw):
-        g_rows, scale, sigma = _adaptive_constants(law)
+        arrays = law.law_arrays()  # G, Σ and the factors of the law itself (eq 17)
+        g_rows, sigma = np.array(arrays.G), np.array(arrays.sigma)
         kind: Literal["adaptive", "fixed"] = "adaptive"
         big_n = law.n_params
         k = np.array(law.K, dtype=np.float64)
         theta0 = np.array(law.theta_hat0, dtype=np.float64)
-        hold_factor = law.hold_tol * scale
-        layer_factor = law.boundary_layer * scale
+        hold_factor, layer_factor = arrays.hold_factor, arrays.layer_factor
         hold_tol, beta = law.hold_tol, law.boundary_layer
         diagonal = bool(law.ellipsoid.is_diagonal)
     else:
