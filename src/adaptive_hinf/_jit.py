@@ -80,7 +80,7 @@ def compile_once(key: str, build: Callable[[bool], T], what: str) -> T | None:
     """
     with _LOCK:
         if key in _BUILT:
-            return _BUILT[key]  # type: ignore[no-any-return]
+            return _BUILT[key]
         built: T | None = None
         if have_numba():
             try:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from adaptive_hinf.campaign import ControllerSpec, build_law, paper_campaign_design
+from adaptive_hinf.campaign import CampaignDesign, ControllerSpec, build_law
 from adaptive_hinf.campaign.families import (
     ConstantTheta,
     NoiseDisturbance,
@@ -26,6 +26,7 @@ from adaptive_hinf.simulation import (
     simulate_batch,
 )
 from adaptive_hinf.simulation._kernels import have_numba
+from adaptive_hinf.workflows import paper_design
 
 T_FINAL, DT = 4.0, 2e-3
 BACKENDS = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(
@@ -34,7 +35,7 @@ BACKENDS = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(
 
 @pytest.fixture(scope="module")
 def design():
-    return paper_campaign_design()
+    return CampaignDesign.from_design(paper_design(), source="paper")
 
 
 @pytest.fixture(scope="module")

@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 
 from adaptive_hinf import ParameterError, load_design, save_design
-from adaptive_hinf.campaign import CampaignDesign, paper_campaign_design
+from adaptive_hinf.campaign import CampaignDesign
+from adaptive_hinf.workflows import paper_design
 
 
 @pytest.fixture(scope="module")
 def design():
-    return paper_campaign_design()
+    return CampaignDesign.from_design(paper_design(), source="paper")
 
 
 def test_round_trip_is_exact(design, tmp_path: Path) -> None:

@@ -9,16 +9,17 @@ import numpy as np
 import pytest
 
 from adaptive_hinf.campaign import (
+    CampaignDesign,
     ControllerCertificate,
     ControllerSpec,
     WorstCaseSpec,
     WorstCaseStatus,
     build_law,
     certify_controller,
-    paper_campaign_design,
     worst_case_search,
 )
 from adaptive_hinf.simulation import LinearUncertainPlant, Scenario, Signal, simulate
+from adaptive_hinf.workflows import paper_design
 
 SEARCH = WorstCaseSpec(t_final=3.0, dt=5e-3, segments=3, disturbance_segments=3,
                        reference_segments=2, maxiter=3, popsize=2, seed=3)
@@ -26,7 +27,7 @@ SEARCH = WorstCaseSpec(t_final=3.0, dt=5e-3, segments=3, disturbance_segments=3,
 
 @pytest.fixture(scope="module")
 def design():
-    return paper_campaign_design()
+    return CampaignDesign.from_design(paper_design(), source="paper")
 
 
 @pytest.mark.parametrize("kind", ["adaptive", "nominal"])

@@ -2,9 +2,9 @@
 
 Oracles: the simulator before the hook (SHA-256 digests of the paper runs recorded at
 commit d744fd0, now of the runs with the NumPy form of the law, tests/oracles/adaptive_law.py;
-the library's runs within 1e-12 of them, and their own digests), the run without an actuator (exact equality when no limit binds),
-closed-form trajectories of an integrator plant driven at its limits, and the limits
-themselves (bounds checked to a few ulps).
+the library's runs within 1e-12 of them, and their own digests), the run without an actuator
+(exact equality when no limit binds), closed-form trajectories of an integrator plant
+driven at its limits, and the limits themselves (bounds checked to a few ulps).
 """
 
 from __future__ import annotations

@@ -14,7 +14,6 @@ from .controllers import ControllerSpec as ControllerSpec
 from .controllers import build_law as build_law
 from .controllers import certify_controller as certify_controller
 from .design import CampaignDesign as CampaignDesign
-from .design import paper_campaign_design as paper_campaign_design
 from .families import FamilyMixture as FamilyMixture
 from .families import SignalContext as SignalContext
 from .families import draw_run_signals as draw_run_signals
@@ -89,7 +88,6 @@ __all__ = [
     "load_campaign",
     "load_results",
     "open_executor",
-    "paper_campaign_design",
     "parse_campaign",
     "prepare_output",
     "run_campaign",

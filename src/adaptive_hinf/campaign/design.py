@@ -1,8 +1,8 @@
 r"""The design a campaign flies: plant, ellipsoid, weights, ``K0``, ``K1..KN`` and ``P``.
 
-Either the paper's (``[design] source = "paper"``: the published ``K0`` or a Step-1 LMI
-design, then Step 2 by :func:`~adaptive_hinf.synthesis.variable_gain_synthesis`), or one
-saved in a ``design.json``. The file format, its one writer and its one loader are
+Either the paper's (``[design] source = "paper"``: :func:`adaptive_hinf.workflows.paper_design`,
+the published ``K0`` or a Step-1 LMI design, then Step 2), or one saved in a
+``design.json``. The file format, its one writer and its one loader are
 :mod:`adaptive_hinf.synthesis.design_file` (:func:`~adaptive_hinf.save_design`,
 :func:`~adaptive_hinf.load_design`; docs/design-file.md); :meth:`CampaignDesign.from_design`
 turns a loaded design into the campaign's view of it and refuses one that is not OPTIMAL.
@@ -22,7 +22,7 @@ from ..models import (
 )
 from ..synthesis import VariableGainDesign
 
-__all__ = ["CampaignDesign", "paper_campaign_design"]
+__all__ = ["CampaignDesign"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,16 +81,3 @@ class CampaignDesign:
                    weights=design.weights, K0=design.K0, K=design.K, P=design.P,
                    gamma=float(design.gamma),
                    source=source or str(design.info.get("source", "design")))
-
-
-def paper_campaign_design(*, k0: str = "published",
-                          gains: str = "synthesize",
-                          suboptimality: float = 0.1) -> CampaignDesign:
-    """The paper's design (:func:`adaptive_hinf.workflows.paper_design`) as a campaign flies it.
-
-    Parameters and errors as :func:`~adaptive_hinf.workflows.paper_design`.
-    """
-    from ..workflows import paper_design
-
-    return CampaignDesign.from_design(
-        paper_design(k0=k0, gains=gains, suboptimality=suboptimality), source="paper")

@@ -34,9 +34,10 @@ from typing import Any, Protocol
 
 from .._exceptions import AdaptiveHinfError, ParameterError
 from ..synthesis import load_design, save_design
+from ..workflows import paper_design
 from .chunk import compute_chunk
 from .controllers import ControllerCertificate, certify_controller
-from .design import CampaignDesign, paper_campaign_design
+from .design import CampaignDesign
 from .progress import CampaignProgress, NullProgress
 from .spec import CampaignSpec, estimate_campaign
 from .store import (
@@ -308,7 +309,8 @@ def _build_design(spec: CampaignSpec) -> CampaignDesign:
     if d.source == "file":
         assert d.path is not None
         return CampaignDesign.from_design(load_design(d.path))
-    return paper_campaign_design(k0=d.k0, gains=d.gains, suboptimality=d.suboptimality)
+    return CampaignDesign.from_design(
+        paper_design(k0=d.k0, gains=d.gains, suboptimality=d.suboptimality), source="paper")
 
 
 @dataclass(frozen=True, eq=False)

@@ -25,7 +25,7 @@ from ._result import (
     IdentificationStatus,
     SampleStatus,
     SetMembershipResult,
-    _log_unit_ball,
+    log_unit_ball,
 )
 
 __all__ = ["OBEIdentifier", "OBEOptions", "OBEStep", "as_noise_bounds"]
@@ -243,7 +243,7 @@ class OBEIdentifier(abc.ABC):
         return self._history.n_samples
 
     def _log_volume(self) -> float:
-        return _log_unit_ball(self._m) + 0.5 * (self._m * math.log(self._sigma2)
+        return log_unit_ball(self._m) + 0.5 * (self._m * math.log(self._sigma2)
                                                 + self._logdet)
 
     def _record(self, status: SampleStatus | None) -> None:

@@ -31,7 +31,7 @@ from scipy.optimize import minimize_scalar
 from .._exceptions import ParameterError
 from .._validation import FloatArray
 from ._base import OBEIdentifier, OBEOptions, OBEStep
-from ._result import SampleStatus, _log_unit_ball
+from ._result import SampleStatus, log_unit_ball
 
 __all__ = [
     "HAVE_NUMBA",
@@ -341,7 +341,7 @@ class FogelHuangIdentifier(OBEIdentifier):
             float(opt.degenerate_tol), opt.on_empty == "stop",
             self._failed_sample is not None, state, status, self._information,
             self._run_lo, self._run_hi, log_volumes, keep, centers, shapes,
-            _log_unit_ball(m))
+            log_unit_ball(m))
         self._theta, self._P = theta, P
         self._sigma2, self._logdet = float(state[0]), float(state[1])
         empty = np.flatnonzero(status == SampleStatus.EMPTY)

@@ -23,6 +23,7 @@ __all__ = [
     "SampleStatus",
     "SetMembershipResult",
     "ellipsoid_log_volume",
+    "log_unit_ball",
     "shift_ellipsoid_center",
     "symmetric_sqrt",
 ]
@@ -84,10 +85,11 @@ def ellipsoid_log_volume(shape: FloatArray) -> float:
     sign, logdet = np.linalg.slogdet(shape)
     if sign <= 0:
         return -math.inf
-    return _log_unit_ball(m) + 0.5 * float(logdet)
+    return log_unit_ball(m) + 0.5 * float(logdet)
 
 
-def _log_unit_ball(m: int) -> float:
+def log_unit_ball(m: int) -> float:
+    """Natural log of the volume ``V_m`` of the unit ball of ``R^m``."""
     return 0.5 * m * math.log(math.pi) - math.lgamma(0.5 * m + 1.0)
 
 
