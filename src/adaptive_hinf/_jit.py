@@ -96,7 +96,7 @@ def compile_once(key: str, build: Callable[[bool], T], what: str) -> T | None:
                                    "in memory", what, err)
                     built = build(False)
             except Exception as err:
-                msg = f"numba could not compile {what} ({err}); using its Python form"
+                msg = f"numba could not compile {what} ({err}); running it uncompiled"
                 warnings.warn(msg, RuntimeWarning, stacklevel=3)
                 logger.warning("%s", msg)
                 built = None
@@ -109,8 +109,8 @@ def _warn_no_cache(err: Exception) -> None:
         logger.info("numba cannot cache (%s); compiling in memory", err)
         return
     _STATE["warned_cache"] = True
-    msg = (f"numba cannot cache the compiled simulation code ({err}); it is compiled in "
-           "memory at every start (read-only install?). Set NUMBA_CACHE_DIR to a writable "
-           "directory to keep it")
+    msg = (f"numba cannot cache its compiled code ({err}); it is compiled in memory at "
+           "every start (read-only install?). Set NUMBA_CACHE_DIR to a writable directory "
+           "to keep it")
     warnings.warn(msg, RuntimeWarning, stacklevel=4)
     logger.warning("%s", msg)

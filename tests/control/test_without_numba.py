@@ -69,3 +69,38 @@ def test_laws_run_without_numba_and_match_the_compiled_law():
     assert compiled["python_form"] is False
     for key in ("adaptive", "fixed", "sampled"):
         assert plain[key] == compiled[key], key  # bit for bit
+
+
+def test_compile_once_falls_back_and_warns_once(monkeypatch):
+    # Oracle: the documented contract of adaptive_hinf._jit.compile_once: no writable cache
+    # -> built without cache, one warning per process (not one per function); a compiler
+    # error -> None with a warning; every later call returns the first result.
+    import warnings
+
+    from adaptive_hinf import _jit
+
+    monkeypatch.setattr(_jit, "_BUILT", {})
+    monkeypatch.setattr(_jit, "_STATE", {"have": True})
+    calls = []
+
+    def no_cache(cache):
+        calls.append(cache)
+        if cache:
+            raise RuntimeError("cannot cache function 'f': no locator available")
+        return "built in memory"
+
+    def broken(cache):
+        raise TypeError("unsupported")
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert _jit.compile_once("a", no_cache, "a") == "built in memory"
+        assert _jit.compile_once("b", no_cache, "b") == "built in memory"
+        assert _jit.compile_once("a", no_cache, "a") == "built in memory"
+        assert _jit.compile_once("c", broken, "c") is None
+    assert calls == [True, False, True, False]
+    messages = [str(w.message) for w in caught]
+    assert sum("cannot cache" in m for m in messages) == 1
+    assert sum("could not compile c" in m for m in messages) == 1
+    monkeypatch.setattr(_jit, "_STATE", {"have": False})
+    assert _jit.compile_once("d", no_cache, "d") is None  # without numba: nothing built

@@ -17,8 +17,6 @@ compare them).
 
 from __future__ import annotations
 
-import functools
-import importlib.util
 import logging
 import math
 from collections.abc import Callable
@@ -29,6 +27,7 @@ from numpy.typing import ArrayLike
 from scipy.optimize import minimize_scalar
 
 from .._exceptions import ParameterError
+from .._jit import compile_once, have_numba, njit
 from .._validation import FloatArray
 from ._base import OBEIdentifier, OBEOptions, OBEStep
 from ._result import SampleStatus, log_unit_ball
@@ -50,7 +49,7 @@ _CRITERIA = ("volume", "trace")
 FogelHuangBackend = Literal["auto", "numpy", "numba"]
 _BACKENDS: tuple[str, ...] = get_args(FogelHuangBackend)
 #: Whether numba can be imported (it is imported, and the kernel compiled, on first use).
-HAVE_NUMBA = importlib.util.find_spec("numba") is not None
+HAVE_NUMBA = have_numba()
 
 
 def min_volume_lambda(G: float, e: float, gamma: float, sigma2: float, m: int) -> float:
@@ -233,17 +232,17 @@ def _volume_kernel(theta, P, Phi, y, gamma, inflation, degenerate_tol, stop_on_e
     return failed
 
 
-@functools.cache
-def _compiled_volume_kernel() -> Callable[..., Any]:
-    """numba's compilation of :func:`_volume_kernel`, cached on disk when it can be."""
-    import numba
+def _build_volume_kernel(cache: bool) -> Callable[..., Any]:
+    compiled: Callable[..., Any] = njit(_volume_kernel, cache=cache)
+    return compiled
 
-    try:
-        return numba.njit(cache=True, error_model="numpy")(_volume_kernel)
-    except (OSError, RuntimeError) as err:  # e.g. a read-only install: no cache locator
-        logger.warning("numba cannot cache the Fogel-Huang kernel (%s); compiling it "
-                       "without a cache", err)
-        return numba.njit(cache=False, error_model="numpy")(_volume_kernel)
+
+def _compiled_volume_kernel() -> Callable[..., Any]:
+    """numba's compilation of :func:`_volume_kernel`, on first use (:mod:`adaptive_hinf._jit`:
+    cached on disk when it can be, one warning otherwise), or the Python function itself
+    when numba cannot compile it."""
+    built = compile_once("Fogel-Huang kernel", _build_volume_kernel, "the Fogel-Huang kernel")
+    return built if built is not None else _volume_kernel
 
 
 def _resolve_backend(backend: object, criterion: str, m: int) -> str:
