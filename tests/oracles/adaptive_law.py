@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from adaptive_hinf.control import AdaptiveLaw, StateFeedbackLaw
+from adaptive_hinf.control import AdaptiveLaw, FixedGainLaw, StateFeedbackLaw
 
 _SAFE_LOW, _SAFE_HIGH = 1e-100, 1e100
 
@@ -120,27 +120,8 @@ class NumpyAdaptiveLaw(StateFeedbackLaw):
         return wx[ng:ng + m] + th @ wx[ng + m:].reshape(self._N, m), th
 
 
-class NumpyFixedGainLaw(StateFeedbackLaw):
+class NumpyFixedGainLaw(FixedGainLaw):
     """The NumPy form of ``u = K0 x̄`` (one matrix product), memory unchanged."""
 
-    def __init__(self, K0: np.ndarray, n_params: int) -> None:
-        self._K0 = np.array(K0, dtype=np.float64)
-        self._n_params = n_params
-
-    @property
-    def n_states(self) -> int:
-        return int(self._K0.shape[1])
-
-    @property
-    def n_inputs(self) -> int:
-        return int(self._K0.shape[0])
-
-    @property
-    def n_params(self) -> int:
-        return self._n_params
-
-    def initial_memory(self) -> np.ndarray:
-        return np.zeros(self._n_params)
-
     def _evaluate(self, xbar: np.ndarray, memory: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return self._K0 @ xbar, memory
+        return self.K0 @ xbar, memory

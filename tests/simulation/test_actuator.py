@@ -89,7 +89,7 @@ def oracle_law(kind):
     law = make_law(kind)
     if isinstance(law, AdaptiveLaw):
         return NumpyAdaptiveLaw(law)
-    return NumpyFixedGainLaw(law.K0, law.n_params)
+    return NumpyFixedGainLaw(law.K0, n_params=law.n_params)
 
 
 def paper_run(law, mode):
