@@ -353,12 +353,15 @@ def evaluate_variable_gain_law(
     sigma: FloatArray, hold_factor: float, layer_factor: float, th_out: FloatArray,
     u_out: FloatArray, g: FloatArray, sg: FloatArray,
 ) -> None:
-    r"""Law (17) on plain arrays, in loops (the form the compiled back-end compiles as is).
+    r"""Law (17) on plain arrays, in loops: the one implementation of the law.
 
     ``θ̂ = Σ²g / max(‖Σg‖, β s ‖x̄‖²)``, ``g = (E1 + E2)ᵀ P x̄``, with the hold rule and the
     scaled fallback of :class:`AdaptiveLaw` (``θ̂ = prev`` where it holds), then
     ``u = (K0 + Σ θ̂_i K_i) x̄``; for a fixed gain (``adaptive`` false) ``θ̂ = prev`` and
-    ``u = K0 x̄``. Equal to :class:`AdaptiveLaw` to rounding (another summation order).
+    ``u = K0 x̄``. :class:`AdaptiveLaw` and :class:`~adaptive_hinf.control.FixedGainLaw`
+    call it compiled (:func:`compiled_variable_gain_law`); the compiled simulation kernel
+    inlines it into its loop. Plain scalar arithmetic in a fixed order, so the interpreter
+    and numba (no fast-math) give the same bits.
 
     Parameters
     ----------
