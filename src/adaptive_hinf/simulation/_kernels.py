@@ -78,8 +78,9 @@ def _derivative(y, u, sig, F0, fd_idx, fd_val, C1, p, n, m, l, out):
 
 
 def _rk_step(y, y_next, mem, law, plant, sig_grid, sig_mid, row, h, tab, ks, ys, us, ths, g,
-             sg):
-    """One explicit RK step from ``y`` (``ks[0]`` holds ``k1``) into ``y_next``."""
+             sg, zoh):
+    """One explicit RK step from ``y`` (``ks[0]`` holds ``k1``) into ``y_next``; with ``zoh``
+    the law is not evaluated at the stages (``us`` is the held input)."""
     adaptive, G, Kall, sigma, hold, layer = law
     F0, fd_idx, fd_val, C1, p, n, m, l = plant
     tab_a, tab_c, stage_mid, runs, denom = tab
@@ -91,7 +92,8 @@ def _rk_step(y, y_next, mem, law, plant, sig_grid, sig_mid, row, h, tab, ks, ys,
                 if tab_a[j, i] != 0.0:
                     acc += (tab_a[j, i] * h) * ks[i, c]
             ys[c] = acc
-        _law(ys, mem, adaptive, G, Kall, sigma, hold, layer, ths, us, g, sg)
+        if not zoh:
+            _law(ys, mem, adaptive, G, Kall, sigma, hold, layer, ths, us, g, sg)
         cj = tab_c[j]
         if cj == 0.0:
             s = sig_grid[row]
@@ -163,8 +165,16 @@ def _metrics(b, k, n_steps, h, y, u, sig, W, C1, p, n, m, l, band, final_start, 
 
 def _advance(k0, k1, n_steps, h, law, plant, tab, sig_grid, sig_mid, W, band, final_start,
              r_final, y_start, bound_grid, record_every, y_all, mem_all, diverged_at, sums, over,
-             lastout, esum, rec):
-    """Advance every live run over the grid samples ``k0 <= k < k1`` (records, metrics)."""
+             lastout, esum, rec, sampling, held):
+    """Advance every live run over the grid samples ``k0 <= k < k1`` (records, metrics).
+
+    ``sampling = (sub, trapezoid)``: ``sub = 0`` evaluates the law at every stage
+    (``"continuous"``); ``sub >= 1`` at the grid samples ``k % sub == 0`` only, its ``u`` and
+    ``θ̂`` held through the stages and steps until the next sample, the integral row frozen
+    between samples and updated by the discrete rule at ``(k + 1) % sub == 0``, as
+    ``simulate(..., controller_update="sampled")`` does. ``held[b] = [u; e_k]`` carries the
+    held input and the sampled error from one call to the next (unused when ``sub = 0``).
+    """
     adaptive, G, Kall, sigma, hold, layer = law
     F0, fd_idx, fd_val, C1, p, n, m, l = plant
     tab_c = tab[1]
@@ -185,11 +195,20 @@ def _advance(k0, k1, n_steps, h, law, plant, tab, sig_grid, sig_mid, W, band, fi
         ths = np.empty(big_n)
         g = np.empty(big_n)
         sg = np.empty(big_n)
+        sub = sampling[0]
+        if sub > 0:
+            for i in range(m):
+                u[i] = held[b, i]
+            for i in range(big_n):
+                th[i] = mem[i]
         for k in range(k0, k1):
             row = k - k0
-            _law(y, mem, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg)
-            for i in range(big_n):
-                mem[i] = th[i]
+            if sub == 0 or k % sub == 0:
+                _law(y, mem, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg)
+                for i in range(big_n):
+                    mem[i] = th[i]
+                if sub > 0:
+                    _sample(y, u, sig_grid[b, row], C1, p, n, m, held[b])
             _metrics(b, k, n_steps, h, y, u, sig_grid[b, row], W, C1, p, n, m, l, band,
                      final_start, r_final, y_start, sums, over, lastout, esum)
             if record_every > 0 and k % record_every == 0:
@@ -204,7 +223,10 @@ def _advance(k0, k1, n_steps, h, law, plant, tab, sig_grid, sig_mid, W, band, fi
                 break
             _derivative(y, u, sig_grid[b, row], F0, fd_idx, fd_val, C1, p, n, m, l, ks[0])
             _rk_step(y, y_next, mem, law, plant, sig_grid[b], sig_mid[b], row, h, tab, ks, ys,
-                     us, ths, g, sg)
+                     u if sub > 0 else us, ths, g, sg, sub > 0)
+            if sub > 0:
+                _discrete_integral(y, y_next, sig_grid[b, row + 1], C1, p, n, m, held[b],
+                                   sub * h, (k + 1) % sub != 0, sampling[1])
             big = 0.0
             for j in range(nbar):
                 a = abs(y_next[j])
@@ -221,8 +243,35 @@ def _advance(k0, k1, n_steps, h, law, plant, tab, sig_grid, sig_mid, W, band, fi
             mem_all[b, i] = mem[i]
 
 
+def _sample(y, u, sig, C1, p, n, m, held):
+    """At a controller sample: ``held = [u; r_k - C1 x_k]``."""
+    for i in range(m):
+        held[i] = u[i]
+    for i in range(p):
+        acc = sig[i]
+        for j in range(n):
+            acc -= C1[i, j] * y[p + j]
+        held[m + i] = acc
+
+
+def _discrete_integral(y, y_next, sig_next, C1, p, n, m, held, ts, between, trapezoid):
+    """The discrete integral of the sampled mode in ``y_next[:p]``: held between samples,
+    ``ξ + T e_k`` (forward Euler) or ``ξ + T/2 (e_k + e_{k+1})`` (trapezoid) at a sample."""
+    for i in range(p):
+        if between:
+            y_next[i] = y[i]
+        elif trapezoid:
+            acc = sig_next[i]
+            for j in range(n):
+                acc -= C1[i, j] * y_next[p + j]
+            y_next[i] = y[i] + (0.5 * ts) * (held[m + i] + acc)
+        else:
+            y_next[i] = y[i] + ts * held[m + i]
+
+
 _prange: Callable[..., Any] = range
-_PYTHON = {"_derivative": _derivative, "_rk_step": _rk_step, "_metrics": _metrics}
+_PYTHON = {"_derivative": _derivative, "_rk_step": _rk_step, "_metrics": _metrics,
+           "_sample": _sample, "_discrete_integral": _discrete_integral}
 
 
 def _compile(cache: bool) -> Callable[..., Any]:

@@ -14,7 +14,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal, get_args, overload
+from typing import TYPE_CHECKING, Any, Literal, get_args, overload
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike
 from .._exceptions import DimensionError, ParameterError
 from .._validation import FloatArray, as_finite_array, as_positive_scalar
 from ..control import StateFeedbackLaw
+from ..control.sampled import IntegralRule
 from ..models import Ellipsoid, UncertainAffineSystem
 from . import _kernels
 from .engine import (
@@ -43,6 +44,9 @@ from .metrics import TrackingMetrics
 from .plant import LinearUncertainPlant, PlantModel
 from .scenario import Scenario
 from .signals import Signal
+
+if TYPE_CHECKING:  # simulator imports this module
+    from .simulator import ControllerUpdate, SimulationOptions
 
 __all__ = [
     "BACKENDS",
@@ -247,8 +251,8 @@ def kernel_refusal(plant: PlantModel, law: StateFeedbackLaw, *, method: str,
     if not isinstance(plant, LinearUncertainPlant):
         return "the compiled kernel covers the linear plant (7) only"
     if not continuous:
-        return ("the compiled kernel evaluates the law at every stage "
-                "(controller_update='continuous')")
+        return ("simulate's compiled path is continuous only (controller_update='sampled' "
+                "runs on the NumPy core; simulate_batch flies it compiled)")
     if actuator is not None:
         return "the compiled kernel has no actuator model"
     if method not in METHODS:
@@ -275,7 +279,9 @@ def simulate_batch(
     plant: PlantModel | UncertainAffineSystem, law: StateFeedbackLaw,
     scenarios: Sequence[Scenario], *, dt: float = ..., method: Method = ...,
     record_every: int | None = ..., backend: Backend = ..., step_check: StepCheck = ...,
-    memory_limit: float | None = ...) -> BatchSimulationResult: ...
+    memory_limit: float | None = ..., controller_update: ControllerUpdate = ...,
+    integral_rule: IntegralRule = ..., sample_time: float | None = ...
+) -> BatchSimulationResult: ...
 
 
 @overload
@@ -283,7 +289,9 @@ def simulate_batch(
     plant: PlantModel | UncertainAffineSystem, law: Sequence[StateFeedbackLaw],
     scenarios: Sequence[Scenario], *, dt: float = ..., method: Method = ...,
     record_every: int | None = ..., backend: Backend = ..., step_check: StepCheck = ...,
-    memory_limit: float | None = ...) -> list[BatchSimulationResult]: ...
+    memory_limit: float | None = ..., controller_update: ControllerUpdate = ...,
+    integral_rule: IntegralRule = ..., sample_time: float | None = ...
+) -> list[BatchSimulationResult]: ...
 
 
 def simulate_batch(
@@ -297,11 +305,14 @@ def simulate_batch(
     backend: Backend = "auto",
     step_check: StepCheck = "error",
     memory_limit: float | None = MEMORY_LIMIT,
+    controller_update: ControllerUpdate = "continuous",
+    integral_rule: IntegralRule = "forward_euler",
+    sample_time: float | None = None,
 ) -> BatchSimulationResult | list[BatchSimulationResult]:
     r"""Simulate ``B`` closed-loop runs, each :class:`Scenario` with its own signals.
 
-    Each run is the run of :func:`~adaptive_hinf.simulation.simulate` with the law
-    evaluated at every stage (``"continuous"``) on the same grid.
+    Each run is the run of :func:`~adaptive_hinf.simulation.simulate` with the same
+    ``controller_update``, ``integral_rule`` and ``sample_time`` on the same grid.
 
     Parameters
     ----------
@@ -323,6 +334,16 @@ def simulate_batch(
         on the frozen loops at the corners of the law's (or the scenario's) ellipsoid.
     memory_limit : float or None
         Refuse a batch whose records would exceed this many bytes (``None``: no limit).
+    controller_update : {"continuous", "sampled"}
+        As in :func:`~adaptive_hinf.simulation.simulate`: ``"sampled"`` evaluates the law
+        every controller period only and holds ``u`` (and ``θ̂``) in between (zero-order
+        hold), with a discrete integral of the tracking error; both back-ends.
+    integral_rule : {"forward_euler", "trapezoid"}
+        The discrete integral of ``"sampled"`` mode.
+    sample_time : float, optional
+        The controller period of ``"sampled"`` mode, an integer multiple of ``dt``
+        (default: every step). Validated as by ``simulate``
+        (:class:`~adaptive_hinf.simulation.SimulationOptions`).
 
     Returns
     -------
@@ -338,6 +359,14 @@ def simulate_batch(
     ``DIVERGED`` (``NUMERICALLY_UNSTABLE`` when the step-size check had flagged the step);
     its metrics are NaN.
     """
+    from .simulator import SimulationOptions
+
+    opts = SimulationOptions(dt=dt, method=method, controller_update=controller_update,
+                             integral_rule=integral_rule, sample_time=sample_time,
+                             backend=backend, step_check=step_check, memory_limit=memory_limit)
+    sampled = opts.controller_update == "sampled"
+    sub = 0 if not sampled else (1 if opts.sample_time is None
+                                 else round(opts.sample_time / opts.dt))
     plant = as_plant_model(plant)
     laws = [law] if isinstance(law, StateFeedbackLaw) else list(law)
     for one in laws:
@@ -368,12 +397,14 @@ def simulate_batch(
     check_memory(8.0 * min(len(scenarios), _GROUP) * (min(n_steps, _BLOCK) + 1) * 3 * width,
                  memory_limit, f"simulate_batch's signal tables ({n_steps} steps)")
     grid = time_grid(t_final, float(dt))
-    unstable = [_step_unsafe(plant, one, scenarios, grid, method, step_check) for one in laws]
+    unstable = [_step_unsafe(plant, one, scenarios, grid, method, step_check, sampled)
+                for one in laws]
     t0 = time.perf_counter()
     if chosen == "numba" and isinstance(plant, LinearUncertainPlant):
-        outs = _compiled_batch(plant, laws, scenarios, grid, method, rec, unstable)
+        outs = _compiled_batch(plant, laws, scenarios, grid, method, rec, unstable,
+                               (sub, opts.integral_rule == "trapezoid"))
     else:
-        outs = [_numpy_batch(plant, one, scenarios, grid, method, rec, bad, step_check)
+        outs = [_numpy_batch(plant, one, scenarios, grid, method, rec, bad, step_check, opts)
                 for one, bad in zip(laws, unstable, strict=True)]
     elapsed = time.perf_counter() - t0
     results = [BatchSimulationResult(**out, n_steps=grid.n_steps, backend=chosen,
@@ -382,7 +413,7 @@ def simulate_batch(
 
 
 def _step_unsafe(plant: PlantModel, law: StateFeedbackLaw, scenarios: list[Scenario],
-                 grid: TimeGrid, method: str, step_check: StepCheck) -> bool:
+                 grid: TimeGrid, method: str, step_check: StepCheck, sampled: bool) -> bool:
     """Run the step-size check on the frozen loops; ``True`` if the step is unsafe."""
     if step_check == "off" or not isinstance(plant, LinearUncertainPlant):
         return False
@@ -400,7 +431,7 @@ def _step_unsafe(plant: PlantModel, law: StateFeedbackLaw, scenarios: list[Scena
                             else np.zeros((1, big_n)) for s in scenarios[:64]])
     else:
         thetas = corner_points(sigma, big_n)
-    modes = linear_loop_modes(plant.system, arrays, thetas, sampled=False)
+    modes = linear_loop_modes(plant.system, arrays, thetas, sampled=sampled)
     report = check_step_size(get_integrator(method), modes, grid, check=step_check)
     return not report.safe
 
@@ -457,11 +488,12 @@ def _radius(sc: Scenario, times: FloatArray, theta: FloatArray,
 
 def _compiled_batch(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
                     scenarios: list[Scenario], grid: TimeGrid, method: str, rec: int,
-                    unstable: list[bool]) -> list[dict[str, Any]]:
+                    unstable: list[bool], sampling: tuple[int, bool]) -> list[dict[str, Any]]:
     """The ``"numba"`` back-end: the kernel over groups of runs and blocks of steps, every
-    law of ``laws`` on the same signal tables (one output per law)."""
+    law of ``laws`` on the same signal tables (one output per law); ``sampling`` is the
+    kernel's ``(sub, trapezoid)`` (``sub = 0``: continuous)."""
     groups = [_compiled_group(plant, laws, scenarios[i:i + _GROUP], grid, method, rec,
-                              unstable) for i in range(0, len(scenarios), _GROUP)]
+                              unstable, sampling) for i in range(0, len(scenarios), _GROUP)]
     return [_concatenate([g[j] for g in groups]) for j in range(len(laws))]
 
 
@@ -488,13 +520,13 @@ def _law_state(law: StateFeedbackLaw, y0: FloatArray, n_rec: int, p: int, m: int
     state = [y0.copy(), np.repeat(np.asarray(a.theta_hat0, np.float64)[None], n_b, axis=0),
              np.full(n_b, -1, dtype=np.int64), np.zeros((n_b, 7)), np.full((n_b, p), -np.inf),
              np.full((n_b, p), -1, dtype=np.int64), np.zeros((n_b, p)),
-             np.full((n_b, max(n_rec, 1), nbar + m + big_n), np.nan)]
+             np.full((n_b, max(n_rec, 1), nbar + m + big_n), np.nan), np.zeros((n_b, m + p))]
     return law_t, state
 
 
 def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
                     scenarios: list[Scenario], grid: TimeGrid, method: str, rec: int,
-                    unstable: list[bool]) -> list[dict[str, Any]]:
+                    unstable: list[bool], sampling: tuple[int, bool]) -> list[dict[str, Any]]:
     kernel = _kernels.compiled_kernel()
     if kernel is None:  # pragma: no cover - resolve_backend checked
         raise ParameterError("the compiled kernel is not available")
@@ -556,13 +588,13 @@ def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
         run_scale = running_scale(scale, sig_grid[:, :, :p], sig_grid[:, :, p:p + l])
         scale = run_scale[:, -1]
         bound = np.ascontiguousarray(DIVERGENCE_FACTOR * run_scale)
-        for law_t, (y_all, mem, div, sums, over, lastout, esum, recs) in per_law:
+        for law_t, (y_all, mem, div, sums, over, lastout, esum, recs, held) in per_law:
             kernel(k0, k1, grid.n_steps, grid.h, law_t, plant_t, tab_t, sig_grid, sig_mid,
                    wmat, _BAND, final_start, r_final, y_start, bound, rec, y_all, mem, div,
-                   sums, over, lastout, esum, recs)
+                   sums, over, lastout, esum, recs, sampling, held)
     return [_finish(scenarios, grid, rec, recs, nbar, m, p, l, big_n, div, sums, over,
                     lastout, esum, r_final, y_start, bad, radius)
-            for (_, (_, _, div, sums, over, lastout, esum, recs)), bad
+            for (_, (_, _, div, sums, over, lastout, esum, recs, _)), bad
             in zip(per_law, unstable, strict=True)]
 
 
@@ -632,7 +664,7 @@ def _metrics_from_sums(sums: FloatArray, over: FloatArray, lastout: np.ndarray,
 
 def _numpy_batch(plant: PlantModel, law: StateFeedbackLaw, scenarios: list[Scenario],
                  grid: TimeGrid, method: Method, rec: int, unstable: bool,
-                 step_check: StepCheck) -> dict[str, Any]:
+                 step_check: StepCheck, opts: SimulationOptions) -> dict[str, Any]:
     """The ``"numpy"`` back-end: the NumPy stepping core of ``simulate``, run by run."""
     from .simulator import simulate
 
@@ -644,7 +676,8 @@ def _numpy_batch(plant: PlantModel, law: StateFeedbackLaw, scenarios: list[Scena
     for sc in scenarios:
         res = simulate(plant, law, sc, dt=grid.t[-1] / grid.n_steps if grid.n_steps else 1.0,
                        method=method, backend="numpy", step_check="off" if unstable else
-                       step_check, memory_limit=None)
+                       step_check, memory_limit=None, controller_update=opts.controller_update,
+                       integral_rule=opts.integral_rule, sample_time=opts.sample_time)
         if unstable and res.status is SimulationStatus.DIVERGED:
             res = res.relabel(SimulationStatus.NUMERICALLY_UNSTABLE)
         ok = res.status is SimulationStatus.SUCCESS
