@@ -121,7 +121,8 @@ def compute_chunk(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> Chu
     stride = int(steps[0]) if steps.size and np.all(steps == steps[0]) else 1
     flown = simulate_batch(  # type: ignore[call-overload]
         design.system, [build_law(design, c) for c in spec.controllers], scenarios_in,
-        dt=spec.dt, method=spec.method, record_every=stride, step_check="warn")
+        dt=spec.dt, method=spec.method, record_every=stride, step_check="warn",
+        **spec.simulation_options())
     for bt in flown:
         met = {name: np.asarray(getattr(bt.metrics, name), dtype=np.float64).copy()
                for name in METRIC_NAMES if name != "theta_radius_max"}

@@ -10,12 +10,20 @@ by the same theorem with ``K_i = 0``
 (:func:`~adaptive_hinf.synthesis.evaluate_variable_gains`): the proof of Theorem 1 then
 uses ``θ̂`` only as an analysis variable (``θ̂ = argmax_{θ∈Δ} gᵀθ``), so LMI (16) with
 ``K_i = 0`` bounds the L2 gain of ``u = K x̄`` for every time-varying ``θ(t) ∈ Δ``.
+
+A sampled campaign (``controller_update = "sampled"``) flies digital controllers, which
+Theorem 1 does not cover: each is held against the sampled-data certificate
+:func:`~adaptive_hinf.synthesis.certify_sampled` at the campaign's ``sample_time`` instead
+(its ``γ_h``; a fixed gain with ``K_i = 0`` and the robust multiplier, ``adaptive=False``).
+Where that certificate does not pass there is no guarantee at that rate, and the message
+says up to which interval ``h₁`` one exists.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, get_args
+from types import SimpleNamespace
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -95,22 +103,53 @@ class ControllerCertificate:
         ``nan`` when no certificate could be found.
     method : str
     message : str
+    sample_time : float or None
+        The controller period the certificate is for (``None``: the continuous-time law).
     """
 
     controller: str
     gamma: float
     method: str
     message: str
+    sample_time: float | None = None
 
     @property
     def certified(self) -> bool:
         """Whether a finite ``γ`` is certified."""
         return bool(np.isfinite(self.gamma))
 
+    @property
+    def no_guarantee_at_rate(self) -> bool:
+        """A sampled-data certificate that did not pass: nothing is guaranteed at this rate
+        (an empirical gain above any number is then no violation of a certificate)."""
+        return self.sample_time is not None and not self.certified
 
-def certify_controller(design: CampaignDesign, spec: ControllerSpec) -> ControllerCertificate:
-    """Certify ``spec`` on ``design`` (see the module docstring)."""
+    def to_dict(self) -> dict[str, Any]:
+        """As written in ``certificates.json``."""
+        return {"controller": self.controller, "gamma": self.gamma, "method": self.method,
+                "message": self.message, "sample_time": self.sample_time}
+
+
+def certify_controller(design: CampaignDesign, spec: ControllerSpec, *,
+                       sample_time: float | None = None,
+                       integral_rule: str = "forward_euler") -> ControllerCertificate:
+    """Certify ``spec`` on ``design`` (see the module docstring).
+
+    Parameters
+    ----------
+    design : CampaignDesign
+    spec : ControllerSpec
+    sample_time : float, optional
+        The controller period of a sampled campaign: the certificate is then
+        :func:`~adaptive_hinf.synthesis.certify_sampled` at this interval.
+    integral_rule : {"forward_euler", "trapezoid"}
+        The discrete integral of the sampled controller (the sampled-data certificate
+        covers ``"forward_euler"`` only).
+    """
     from ..synthesis import certify_variable_gains, evaluate_variable_gains
+
+    if sample_time is not None:
+        return _certify_sampled_controller(design, spec, sample_time, integral_rule)
 
     aug, ell, w = design.aug, design.ellipsoid, design.weights
     if spec.kind == "adaptive":
@@ -125,3 +164,44 @@ def certify_controller(design: CampaignDesign, spec: ControllerSpec) -> Controll
     d = evaluate_variable_gains(aug, ell, w, k, zero)
     gamma = float(d.gamma) if d.success else float("nan")
     return ControllerCertificate(spec.name, gamma, "theorem1_fixed_gain", d.message)
+
+
+def _certify_sampled_controller(design: CampaignDesign, spec: ControllerSpec, h: float,
+                                integral_rule: str) -> ControllerCertificate:
+    """:func:`~adaptive_hinf.synthesis.certify_sampled` of ``spec`` at ``h``; if it does not
+    pass, the message gives the longest certified interval ``h₁`` (bisection below ``h``
+    and below the frozen-instability interval ``h₂``)."""
+    from ..synthesis import SampledDataOptions, certify_sampled, max_sample_interval
+    from ..synthesis.sampled_data import min_unstable_sample_interval
+
+    rate = f"h = {h:.6g} s ({1 / h:.4g} Hz)"
+    if integral_rule != "forward_euler":
+        return ControllerCertificate(
+            spec.name, float("nan"), "sampled_data",
+            f"no guarantee at this rate: the sampled-data certificate covers the "
+            f"forward_euler integral only, not {integral_rule!r} ({rate})", h)
+    target: Any = design
+    if spec.kind == "adaptive":
+        opts = SampledDataOptions(hold_tol=spec.hold_tol)
+        method = "sampled_data"
+    else:  # u = K x̄_k: K0 = K, K_i = 0, any held θ̂ (robust multiplier)
+        target = SimpleNamespace(aug=design.aug, ellipsoid=design.ellipsoid,
+                                 weights=design.weights, K0=_gain(design, spec),
+                                 K=np.zeros_like(design.K), P=design.P)
+        opts = SampledDataOptions(adaptive=False)
+        method = "sampled_data_fixed_gain"
+    cert = certify_sampled(target, h, options=opts)
+    if cert.passed:
+        return ControllerCertificate(spec.name, float(cert.gamma_certified), method,
+                                     cert.message, h)
+    h2 = min_unstable_sample_interval(target, h_max=max(h, 2e-4), n_grid=60)
+    top = min(h, h2)
+    best = max_sample_interval(target, options=opts, h_max=top, h_min=top / 8, rtol=0.05)
+    limit = (f"certified up to h₁ = {best.sample_time:.4g} s ({1 / best.sample_time:.4g} Hz, "
+             f"γ_h = {best.gamma_certified:.5g})" if best.passed else
+             f"not certified even at {best.sample_time:.4g} s")
+    unstable = (f"; the frozen corner loops are unstable from h₂ = {h2:.4g} s "
+                f"({1 / h2:.4g} Hz) on" if np.isfinite(h2) else "")
+    return ControllerCertificate(
+        spec.name, float("nan"), method,
+        f"no guarantee at this rate ({rate}): {limit}{unstable}. {cert.message}", h)

@@ -122,8 +122,10 @@ class ControllerVerdict:
         Of the worst-case search (``nan`` if not run).
     verdict : str
         ``"exceeds"`` (a run or the search above ``γ``: a finding), ``"within"``,
-        ``"no certificate"`` or ``"no evidence"`` (every run numerically unstable and no
-        search result).
+        ``"no certificate"``, ``"no guarantee"`` (a sampled campaign at a rate its
+        sampled-data certificate does not cover: nothing to violate) or ``"no evidence"``
+        (every run numerically unstable and no search result). In a sampled campaign ``γ``
+        is the certified ``γ_h`` at the campaign's ``sample_time``.
     """
 
     controller: str
@@ -182,7 +184,9 @@ def controller_verdict(results: CampaignResults, controller: str) -> ControllerV
     wc_gain = float(wc.gain) if wc is not None else float("nan")
     n_above = int(np.sum(gains > gamma)) if cert.certified else 0
     worst = max([v for v in (run_max, wc_gain) if not np.isnan(v)], default=float("nan"))
-    if not cert.certified:
+    if cert.no_guarantee_at_rate:
+        verdict = "no guarantee"
+    elif not cert.certified:
         verdict = "no certificate"
     elif np.isnan(worst):
         verdict = "no evidence"

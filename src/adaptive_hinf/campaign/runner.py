@@ -426,10 +426,10 @@ def prepare_output(spec: CampaignSpec, out_dir: str | Path) -> PreparedOutput:
         else:
             if cert_path.exists():
                 notes.append(f"{cert_path} was not written for this design: recertified")
-            certs = {c.name: certify_controller(design, c) for c in spec.controllers}
-            text = json.dumps({k: {"controller": v.controller, "gamma": v.gamma,
-                                   "method": v.method, "message": v.message}
-                               for k, v in certs.items()}, indent=1)
+            certs = {c.name: certify_controller(design, c, sample_time=spec.sample_time,
+                                                integral_rule=spec.integral_rule)
+                     for c in spec.controllers}
+            text = json.dumps({k: v.to_dict() for k, v in certs.items()}, indent=1)
             _write_owned(out, "certificates.json", manifest,
                          lambda path: atomic_write_text(path, text))
         identity = {"fingerprint": fingerprint,

@@ -9,6 +9,8 @@ A campaign file (see ``docs/campaigns.md`` and ``examples/campaigns/``)::
     t_final = 10.0
     dt = 1e-3
     chunk_size = 50
+    # controller_update = "sampled"   # a digital controller: law every sample_time, ZOH
+    # sample_time = 0.01              # s, an integer multiple of dt
 
     [design]
     source = "paper"      # or: design = "design.json" at the top level
@@ -123,6 +125,8 @@ class WorstCaseSpec:
     maxiter, popsize : int
         Of :func:`scipy.optimize.differential_evolution`.
     seed : int
+    controller_update, sample_time, integral_rule
+        The campaign's (the search flies the controllers as the runs do).
     """
 
     enabled: bool = True
@@ -137,6 +141,14 @@ class WorstCaseSpec:
     maxiter: int = 20
     popsize: int = 6
     seed: int = 0
+    controller_update: str = "continuous"
+    sample_time: float | None = None
+    integral_rule: str = "forward_euler"
+
+    def simulation_options(self) -> dict[str, Any]:
+        """The ``controller_update``/``sample_time``/``integral_rule`` keywords of
+        :func:`~adaptive_hinf.simulation.simulate_batch`."""
+        return _sampling_options(self)
 
     def to_dict(self) -> dict[str, Any]:
         """Normalised settings."""
@@ -145,7 +157,17 @@ class WorstCaseSpec:
                 "disturbance_segments": self.disturbance_segments,
                 "reference_segments": self.reference_segments,
                 "reference": list(self.reference), "disturbance_bound": self.disturbance_bound,
-                "maxiter": self.maxiter, "popsize": self.popsize, "seed": self.seed}
+                "maxiter": self.maxiter, "popsize": self.popsize, "seed": self.seed,
+                **_sampling_options(self)}
+
+
+def _sampling_options(spec: Any) -> dict[str, Any]:
+    """The sampling settings of a spec (none for a continuous one, so that the fingerprints
+    of continuous campaigns are those they always had)."""
+    if spec.controller_update == "continuous":
+        return {}
+    return {"controller_update": spec.controller_update, "sample_time": spec.sample_time,
+            "integral_rule": spec.integral_rule}
 
 
 @dataclass(frozen=True)
@@ -168,6 +190,17 @@ class CampaignSpec:
     controllers : tuple of ControllerSpec
     theta, disturbance, reference : FamilyMixture
     worst_case : WorstCaseSpec
+    controller_update : {"continuous", "sampled"}
+        ``"sampled"``: the controllers run as digital controllers (law (17) every
+        ``sample_time``, zero-order hold, discrete integral), as
+        ``simulate(..., controller_update="sampled")``; they are then held against the
+        sampled-data certificate :func:`~adaptive_hinf.synthesis.certify_sampled` at
+        ``sample_time``.
+    sample_time : float or None
+        The controller period (s) of a sampled campaign, an integer multiple of ``dt``.
+    integral_rule : {"forward_euler", "trapezoid"}
+        The discrete integral of a sampled campaign (the certificate covers
+        ``"forward_euler"`` only).
     source : str
         The file it was read from (for messages).
     text : str
@@ -191,6 +224,9 @@ class CampaignSpec:
     disturbance: FamilyMixture
     reference: FamilyMixture
     worst_case: WorstCaseSpec
+    controller_update: str = "continuous"
+    sample_time: float | None = None
+    integral_rule: str = "forward_euler"
     source: str = ""
     text: str = field(default="", repr=False)
     dimensions: tuple[int, int, int, int, int] = (2, 1, 3, 1, 1)
@@ -213,6 +249,16 @@ class CampaignSpec:
         raise ParameterError(f"no controller named {name!r}; have "
                              f"{[c.name for c in self.controllers]}")
 
+    @property
+    def sampled(self) -> bool:
+        """Whether the controllers run sampled (``controller_update = "sampled"``)."""
+        return self.controller_update == "sampled"
+
+    def simulation_options(self) -> dict[str, Any]:
+        """The ``controller_update``/``sample_time``/``integral_rule`` keywords of
+        :func:`~adaptive_hinf.simulation.simulate_batch` (none for a continuous campaign)."""
+        return _sampling_options(self)
+
     def to_dict(self) -> dict[str, Any]:
         """Normalised settings: everything the results depend on."""
         return {
@@ -222,6 +268,7 @@ class CampaignSpec:
             "controllers": [c.to_dict() for c in self.controllers],
             "theta": self.theta.to_dict(), "disturbance": self.disturbance.to_dict(),
             "reference": self.reference.to_dict(), "worst_case": self.worst_case.to_dict(),
+            **_sampling_options(self),
         }
 
     def fingerprint(self, *, exclude: tuple[str, ...] = ()) -> str:
@@ -440,8 +487,32 @@ def _read_controllers(top: TableReader, nbar: int, m: int) -> tuple[ControllerSp
     return tuple(out)
 
 
+def _read_sampling(c: TableReader, dt: float) -> dict[str, Any]:
+    """``controller_update``, ``sample_time``, ``integral_rule`` of ``[campaign]``, checked by
+    :class:`~adaptive_hinf.simulation.SimulationOptions` (the one validation of ``simulate``)."""
+    from ..simulation import SimulationOptions
+
+    update = c.string("controller_update", "continuous", choices=("continuous", "sampled"))
+    if update == "continuous":
+        for key in ("sample_time", "integral_rule"):
+            if c.has(key):
+                raise c.error(key, "is only meaningful with controller_update = \"sampled\"")
+        return {}
+    if not c.has("sample_time"):
+        raise c.error("sample_time", "controller_update = \"sampled\" needs the controller "
+                      "period sample_time (s), an integer multiple of dt")
+    ts = c.number("sample_time", positive=True)
+    rule = c.string("integral_rule", "forward_euler", choices=("forward_euler", "trapezoid"))
+    try:
+        SimulationOptions(dt=dt, controller_update="sampled", sample_time=ts,
+                          integral_rule=rule)  # type: ignore[arg-type]
+    except ParameterError as err:
+        raise c.error("sample_time", str(err)) from err
+    return {"controller_update": update, "sample_time": ts, "integral_rule": rule}
+
+
 def _read_worst_case(top: TableReader, t_final: float, dt: float, seed: int,
-                     names: tuple[str, ...]) -> WorstCaseSpec:
+                     names: tuple[str, ...], sampling: dict[str, Any]) -> WorstCaseSpec:
     w = top.table("worst_case", {})
     assert w is not None
     controllers = w.raw("controllers", list(names))
@@ -465,8 +536,17 @@ def _read_worst_case(top: TableReader, t_final: float, dt: float, seed: int,
         maxiter=w.integer("maxiter", 20, minimum=1, maximum=LIMITS.max_search_iterations),
         popsize=w.integer("popsize", 6, minimum=1, maximum=LIMITS.max_search_population),
         seed=w.integer("seed", seed, minimum=0),
+        **sampling,
     )
     _check_step(w, spec.t_final, spec.dt)
+    if sampling and spec.enabled:
+        from ..simulation import SimulationOptions
+
+        try:
+            SimulationOptions(dt=spec.dt, **sampling)
+        except ParameterError as err:
+            raise w.error("dt", f"the search flies the campaign's sampled controllers: {err}"
+                          ) from err
     if spec.reference[1] == 0 and spec.disturbance_bound == 0:
         raise w.error("disturbance_bound", "reference and disturbance are both zero: the "
                       "L2 gain is undefined")
@@ -517,6 +597,7 @@ def parse_campaign(data: dict[str, Any], *, source: str = "<campaign>",
     samples = c.integer("trajectory_samples", 201, minimum=2,
                         maximum=LIMITS.max_trajectory_samples)
     name = c.string("name", Path(source).stem or "campaign")
+    sampling = _read_sampling(c, dt)
     c.finish()
     nbar = system.n_states + system.n_outputs
     controllers = _read_controllers(top, nbar, system.n_inputs)
@@ -525,7 +606,8 @@ def parse_campaign(data: dict[str, Any], *, source: str = "<campaign>",
                 for kind in ("theta", "disturbance", "reference")}
     for kind, mixture in families.items():
         _check_family_rates(top, kind, mixture, dt)
-    worst = _read_worst_case(top, t_final, dt, seed, tuple(x.name for x in controllers))
+    worst = _read_worst_case(top, t_final, dt, seed, tuple(x.name for x in controllers),
+                             sampling)
     top.finish()
     dims = (system.n_states, system.n_inputs, system.n_params, system.n_outputs,
             system.n_disturbances)
@@ -533,7 +615,8 @@ def parse_campaign(data: dict[str, Any], *, source: str = "<campaign>",
                         method=method, chunk_size=chunk_size, trajectory_samples=samples,
                         design=design, controllers=controllers, theta=families["theta"],
                         disturbance=families["disturbance"], reference=families["reference"],
-                        worst_case=worst, source=source, text=text, dimensions=dims)
+                        worst_case=worst, source=source, text=text, dimensions=dims,
+                        **sampling)
 
 
 def load_campaign(path: str | Path) -> CampaignSpec:

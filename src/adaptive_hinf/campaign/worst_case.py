@@ -238,7 +238,7 @@ def worst_case_search(
         pop = np.atleast_2d(xs.T)
         bt = simulate_batch(  # type: ignore[call-overload]
             design.system, law, [dec.scenario(x, design) for x in pop], dt=spec.dt,
-            method=method, step_check="warn")
+            method=method, step_check="warn", **spec.simulation_options())
         evaluations += pop.shape[0]
         gains = _gains(bt)
         history.append(float(np.max(gains)) if not history
@@ -259,7 +259,7 @@ def worst_case_search(
     best = np.asarray(res.x)
     bt = simulate_batch(  # type: ignore[call-overload]
         design.system, law, [dec.scenario(best, design)], dt=spec.dt, method=method,
-        record_every=1, step_check="warn")
+        record_every=1, step_check="warn", **spec.simulation_options())
     gain = float(_gains(bt)[0])
     times, levels, ref, dist = dec.decode(best)
     gamma = certificate.gamma

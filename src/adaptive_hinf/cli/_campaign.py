@@ -87,6 +87,7 @@ def _summary(results: Any) -> tuple[list[str], bool]:
     notes: list[str] = []
     exceeded = False
     labels = {"exceeds": "EXCEEDS γ", "within": "<= γ", "no certificate": "no certificate",
+              "no guarantee": "no guarantee at this rate",
               "no evidence": "no evidence (no run counts)"}
     lines.append(f"{'controller':>12s}  {'certified γ':>11s}  {'max run gain':>12s}  "
                  f"{'(run)':>7s}  {'worst case':>10s}  verdict")
@@ -97,6 +98,14 @@ def _summary(results: Any) -> tuple[list[str], bool]:
                      f"{v.worst_case_gain:10.5f}  {labels[v.verdict]}")
         if v.n_numerically_unstable:
             notes.append(f"{name}: {v.unstable_note()}")
+        cert = results.certificates[name]
+        if cert.no_guarantee_at_rate:
+            notes.append(f"{name}: {cert.message}")
+    rates = {c.sample_time for c in results.certificates.values()} - {None}
+    if rates:
+        h = min(r for r in rates if r is not None)
+        lines.insert(0, f"sampled controllers, h = {h:.6g} s ({1 / h:.4g} Hz): certified γ is "
+                        "the sampled-data γ_h (certify_sampled)")
     return lines + notes, exceeded
 
 

@@ -122,7 +122,9 @@ def _verdict(results: CampaignResults) -> tuple[list[_Block], bool]:
     exceeded = False
     labels = {"exceeds": "EXCEEDS the certified γ", "within": "within the certified γ",
               "no certificate": "no certificate",
+              "no guarantee": "no guarantee at this rate",
               "no evidence": "no evidence (every run numerically unstable)"}
+    rates = {c.sample_time for c in results.certificates.values()} - {None}
     row_cls = {"exceeds": "bad", "within": "ok"}
     for name in results.controllers:
         v = controller_verdict(results, name)
@@ -138,6 +140,15 @@ def _verdict(results: CampaignResults) -> tuple[list[_Block], bool]:
         if v.n_numerically_unstable:
             notes.append(_p(f"{name}: {v.unstable_note()}. They are left out of the gains "
                             "above; a smaller dt in the campaign file integrates them."))
+        if cert.no_guarantee_at_rate:
+            notes.append(_p(f"{name}: {cert.message} Its gains are reported, not held "
+                            "against anything."))
+    if rates:
+        h = min(r for r in rates if r is not None)
+        notes.insert(0, _p(f"The controllers run sampled every h = {h:.6g} s ({1 / h:.4g} "
+                           "Hz, zero-order hold, discrete integral): γ is the sampled-data "
+                           "certificate γ_h (certify_sampled) at that interval, not the "
+                           "continuous-time γ of Theorem 1."))
     table = _table(["controller", "certified γ", "certificate", "mean run gain",
                     "p99 run gain", "max run gain", "argmax run", "runs above γ",
                     "numerically unstable runs", "worst-case search gain", "max / γ",
@@ -147,6 +158,10 @@ def _verdict(results: CampaignResults) -> tuple[list[_Block], bool]:
             "An empirical L2 gain EXCEEDS its certified γ. This contradicts the certificate: "
             "see the worst runs and the worst-case search below for the trajectory that "
             "produced it."))
+    elif any(c.no_guarantee_at_rate for c in results.certificates.values()):
+        banner = _Block("banner", cls="", text=(
+            "No guarantee at this sample rate for some controllers (below): their gains are "
+            "no test of any certificate. The others are within their certified γ_h."))
     elif notes:
         banner = _Block("banner", cls="ok", text=(
             "Every empirical L2 gain that counts, of the runs and of the worst-case search, "
