@@ -196,7 +196,7 @@ def _certify_sampled_controller(design: CampaignDesign, spec: ControllerSpec, h:
                                      cert.message, h)
     h2 = min_unstable_sample_interval(target, h_max=max(h, 2e-4), n_grid=60)
     top = min(h, h2)
-    best = max_sample_interval(target, options=opts, h_max=top, h_min=top / 8, rtol=0.05)
+    best = max_sample_interval(target, options=opts, h_max=top, h_min=top / 2, rtol=0.05)
     limit = (f"certified up to h₁ = {best.sample_time:.4g} s ({1 / best.sample_time:.4g} Hz, "
              f"γ_h = {best.gamma_certified:.5g})" if best.passed else
              f"not certified even at {best.sample_time:.4g} s")
