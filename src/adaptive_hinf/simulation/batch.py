@@ -62,7 +62,7 @@ __all__ = [
 
 #: ``"numba"``: the compiled kernel; ``"numpy"``: the NumPy stepping core; ``"auto"``:
 #: numba when it is installed and the run is one the kernel covers (linear plant, a
-#: variable-gain law, the law evaluated at every stage, no actuator), NumPy otherwise.
+#: variable-gain law, no actuator; simulate_batch also in "sampled" mode), NumPy otherwise.
 Backend = Literal["auto", "numba", "numpy"]
 BACKENDS: tuple[str, ...] = get_args(Backend)
 
