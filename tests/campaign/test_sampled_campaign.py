@@ -152,7 +152,7 @@ def test_sampled_campaign_at_an_unstable_rate_has_no_guarantee(tmp_path: Path,
 
 def test_sample_time_not_a_multiple_of_dt(tmp_path: Path) -> None:
     text = sampled_campaign(0.003, ("nominal",))  # dt = 2e-3
-    with pytest.raises(ParameterError, match="'campaign.sample_time'.*integer multiple of dt"):
+    with pytest.raises(ParameterError, match=r"'campaign.sample_time'.*integer multiple of dt"):
         load_campaign(write_campaign(tmp_path, text))
 
 
@@ -183,7 +183,7 @@ def test_bad_sampling_keys_name_the_key(tmp_path: Path, line: str, key: str,
 def test_worst_case_step_must_carry_the_sample_time(tmp_path: Path) -> None:
     text = ("[campaign]\nruns = 4\nseed = 1\ndt = 1e-3\ncontroller_update = \"sampled\"\n"
             "sample_time = 0.01\n\n[worst_case]\ndt = 3e-3\n")
-    with pytest.raises(ParameterError, match="worst_case.dt'.*integer multiple of dt"):
+    with pytest.raises(ParameterError, match=r"worst_case.dt'.*integer multiple of dt"):
         load_campaign(write_campaign(tmp_path, text))
 
 

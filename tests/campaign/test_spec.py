@@ -17,7 +17,7 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "campaigns"
 MINIMAL = "[campaign]\nruns = 4\nseed = 1\n"
 
 
-@pytest.mark.parametrize("name", ["demo.toml", "paper_10k.toml"])
+@pytest.mark.parametrize("name", ["demo.toml", "paper_10k.toml", "paper_sampled.toml"])
 def test_examples_are_valid(name: str) -> None:
     spec = load_campaign(EXAMPLES / name)
     assert spec.runs >= 200
