@@ -22,6 +22,7 @@ from adaptive_hinf.campaign import (
     load_results,
     paper_campaign_design,
     run_campaign,
+    run_worst_cases,
 )
 from adaptive_hinf.campaign.results import controller_verdict
 from adaptive_hinf.synthesis import certify_sampled, frozen_sampled_check
@@ -31,8 +32,8 @@ from .conftest import write_campaign
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "campaigns" / "paper_sampled.toml"
 
 
-def sampled_campaign(sample_time: float, controllers: tuple[str, ...], *, runs: int = 40
-                     ) -> str:
+def sampled_campaign(sample_time: float, controllers: tuple[str, ...], *, runs: int = 40,
+                     search: bool = False) -> str:
     """A small campaign of the paper's families (θ switching on the corners of ∂Δ's box,
     constant at the corners and sinusoidal; pulses and steps; step references from t = 0,
     digital as the certificate assumes)."""
@@ -52,7 +53,7 @@ def sampled_campaign(sample_time: float, controllers: tuple[str, ...], *, runs: 
         [design]
         source = "paper"
 
-        """) + ctrl + textwrap.dedent("""
+        """) + ctrl + textwrap.dedent(f"""
         [[theta]]
         family = "switching"
         rate = 3.0
@@ -84,7 +85,15 @@ def sampled_campaign(sample_time: float, controllers: tuple[str, ...], *, runs: 
         t_on = 0.0
 
         [worst_case]
-        enabled = false
+        enabled = {"true" if search else "false"}
+        controllers = ["{controllers[-1]}"]
+        t_final = 2.0
+        dt = 2e-3
+        segments = 3
+        disturbance_segments = 2
+        reference_segments = 1
+        maxiter = 2
+        popsize = 2
         """)
 
 
@@ -98,9 +107,11 @@ def test_sampled_campaign_at_a_certified_rate_stays_within_gamma_h(tmp_path: Pat
     # The rate of examples/campaigns/paper_sampled.toml (100 Hz), 40 runs per controller.
     h = load_campaign(EXAMPLE).sample_time
     assert h is not None
-    spec = load_campaign(write_campaign(tmp_path, sampled_campaign(h, ("nominal",
-                                                                       "adaptive"))))
+    spec = load_campaign(write_campaign(tmp_path, sampled_campaign(
+        h, ("nominal", "adaptive"), search=True)))
+    assert spec.worst_case.simulation_options()["sample_time"] == h
     run_campaign(spec, tmp_path / "out", executor=InProcessExecutor())
+    run_worst_cases(spec, tmp_path / "out", executor=InProcessExecutor())
     results = load_results(tmp_path / "out")
     assert results.complete
     oracle = certify_sampled(design, h)  # the adaptive law's certificate, computed apart
@@ -112,6 +123,10 @@ def test_sampled_campaign_at_a_certified_rate_stays_within_gamma_h(tmp_path: Pat
         assert v.verdict == "within" and v.n_above == 0
         assert v.n_numerically_unstable == 0 and v.gains.size == 40
         assert np.all(np.isfinite(v.gains)) and v.run_max <= cert.gamma
+    # the worst-case search flies the same sampled controller, against the same γ_h
+    wc = results.worst_cases["adaptive"]
+    cert = results.certificates["adaptive"]
+    assert wc.gamma == cert.gamma and wc.gain <= cert.gamma and not wc.exceeds
     # the campaign holds the adaptive law against γ_h, not the continuous-time γ
     assert results.certificates["adaptive"].gamma == pytest.approx(oracle.gamma_certified,
                                                                    rel=1e-6)
