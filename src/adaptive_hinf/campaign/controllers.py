@@ -171,8 +171,12 @@ def _certify_sampled_controller(design: CampaignDesign, spec: ControllerSpec, h:
     """:func:`~adaptive_hinf.synthesis.certify_sampled` of ``spec`` at ``h``; if it does not
     pass, the message gives the longest certified interval ``h₁`` (bisection below ``h``
     and below the frozen-instability interval ``h₂``)."""
-    from ..synthesis import SampledDataOptions, certify_sampled, max_sample_interval
-    from ..synthesis.sampled_data import min_unstable_sample_interval
+    from ..synthesis import (
+        SampledDataOptions,
+        certify_sampled,
+        max_sample_interval,
+        min_unstable_sample_interval,
+    )
 
     rate = f"h = {h:.6g} s ({1 / h:.4g} Hz)"
     if integral_rule != "forward_euler":
