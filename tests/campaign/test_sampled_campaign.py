@@ -138,6 +138,7 @@ def test_sampled_campaign_at_a_certified_rate_stays_within_gamma_h(tmp_path: Pat
     assert not exceeded and "sampled-data γ_h" in lines[0]
     html = write_campaign_report(results, tmp_path / "report.html").read_text("utf-8")
     assert "sampled-data certificate γ_h" in html
+    assert "Every empirical L2 gain, of all runs and of the worst-case search, is within" in html
 
 
 def test_sampled_campaign_at_an_unstable_rate_has_no_guarantee(tmp_path: Path,

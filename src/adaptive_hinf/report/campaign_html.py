@@ -125,6 +125,7 @@ def _verdict(results: CampaignResults) -> tuple[list[_Block], bool]:
               "no guarantee": "no guarantee at this rate",
               "no evidence": "no evidence (every run numerically unstable)"}
     rates = {c.sample_time for c in results.certificates.values()} - {None}
+    rate_note: list[_Block] = []
     row_cls = {"exceeds": "bad", "within": "ok"}
     for name in results.controllers:
         v = controller_verdict(results, name)
@@ -145,10 +146,10 @@ def _verdict(results: CampaignResults) -> tuple[list[_Block], bool]:
                             "against anything."))
     if rates:
         h = min(r for r in rates if r is not None)
-        notes.insert(0, _p(f"The controllers run sampled every h = {h:.6g} s ({1 / h:.4g} "
-                           "Hz, zero-order hold, discrete integral): γ is the sampled-data "
-                           "certificate γ_h (certify_sampled) at that interval, not the "
-                           "continuous-time γ of Theorem 1."))
+        rate_note.append(_p(f"The controllers run sampled every h = {h:.6g} s ({1 / h:.4g} "
+                            "Hz, zero-order hold, discrete integral): γ is the sampled-data "
+                            "certificate γ_h (certify_sampled) at that interval, not the "
+                            "continuous-time γ of Theorem 1."))
     table = _table(["controller", "certified γ", "certificate", "mean run gain",
                     "p99 run gain", "max run gain", "argmax run", "runs above γ",
                     "numerically unstable runs", "worst-case search gain", "max / γ",
@@ -171,7 +172,7 @@ def _verdict(results: CampaignResults) -> tuple[list[_Block], bool]:
         banner = _Block("banner", cls="ok", text=(
             "Every empirical L2 gain, of all runs and of the worst-case search, is within "
             "the certified γ of its controller."))
-    return [banner, table, *notes], exceeded
+    return [banner, *rate_note, table, *notes], exceeded
 
 
 def _gain_histogram(results: CampaignResults) -> _Block:
