@@ -62,10 +62,12 @@ def _derivative(y, u, sig, at, F0, fd_idx, fd_val, C1, p, n, m, l, out, jo):
         out[jo, p + i] += (sig[at, p + l + k] * fd_val[e]) * v
 
 
-def _rk_step(y, y_next, mem, law, plant, sig, row, n_slot, h, tab, ks, ys, us, ths, g, sg):
+def _rk_step(y, y_next, mem, law, plant, sig, row, n_slot, h, tab, ks, ys, us, ths, g, sg,
+             zoh):
     """One explicit RK step from ``y`` (``ks[0]`` holds ``k1``) into ``y_next``; ``sig`` is
     the run's signal table (row ``i·n_slot + q``: grid sample ``i`` for ``q = 0``, its
-    interior stage node ``q - 1`` otherwise)."""
+    interior stage node ``q - 1`` otherwise); with ``zoh`` the law is not evaluated at the
+    stages (``us`` is the held input)."""
     adaptive, G, Kall, sigma, hold, layer = law
     F0, fd_idx, fd_val, C1, p, n, m, l = plant
     tab_a, tab_c, stage_mid, runs, denom = tab
@@ -77,7 +79,8 @@ def _rk_step(y, y_next, mem, law, plant, sig, row, n_slot, h, tab, ks, ys, us, t
                 if tab_a[j, i] != 0.0:
                     acc += (tab_a[j, i] * h) * ks[i, c]
             ys[c] = acc
-        _law(ys, mem, adaptive, G, Kall, sigma, hold, layer, ths, us, g, sg)
+        if not zoh:
+            _law(ys, mem, adaptive, G, Kall, sigma, hold, layer, ths, us, g, sg)
         cj = tab_c[j]
         if cj == 0.0:
             at = row * n_slot
@@ -149,9 +152,17 @@ def _metrics(b, k, n_steps, h, y, u, sig, at, W, C1, p, n, m, l, band, final_sta
 
 def _advance_run(b, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band, final_start,
                  r_final, y_start, bound, record_every, y_all, mem_all, diverged_at, sums, over,
-                 lastout, esum, rec):
+                 lastout, esum, rec, sampling, held):
     """Advance run ``b`` over the grid samples ``k0 <= k < k1`` (records, metrics);
-    ``sig`` and ``bound`` are the run's own rows."""
+    ``sig``, ``bound`` and ``held`` are the run's own rows.
+
+    ``sampling = (sub, trapezoid)``: ``sub = 0`` evaluates the law at every stage
+    (``"continuous"``); ``sub >= 1`` at the grid samples ``k % sub == 0`` only, its ``u`` and
+    ``θ̂`` held through the stages and steps until the next sample, the integral row frozen
+    between samples and updated by the discrete rule at ``(k + 1) % sub == 0``, as
+    ``simulate(..., controller_update="sampled")`` does. ``held = [u; e_k]`` carries the
+    held input and the sampled error from one block to the next (unused when ``sub = 0``).
+    """
     adaptive, G, Kall, sigma, hold, layer = law
     F0, fd_idx, fd_val, C1, p, n, m, l = plant
     tab_c = tab[1]
@@ -168,12 +179,21 @@ def _advance_run(b, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band, f
     ths = np.empty(big_n)
     g = np.empty(big_n)
     sg = np.empty(big_n)
+    sub = sampling[0]
+    if sub > 0:
+        for i in range(m):
+            u[i] = held[i]
+        for i in range(big_n):
+            th[i] = mem[i]
     for k in range(k0, k1):
         row = k - k0
         at = row * n_slot
-        _law(y, mem, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg)
-        for i in range(big_n):
-            mem[i] = th[i]
+        if sub == 0 or k % sub == 0:
+            _law(y, mem, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg)
+            for i in range(big_n):
+                mem[i] = th[i]
+            if sub > 0:
+                _sample(y, u, sig, at, C1, p, n, m, held)
         _metrics(b, k, n_steps, h, y, u, sig, at, W, C1, p, n, m, l, band, final_start, r_final,
                  y_start, sums, over, lastout, esum)
         if record_every > 0 and k % record_every == 0:
@@ -187,7 +207,11 @@ def _advance_run(b, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band, f
         if k == n_steps:
             break
         _derivative(y, u, sig, at, F0, fd_idx, fd_val, C1, p, n, m, l, ks, 0)
-        _rk_step(y, y_next, mem, law, plant, sig, row, n_slot, h, tab, ks, ys, us, ths, g, sg)
+        _rk_step(y, y_next, mem, law, plant, sig, row, n_slot, h, tab, ks, ys,
+                 u if sub > 0 else us, ths, g, sg, sub > 0)
+        if sub > 0:
+            _discrete_integral(y, y_next, sig, at + n_slot, C1, p, n, m, held, sub * h,
+                               (k + 1) % sub != 0, sampling[1])
         big = 0.0
         for j in range(nbar):
             a = abs(y_next[j])
@@ -206,18 +230,47 @@ def _advance_run(b, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band, f
 
 def _advance(k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band, final_start, r_final,
              y_start, bound_grid, record_every, y_all, mem_all, diverged_at, sums, over,
-             lastout, esum, rec):
+             lastout, esum, rec, sampling, held):
     """Advance every live run over the grid samples ``k0 <= k < k1``: :func:`_advance_run`
     for each run, in parallel over runs (a run's result does not depend on the others)."""
     for b in _prange(y_all.shape[0]):
         if diverged_at[b] < 0:
             _advance_run(b, k0, k1, n_steps, h, law, plant, tab, sig[b], n_slot, W, band,
                          final_start, r_final, y_start, bound_grid[b], record_every, y_all,
-                         mem_all, diverged_at, sums, over, lastout, esum, rec)
+                         mem_all, diverged_at, sums, over, lastout, esum, rec, sampling,
+                         held[b])
+
+
+def _sample(y, u, sig, at, C1, p, n, m, held):
+    """At a controller sample: ``held = [u; r_k - C1 x_k]`` (``sig[at]`` is ``t_k``'s row)."""
+    for i in range(m):
+        held[i] = u[i]
+    for i in range(p):
+        acc = sig[at, i]
+        for j in range(n):
+            acc -= C1[i, j] * y[p + j]
+        held[m + i] = acc
+
+
+def _discrete_integral(y, y_next, sig, at, C1, p, n, m, held, ts, between, trapezoid):
+    """The discrete integral of the sampled mode in ``y_next[:p]``: held between samples,
+    ``ξ + T e_k`` (forward Euler) or ``ξ + T/2 (e_k + e_{k+1})`` (trapezoid) at a sample
+    (``sig[at]`` is ``t_{k+1}``'s row)."""
+    for i in range(p):
+        if between:
+            y_next[i] = y[i]
+        elif trapezoid:
+            acc = sig[at, i]
+            for j in range(n):
+                acc -= C1[i, j] * y_next[p + j]
+            y_next[i] = y[i] + (0.5 * ts) * (held[m + i] + acc)
+        else:
+            y_next[i] = y[i] + ts * held[m + i]
 
 
 _prange: Callable[..., Any] = range
-_PYTHON = {"_derivative": _derivative, "_rk_step": _rk_step, "_metrics": _metrics}
+_PYTHON = {"_derivative": _derivative, "_rk_step": _rk_step, "_metrics": _metrics,
+           "_sample": _sample, "_discrete_integral": _discrete_integral}
 _advance_run_py = _advance_run
 
 
