@@ -17,15 +17,16 @@ import pytest
 
 from adaptive_hinf import NonFiniteError, ParameterError
 from adaptive_hinf.campaign import (
+    CampaignDesign,
     InProcessExecutor,
     load_campaign,
     load_results,
-    paper_campaign_design,
     run_campaign,
     run_worst_cases,
 )
 from adaptive_hinf.campaign.results import controller_verdict
 from adaptive_hinf.synthesis import certify_sampled, frozen_sampled_check
+from adaptive_hinf.workflows import paper_design
 
 from .conftest import write_campaign
 
@@ -99,7 +100,7 @@ def sampled_campaign(sample_time: float, controllers: tuple[str, ...], *, runs: 
 
 @pytest.fixture(scope="module")
 def design():
-    return paper_campaign_design()
+    return CampaignDesign.from_design(paper_design(), source="paper")
 
 
 def test_sampled_campaign_at_a_certified_rate_stays_within_gamma_h(tmp_path: Path,
@@ -223,4 +224,4 @@ def test_example_is_sampled_at_a_rate_the_frozen_check_allows() -> None:
     # campaign test above and measured in docs/deployment.md.
     spec = load_campaign(EXAMPLE)
     assert spec.sampled and spec.runs >= 1000 and spec.sample_time == 0.01
-    assert not frozen_sampled_check(paper_campaign_design(), spec.sample_time).unstable
+    assert not frozen_sampled_check(paper_design(), spec.sample_time).unstable

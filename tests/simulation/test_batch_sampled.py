@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from adaptive_hinf import NonFiniteError, ParameterError
-from adaptive_hinf.campaign import ControllerSpec, build_law, paper_campaign_design
+from adaptive_hinf.campaign import CampaignDesign, ControllerSpec, build_law
 from adaptive_hinf.campaign.families import (
     ConstantTheta,
     PulseDisturbance,
@@ -26,6 +26,7 @@ from adaptive_hinf.campaign.families import (
 )
 from adaptive_hinf.simulation import LinearUncertainPlant, Scenario, simulate, simulate_batch
 from adaptive_hinf.simulation._kernels import have_numba
+from adaptive_hinf.workflows import paper_design
 
 T_FINAL, DT, TS = 3.0, 1e-3, 0.01
 NUMBA = pytest.mark.skipif(not have_numba(), reason="numba is not installed")
@@ -35,7 +36,7 @@ METRICS = ("ise", "iae", "overshoot_percent", "settling_time", "steady_state_err
 
 @pytest.fixture(scope="module")
 def design():
-    return paper_campaign_design()
+    return CampaignDesign.from_design(paper_design(), source="paper")
 
 
 @pytest.fixture(scope="module")
@@ -88,7 +89,12 @@ def test_numpy_batch_is_simulate(design, runs, kind: str, rule: str) -> None:
 def test_numba_batch_matches_simulate(design, runs, kind: str, rule: str) -> None:
     # Oracle: simulate(backend="numpy", controller_update="sampled"). Tolerance: the two
     # implementations differ by rounding only (the kernel's scalar loops against NumPy's
-    # tabulated F y + G u + c): metrics to 1e-9 relative, states to 1e-9 of their scale.
+    # tabulated F y + G u + c): metrics to 1e-9 relative, states to 1e-9 of their scale for
+    # the fixed gain. The switching law (17) amplifies a last-bit difference wherever g is
+    # near zero at a sample (θ̂ jumps across Δ): there 1e-7 of the scale, the tolerance the
+    # continuous adaptive runs have against simulate (measured: 1.5e-9 of the scale, paper
+    # design, trapezoid rule, after law (17) became one loop form in both back-ends).
+    tol = 1e-9 if kind == "nominal" else 1e-7
     law = build_law(design, ControllerSpec(kind, kind))  # type: ignore[arg-type]
     bt = simulate_batch(design.system, law, runs, dt=DT, record_every=1, backend="numba",
                         controller_update="sampled", sample_time=TS, integral_rule=rule)
@@ -96,14 +102,14 @@ def test_numba_batch_matches_simulate(design, runs, kind: str, rule: str) -> Non
     for i, sc in enumerate(runs):
         res = _oracle(design, law, sc, rule)
         scale = float(np.max(np.abs(res.xbar)))
-        np.testing.assert_allclose(bt.xbar[i], res.xbar, rtol=0, atol=1e-9 * scale)
+        np.testing.assert_allclose(bt.xbar[i], res.xbar, rtol=0, atol=tol * scale)
         # the input is held: constant over each controller period, as in the oracle
         u = bt.u[i, :, 0]
         held = u[:-1].reshape(-1, round(TS / DT))
         assert np.all(held == held[:, :1])
         for name in METRICS:
             np.testing.assert_allclose(getattr(bt.metrics, name)[i],
-                                       getattr(res.metrics, name), rtol=1e-9)
+                                       getattr(res.metrics, name), rtol=tol)
 
 
 @NUMBA
