@@ -221,8 +221,13 @@ def open_executor(*, scheduler: str | None = None, n_workers: int | None = None
     # nor the compiled kernel's parallel loop over runs may start more threads
     single = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
               "NUMBA_NUM_THREADS": "1"}
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None, env=single)
+    import dask
+
+    # no statistical profiler in the workers (a stack sample every 10 ms of a compute-bound
+    # kernel: overhead without a use here); the nannies pass this config to the workers
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None, env=single)
     client = Client(cluster, set_as_default=False)
     try:
         yield DaskExecutor(client)
