@@ -617,7 +617,7 @@ def campaign_section(c: dict[str, Any]) -> str:
         f"- Goal under 60 s: **{fmt(c['wall'])} s** — "
         f"{'met' if c['wall'] < 60 and c['ok'] else 'NOT met'}.",
         "- A first run on a fresh install also compiles the kernel (numba, on each worker): "
-        "see docs/performance.md's notes above the generated part.",
+        "20–40 s idle (see the campaign section above the generated part).",
     ])
 
 
