@@ -21,7 +21,7 @@ says up to which interval ``h₁`` one exists.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from types import SimpleNamespace
 from typing import Any, Literal, get_args
 
@@ -126,8 +126,7 @@ class ControllerCertificate:
 
     def to_dict(self) -> dict[str, Any]:
         """As written in ``certificates.json``."""
-        return {"controller": self.controller, "gamma": self.gamma, "method": self.method,
-                "message": self.message, "sample_time": self.sample_time}
+        return asdict(self)
 
 
 def certify_controller(design: CampaignDesign, spec: ControllerSpec, *,

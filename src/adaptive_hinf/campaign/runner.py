@@ -236,6 +236,22 @@ def open_executor(*, scheduler: str | None = None, n_workers: int | None = None
         cluster.close()
 
 
+def raise_log_level(families: tuple[str, ...], level: int) -> None:
+    """Raise every logger of ``families`` (``"distributed"`` and the loggers below it, …)
+    to at least ``level``.
+
+    The loggers below are raised too when they have a level of their own: Dask's logging
+    config gives some of them one (e.g. ``"tornado.application": "error"``), which a
+    parent's level does not override.
+    """
+    names = [n for n in list(logging.root.manager.loggerDict)
+             if n.split(".", 1)[0] in families]
+    for name in (*families, *names):
+        log = logging.getLogger(name)
+        if (name in families or log.level != logging.NOTSET) and log.level < level:
+            log.setLevel(level)
+
+
 def _quiet_dask_loggers() -> None:
     """Keep the local cluster's start and stop notices (INFO) off the terminal.
 
@@ -243,17 +259,8 @@ def _quiet_dask_loggers() -> None:
     print a dozen lines about scheduler, nannies and connections around every campaign.
     Warnings still show; with debug logging (``-v``) nothing is changed.
     """
-    if logging.getLogger().getEffectiveLevel() <= logging.DEBUG:
-        return
-    for name in ("distributed", "bokeh", "tornado"):
-        log = logging.getLogger(name)
-        if log.getEffectiveLevel() < logging.WARNING:
-            log.setLevel(logging.WARNING)
-    for name in list(logging.root.manager.loggerDict):
-        if name.startswith("distributed."):
-            log = logging.getLogger(name)
-            if log.level != logging.NOTSET and log.level < logging.WARNING:
-                log.setLevel(logging.WARNING)
+    if logging.getLogger().getEffectiveLevel() > logging.DEBUG:
+        raise_log_level(("distributed", "bokeh", "tornado"), logging.WARNING)
 
 
 class LazyExecutor:

@@ -113,12 +113,9 @@ _TEARDOWN_LOGGERS = ("distributed", "tornado", "asyncio")
 
 
 def _silence_teardown_loggers() -> None:
-    # every logger below these, too: Dask's logging config gives some of them their own
-    # level (e.g. "tornado.application": "error"), which a parent's level does not override
-    names = [n for n in list(logging.root.manager.loggerDict)
-             if n.split(".", 1)[0] in _TEARDOWN_LOGGERS]
-    for name in (*_TEARDOWN_LOGGERS, *names):
-        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+    from ..campaign.runner import raise_log_level
+
+    raise_log_level(_TEARDOWN_LOGGERS, logging.CRITICAL + 1)
 
 
 @contextlib.contextmanager

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from .._jit import JIT_OPTIONS, compile_once, have_numba
+from .._jit import compile_once, have_numba, njit
 from ..control.adaptive_law import evaluate_variable_gain_law
 
 __all__ = ["compiled_kernel", "have_numba"]
@@ -32,16 +32,21 @@ __all__ = ["compiled_kernel", "have_numba"]
 _law: Callable[..., Any] = evaluate_variable_gain_law
 
 
+def _error(y, sig, at, C1, p, n, i):
+    """Tracking error ``e_i = r_i - (C1 x)_i`` of ``y = [ξ; x]`` with ``r = sig[at, :p]``."""
+    acc = sig[at, i]
+    for j in range(n):
+        acc -= C1[i, j] * y[p + j]
+    return acc
+
+
 def _derivative(y, u, sig, at, F0, fd_idx, fd_val, C1, p, n, m, l, out, jo):
     """``out[jo] = [r - C1 x; (F0 + Σ θ_k F_k) [x; u; ω]]`` with ``sig[at] = [r; ω; θ]``;
     the directions ``F_k`` as their non-zero entries ``(k, i, j) -> fd_val``. Rows are
     passed as (array, index), never as views: a view costs two atomic reference-count
     updates, which at four stages per step dominated the step."""
     for i in range(p):
-        acc = sig[at, i]
-        for j in range(n):
-            acc -= C1[i, j] * y[p + j]
-        out[jo, i] = acc
+        out[jo, i] = _error(y, sig, at, C1, p, n, i)
     for i in range(n):
         acc = 0.0
         for j in range(n):
@@ -246,10 +251,7 @@ def _sample(y, u, sig, at, C1, p, n, m, held):
     for i in range(m):
         held[i] = u[i]
     for i in range(p):
-        acc = sig[at, i]
-        for j in range(n):
-            acc -= C1[i, j] * y[p + j]
-        held[m + i] = acc
+        held[m + i] = _error(y, sig, at, C1, p, n, i)
 
 
 def _discrete_integral(y, y_next, sig, at, C1, p, n, m, held, ts, between, trapezoid):
@@ -260,18 +262,20 @@ def _discrete_integral(y, y_next, sig, at, C1, p, n, m, held, ts, between, trape
         if between:
             y_next[i] = y[i]
         elif trapezoid:
-            acc = sig[at, i]
-            for j in range(n):
-                acc -= C1[i, j] * y_next[p + j]
-            y_next[i] = y[i] + (0.5 * ts) * (held[m + i] + acc)
+            y_next[i] = y[i] + (0.5 * ts) * (held[m + i] + _error(y_next, sig, at, C1, p, n, i))
         else:
             y_next[i] = y[i] + ts * held[m + i]
 
 
 _prange: Callable[..., Any] = range
-_PYTHON = {"_derivative": _derivative, "_rk_step": _rk_step, "_metrics": _metrics,
-           "_sample": _sample, "_discrete_integral": _discrete_integral}
-_advance_run_py = _advance_run
+# The helpers, compiled and inlined into the parallel loop over runs (numba IR): no call
+# with a dozen array arguments and reference counts per stage, about 3.5x the throughput.
+# The run loop is inlined too: compiled on its own and called once per run and block it ran
+# at half the speed unless it was compiled with the parallel pipeline as well, which took
+# longer to compile.
+_PYTHON: dict[str, Callable[..., Any]] = {
+    "_error": _error, "_derivative": _derivative, "_rk_step": _rk_step, "_metrics": _metrics,
+    "_sample": _sample, "_discrete_integral": _discrete_integral, "_advance_run": _advance_run}
 
 
 def _compile(cache: bool) -> Callable[..., Any]:
@@ -281,17 +285,10 @@ def _compile(cache: bool) -> Callable[..., Any]:
 
     global _law, _prange
     # IEEE arithmetic, no fast-math (JIT_OPTIONS, the options of every compiled function).
-    opts: dict[str, Any] = {"cache": cache, **JIT_OPTIONS}
-    # The helpers are inlined into the block loop (numba IR): no call with a dozen array
-    # arguments and reference counts per stage; about 3.5x the throughput.
-    compiled = {name: numba.njit(inline="always", **opts)(fn) for name, fn in _PYTHON.items()}
-    law = numba.njit(inline="always", **opts)(evaluate_variable_gain_law)
+    compiled = {name: njit(fn, cache=cache, inline="always") for name, fn in _PYTHON.items()}
+    law = njit(evaluate_variable_gain_law, cache=cache, inline="always")
     globals().update(compiled)
     _law = law
-    # The run loop is inlined into the parallel loop over runs like the helpers (compiled
-    # on its own and called once per run and block, it ran at half the speed unless it was
-    # compiled with the parallel pipeline too, which took longer to compile).
-    globals()["_advance_run"] = numba.njit(inline="always", **opts)(_advance_run_py)
     # Parallel over runs on numba's own "workqueue" threads unless the user chose a layer:
     # the PyPI wheels bring GNU OpenMP as the default pool, after which a fork() of the
     # process aborts it ("fork() called from a process already using GNU OpenMP"), e.g. a
@@ -301,7 +298,7 @@ def _compile(cache: bool) -> Callable[..., Any]:
     if "NUMBA_THREADING_LAYER" not in os.environ and config.THREADING_LAYER == "default":
         config.THREADING_LAYER = "workqueue"
     _prange = numba.prange
-    return numba.njit(parallel=True, **opts)(_advance)
+    return njit(_advance, cache=cache, parallel=True)
 
 
 def compiled_kernel() -> Callable[..., Any] | None:

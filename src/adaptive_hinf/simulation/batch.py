@@ -365,8 +365,7 @@ def simulate_batch(
                              integral_rule=integral_rule, sample_time=sample_time,
                              backend=backend, step_check=step_check, memory_limit=memory_limit)
     sampled = opts.controller_update == "sampled"
-    sub = 0 if not sampled else (1 if opts.sample_time is None
-                                 else round(opts.sample_time / opts.dt))
+    sub = opts.sample_steps
     plant = as_plant_model(plant)
     laws = [law] if isinstance(law, StateFeedbackLaw) else list(law)
     for one in laws:
@@ -609,8 +608,10 @@ def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
             kernel(k0, k1, grid.n_steps, grid.h, law_t, plant_t, tab_t, table, n_slot,
                    wmat, _BAND, final_start, r_final, y_start, bound, rec, y_all, mem, div,
                    sums, over, lastout, esum, recs, sampling, held)
-    return [_finish(scenarios, grid, rec, recs, nbar, m, p, l, big_n, div, sums, over,
-                    lastout, esum, r_final, y_start, bad, radius)
+    recorded = (np.stack([_signal_block(sc, t[::rec], sizes) for sc in scenarios]) if rec
+                else np.zeros((n_b, 0, p + l + big_n)))
+    return [_finish(grid, rec, recs, nbar, m, p, l, div, sums, over, lastout, esum, r_final,
+                    y_start, bad, radius, recorded, scenarios[0].weights is not None)
             for (_, (_, _, div, sums, over, lastout, esum, recs, _)), bad
             in zip(per_law, unstable, strict=True)]
 
@@ -624,10 +625,12 @@ def _weights_matrix(sc: Scenario, nbar: int, m: int, p: int, l: int) -> FloatArr
     return np.ascontiguousarray(np.hstack([w.C, w.D, gamma]), dtype=np.float64)
 
 
-def _finish(scenarios: list[Scenario], grid: TimeGrid, rec: int, recs: FloatArray,
-            nbar: int, m: int, p: int, l: int, big_n: int, div: np.ndarray, sums: FloatArray,
-            over: FloatArray, lastout: np.ndarray, esum: FloatArray, r_final: FloatArray,
-            y_start: FloatArray, unstable: bool, radius: FloatArray) -> dict[str, Any]:
+def _finish(grid: TimeGrid, rec: int, recs: FloatArray, nbar: int, m: int, p: int, l: int,
+            div: np.ndarray, sums: FloatArray, over: FloatArray, lastout: np.ndarray,
+            esum: FloatArray, r_final: FloatArray, y_start: FloatArray, unstable: bool,
+            radius: FloatArray, sig: FloatArray, has_z: bool) -> dict[str, Any]:
+    """One law's outputs of a group; ``sig`` is ``[r; ω; θ]`` at the recorded samples
+    (shared by the laws of the group)."""
     t = grid.t
     last = np.where(div >= 0, div - 1, grid.n_steps)
     bad = SimulationStatus.NUMERICALLY_UNSTABLE if unstable else SimulationStatus.DIVERGED
@@ -635,12 +638,9 @@ def _finish(scenarios: list[Scenario], grid: TimeGrid, rec: int, recs: FloatArra
     t_rec = t[::rec] if rec else np.zeros(0)
     if rec:
         recs[np.arange(recs.shape[1])[None, :] * rec > last[:, None]] = np.nan
-        sig = np.stack([_signal_block(sc, t_rec, (p, l, big_n)) for sc in scenarios])
     else:
         recs = recs[:, :0]
-        sig = np.zeros((len(scenarios), 0, p + l + big_n))
-    metrics = _metrics_from_sums(sums, over, lastout, esum, div, r_final, y_start, t,
-                                 scenarios[0].weights is not None)
+    metrics = _metrics_from_sums(sums, over, lastout, esum, div, r_final, y_start, t, has_z)
     return {"t": t_rec, "xbar": recs[:, :, :nbar], "u": recs[:, :, nbar:nbar + m],
             "theta_hat": recs[:, :, nbar + m:], "theta": sig[:, :, p + l:],
             "reference": sig[:, :, :p], "disturbance": sig[:, :, p:p + l], "metrics": metrics,

@@ -150,6 +150,14 @@ class SimulationOptions:
                 f"controller_update must be one of {_UPDATES}; got {self.controller_update!r}")
         check_integral_rule(self.integral_rule)
 
+    @property
+    def sample_steps(self) -> int:
+        """The controller period in grid steps of ``"sampled"`` mode (``sample_time / dt``;
+        1 without a ``sample_time``); 0 in ``"continuous"`` mode (the law at every stage)."""
+        if self.controller_update != "sampled":
+            return 0
+        return 1 if self.sample_time is None else round(self.sample_time / self.dt)
+
 
 @dataclass(frozen=True, eq=False)
 class SimulationResult:
@@ -725,7 +733,7 @@ def _integrate(plant: PlantModel, law: StateFeedbackLaw, setup: _Setup, grid: _G
     n_steps = t.shape[0] - 1
     shift = np.concatenate([np.zeros(p), setup.x_trim])
     sampled = opts.controller_update == "sampled"
-    sub = 1 if opts.sample_time is None else round(opts.sample_time / opts.dt)
+    sub = max(1, opts.sample_steps)  # the law every sub-th step (1: continuous)
     ts = sub * h  # controller period
     act = None if opts.actuator is None else DeviationActuator(opts.actuator, setup.u_trim)
     prot: IntegratorProtection | None = None if act is None else compile_anti_windup(
