@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike
 
 from .._exceptions import DimensionError, ParameterError
 from .._validation import FloatArray, as_matrix, as_vector, check_symmetric
+from ._noise_bound import consistency_ratio
 from ._result import (
     IdentificationStatus,
     SampleStatus,
@@ -57,6 +58,14 @@ class OBEOptions:
     rank_rtol : float
         Relative tolerance of the excitation test at the end: directions ``v`` with
         ``vᵀ P0^{1/2} (Σ φφᵀ/γ²) P0^{1/2} v <= rank_rtol · max`` are reported as unexcited.
+    check_consistency : bool
+        Default True. An ellipsoid only bounds the consistent set from outside, so a
+        sample can cut it while the data (every strip together) admit no parameter at all.
+        With this option the identifier keeps the samples (memory ``O(n m)``) and
+        :meth:`OBEIdentifier.result` tests them: the centre as a witness, else the
+        linear program of :func:`smallest_noise_bound`; if the smallest admissible bound
+        exceeds the given one the status is ``EMPTY_INTERSECTION``, never ``SUCCESS``.
+        The test concerns the strips; the prior ellipsoid is not part of it.
     """
 
     noise_inflation: float = 0.0
@@ -64,6 +73,7 @@ class OBEOptions:
     on_empty: Literal["stop", "skip"] = "stop"
     keep_history: bool = True
     rank_rtol: float = 1e-9
+    check_consistency: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.noise_inflation) and self.noise_inflation >= 0):
@@ -193,6 +203,8 @@ class OBEIdentifier(abc.ABC):
         self._history = _History()
         self._run_lo = np.full(m, -np.inf)
         self._run_hi = np.full(m, np.inf)
+        self._samples: list[tuple[FloatArray, FloatArray, FloatArray]] = []
+        self._consistency_cache: tuple[int, float] | None = None
         self._record(None)
 
     # ------------------------------------------------------------------ constructors
@@ -280,7 +292,12 @@ class OBEIdentifier(abc.ABC):
         ph = as_vector(phi, "phi", self._m)
         yy = as_vector(y, "y", 1)[0]
         g = as_noise_bounds(gamma, 1)[0]
+        self._keep_samples(ph[None, :], np.array([yy]), np.array([g]))
         return self._process(ph, float(yy), float(g))
+
+    def _keep_samples(self, Phi: FloatArray, y: FloatArray, gamma: FloatArray) -> None:
+        if self.options.check_consistency:
+            self._samples.append((Phi, y, gamma * (1.0 + self.options.noise_inflation)))
 
     def fit(self, Phi: ArrayLike, y: ArrayLike, gamma: ArrayLike) -> SetMembershipResult:
         """Process a batch of samples in order and return :meth:`result`.
@@ -297,6 +314,7 @@ class OBEIdentifier(abc.ABC):
         n = ph.shape[0]
         yy = as_vector(y, "y", n)
         g = as_noise_bounds(gamma, n)
+        self._keep_samples(ph, yy, g)
         self._fit_batch(ph, yy, g)
         return self.result()
 
@@ -380,14 +398,35 @@ class OBEIdentifier(abc.ABC):
                  if abs(direction[i]) > 1e-3 * np.max(np.abs(direction))]
         return " ".join(terms)
 
+    def _data_ratio(self) -> float:
+        """``γ*/γ`` of the kept samples (``nan`` when the centre is a witness), cached."""
+        n = self.n_samples
+        if self._consistency_cache is not None and self._consistency_cache[0] == n:
+            return self._consistency_cache[1]
+        Phi = np.concatenate([b[0] for b in self._samples])
+        y = np.concatenate([b[1] for b in self._samples])
+        g = np.concatenate([b[2] for b in self._samples])
+        ratio, _ = consistency_ratio(Phi, y, g, self._theta)
+        self._consistency_cache = (n, ratio)
+        return ratio
+
     def result(self) -> SetMembershipResult:
         """Snapshot of the current set, its history and the status of the run."""
         h = self._history
         n = h.n_samples
         codes = h.statuses()
         unexcited = self._unexcited() if n else np.zeros((self._m, 0))
+        ratio = (self._data_ratio() if n and self._failed_sample is None
+                 and self.options.check_consistency else math.nan)
         if n == 0:
             status, message = IdentificationStatus.NO_DATA, "no sample was given"
+        elif ratio > 1.0 + 1e-9:
+            status = IdentificationStatus.EMPTY_INTERSECTION
+            message = (
+                f"the data admit no parameter at this noise bound: the smallest admissible "
+                f"bound is {ratio:.6g} times the given one (linear program over all {n} "
+                "samples), although no single sample missed the ellipsoid (an outer bound). "
+                "Enlarge gamma (see smallest_noise_bound) or remove outliers.")
         elif self._failed_sample is not None:
             status = IdentificationStatus.EMPTY_INTERSECTION
             k = self._failed_sample
