@@ -2,10 +2,13 @@
 
 Identifiers for ``y_k = φ_kᵀθ + v_k``, ``|v_k| <= γ_k``: the Fogel-Huang optimal bounding
 ellipsoid (minimum volume or minimum trace), the Dasgupta-Huang selective update, and the
-exact polytope by linear programming. The algorithms only: the yaw example's regression
-(eq 22), experiment, CSV files and the chain from measurements to the paper's ``Σ`` live in
-:mod:`adaptive_hinf.plants` (``yaw_regression``, ``yaw_excitation``, ``yaw_io``,
-``yaw_uncertainty``).
+exact polytope by linear programming; the smallest noise bound the data admit; a
+regression model the user writes (:class:`RegressionModel`), its identification with
+excitation diagnostics (:func:`identify_model`), validation on held-out data
+(:func:`validate_prediction`), the continuous-time uncertain plant of the result
+(:func:`identified_plant`), and reading flight logs (:mod:`._logs`). The paper's own chain
+(eq 22, its experiment, CSV files and ``Σ``) lives in :mod:`adaptive_hinf.plants`
+(``yaw_regression``, ``yaw_excitation``, ``yaw_io``, ``yaw_uncertainty``).
 """
 
 from ._base import OBEIdentifier as OBEIdentifier
@@ -14,10 +17,26 @@ from ._dasgupta_huang import DasguptaHuangIdentifier as DasguptaHuangIdentifier
 from ._dasgupta_huang import dasgupta_huang_lambda as dasgupta_huang_lambda
 from ._exact_polytope import ExactPolytopeIdentifier as ExactPolytopeIdentifier
 from ._exact_polytope import PolytopeResult as PolytopeResult
+from ._excitation import ExcitationReport as ExcitationReport
+from ._excitation import excitation_diagnostics as excitation_diagnostics
 from ._fogel_huang import FogelHuangBackend as FogelHuangBackend
 from ._fogel_huang import FogelHuangIdentifier as FogelHuangIdentifier
 from ._fogel_huang import min_trace_lambda as min_trace_lambda
 from ._fogel_huang import min_volume_lambda as min_volume_lambda
+from ._holdout import PredictionCheck as PredictionCheck
+from ._holdout import validate_prediction as validate_prediction
+from ._model_identification import IdentificationMethod as IdentificationMethod
+from ._model_identification import ModelIdentification as ModelIdentification
+from ._model_identification import identify_model as identify_model
+from ._noise_bound import NoiseBound as NoiseBound
+from ._noise_bound import smallest_noise_bound as smallest_noise_bound
+from ._plant import IdentifiedPlant as IdentifiedPlant
+from ._plant import identified_plant as identified_plant
+from ._plant import load_identified_plant as load_identified_plant
+from ._regression_model import Factor as Factor
+from ._regression_model import Regression as Regression
+from ._regression_model import RegressionModel as RegressionModel
+from ._regression_model import Term as Term
 from ._result import IdentificationStatus as IdentificationStatus
 from ._result import SampleStatus as SampleStatus
 from ._result import SetMembershipResult as SetMembershipResult
@@ -27,17 +46,33 @@ from ._tightness import tightness_benchmark as tightness_benchmark
 __all__ = [
     "DasguptaHuangIdentifier",
     "ExactPolytopeIdentifier",
+    "ExcitationReport",
+    "Factor",
     "FogelHuangBackend",
     "FogelHuangIdentifier",
+    "IdentificationMethod",
     "IdentificationStatus",
+    "IdentifiedPlant",
+    "ModelIdentification",
+    "NoiseBound",
     "OBEIdentifier",
     "OBEOptions",
     "PolytopeResult",
+    "PredictionCheck",
+    "Regression",
+    "RegressionModel",
     "SampleStatus",
     "SetMembershipResult",
+    "Term",
     "TightnessTable",
     "dasgupta_huang_lambda",
+    "excitation_diagnostics",
+    "identified_plant",
+    "identify_model",
+    "load_identified_plant",
     "min_trace_lambda",
     "min_volume_lambda",
+    "smallest_noise_bound",
     "tightness_benchmark",
+    "validate_prediction",
 ]

@@ -50,7 +50,7 @@ class NoiseBound:
 
 
 def _lp(Phi: FloatArray, y: FloatArray, w: FloatArray) -> tuple[float, FloatArray]:
-    n, m = Phi.shape
+    m = Phi.shape[1]
     A = np.block([[Phi, -w[:, None]], [-Phi, -w[:, None]]])
     b = np.concatenate([y, -y])
     c = np.zeros(m + 1)
