@@ -65,6 +65,9 @@ class ModelIdentification:
     residual_std : float
         Standard deviation of the least-squares residual.
     excitation : ExcitationReport
+    input_relevance : dict of str to float
+        For each input regressor, ``γ*`` of the model without it divided by ``γ*``: near 1,
+        the data do not show the input's effect (no excitation, or motors off).
     warnings : tuple of str
     """
 
@@ -84,6 +87,7 @@ class ModelIdentification:
     least_squares: FloatArray
     residual_std: float
     excitation: ExcitationReport
+    input_relevance: dict[str, float]
     warnings: tuple[str, ...]
 
     @property
@@ -123,6 +127,7 @@ class ModelIdentification:
             "residual_std": self.residual_std,
             "condition": self.excitation.condition,
             "input_r2": self.excitation.input_r2,
+            "input_relevance": self.input_relevance,
             "warnings": list(self.warnings),
         }
 
@@ -146,6 +151,7 @@ def identify_model(
     prior_scale: float = 100.0,
     options: OBEOptions | None = None,
     alpha: float = 0.9,
+    relevance_min: float = 1.25,
 ) -> ModelIdentification:
     r"""Identify the parameter set of ``model`` from ``data``.
 
@@ -169,6 +175,8 @@ def identify_model(
         For the OBE methods (``check_consistency`` stays as given, default on).
     alpha : float
         Dasgupta-Huang's bound on ``λ``.
+    relevance_min : float
+        Warn when removing an input regressor raises ``γ*`` by less than this factor.
 
     Returns
     -------
@@ -236,6 +244,19 @@ def identify_model(
                     f"{nb.gamma_star:.6g})")
     exc = excitation_diagnostics(reg.Phi, names, model.exogenous_terms())
     warnings = list(exc.warnings)
+    relevance: dict[str, float] = {}
+    for j in model.exogenous_terms():
+        others = [i for i in range(m) if i != j]
+        if not others or nb.gamma_star <= 0:
+            continue
+        ratio = smallest_noise_bound(reg.Phi[:, others], reg.y).gamma_star / nb.gamma_star
+        relevance[names[j]] = ratio
+        if ratio < relevance_min:
+            warnings.append(
+                f"without the input regressor of {names[j]} the smallest admissible noise "
+                f"bound grows by only {100 * (ratio - 1):.1f}%: the data barely show the "
+                f"input's effect (no excitation, or motors off/disarmed), so the set of "
+                f"{names[j]} does not measure a control effectiveness")
     center: FloatArray
     shape: FloatArray | None
     if isinstance(result, PolytopeResult):
@@ -259,7 +280,7 @@ def identify_model(
         shape=shape, intervals=intervals, prior_lower=lo, prior_upper=hi,
         least_squares=np.asarray(ls, dtype=np.float64),
         residual_std=float(math.sqrt(float(res @ res) / dof)), excitation=exc,
-        warnings=tuple(warnings))
+        input_relevance=relevance, warnings=tuple(warnings))
 
 
 def sigma_of(ident: ModelIdentification, selected: Sequence[int]) -> FloatArray:

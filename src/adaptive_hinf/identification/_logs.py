@@ -1,0 +1,468 @@
+"""Signals from logs as they come: CSV, Parquet, PX4 ULog; resampling, gaps and segments.
+
+The chain is ``read_* → resample → select_segments → RegressionModel.build``. Each step
+returns what it kept and a line saying what it dropped (:attr:`LogSignals.report`,
+:attr:`Segments.report`).
+
+* :func:`read_table` reads CSV or Parquet (by the file's suffix; Parquet needs pyarrow): a
+  time column and named columns, all sharing the time stamps.
+* :func:`read_ulog` reads PX4 ULog through the optional ``pyulog`` (``pip install
+  adaptive-hinf[ulog]``): each signal is ``topic.field``, with alternatives separated by
+  ``|`` for fields that moved between PX4 versions, and ``topic.q:yaw`` for the heading from
+  a quaternion. Each signal keeps its own time stamps.
+* :func:`resample` puts the signals on one grid of step ``dt`` (linear interpolation, or the
+  previous value for flags and setpoints) and splits it where a signal has a gap longer than
+  ``max_gap``.
+* :func:`select_segments` keeps a time window, and the samples where a flag holds (armed,
+  not landed), in segments of a minimum length.
+
+Common PX4 yaw fields (PX4 v1.12 to v1.15; see docs/identification.md): yaw rate
+``vehicle_angular_velocity.xyz[2]`` (rad/s), yaw torque command
+``vehicle_torque_setpoint.xyz[2]`` (v1.14 on) or ``actuator_controls_0.control[2]``
+(before), heading ``vehicle_attitude.q:yaw``, armed ``vehicle_status.arming_state``
+(2 = armed), landed ``vehicle_land_detected.landed``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import struct
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from .._exceptions import NonFiniteError, ParameterError
+from .._validation import FloatArray
+
+__all__ = [
+    "PX4_YAW_FIELDS",
+    "LogSignals",
+    "Segments",
+    "read_table",
+    "read_ulog",
+    "resample",
+    "select_segments",
+    "yaw_from_quaternion",
+]
+
+#: PX4 topic fields for a yaw-rate model (alternatives for older/newer PX4 after ``|``).
+PX4_YAW_FIELDS: dict[str, str] = {
+    "r": "vehicle_angular_velocity.xyz[2]",
+    "u": "vehicle_torque_setpoint.xyz[2]|actuator_controls_0.control[2]",
+    "psi": "vehicle_attitude.q:yaw",
+    "armed": "vehicle_status.arming_state",
+    "landed": "vehicle_land_detected.landed",
+}
+
+
+@dataclass(frozen=True, eq=False)
+class LogSignals:
+    """Named signals, each with its own time stamps (seconds).
+
+    Attributes
+    ----------
+    signals : dict of str to (ndarray, ndarray)
+        ``name -> (t, values)``, ``t`` strictly increasing.
+    source : str
+    report : tuple of str
+        What reading did (fields chosen among alternatives, rows dropped).
+    """
+
+    signals: dict[str, tuple[FloatArray, FloatArray]]
+    source: str
+    report: tuple[str, ...]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Signal names."""
+        return tuple(self.signals)
+
+
+@dataclass(frozen=True, eq=False)
+class Segments:
+    """Signals on a common grid, in contiguous segments (no gap inside a segment).
+
+    Attributes
+    ----------
+    segments : list of dict of str to ndarray
+        Each with a ``"t"`` column and one column per signal.
+    dt : float
+    report : tuple of str
+    """
+
+    segments: list[dict[str, FloatArray]]
+    dt: float
+    report: tuple[str, ...]
+
+    @property
+    def n_samples(self) -> int:
+        """Samples in all segments."""
+        return sum(int(s["t"].shape[0]) for s in self.segments)
+
+    def split(self, fraction: float) -> tuple[Segments, Segments]:
+        """The first ``fraction`` of the total time for estimation, the rest held out."""
+        if not 0.0 < fraction < 1.0:
+            raise ParameterError(f"the estimation fraction must be in (0, 1); got {fraction}")
+        t_all = np.concatenate([s["t"] for s in self.segments])
+        cut = float(np.quantile(t_all, fraction))
+        first, second = [], []
+        for s in self.segments:
+            k = s["t"] <= cut
+            if k.any():
+                first.append({c: v[k] for c, v in s.items()})
+            if (~k).any():
+                second.append({c: v[~k] for c, v in s.items()})
+        note = f"split at t = {cut:.6g} s: estimation before, validation after"
+        return (Segments(first, self.dt, (*self.report, note)),
+                Segments(second, self.dt, (*self.report, note)))
+
+
+def _check_time(t: FloatArray, where: str) -> None:
+    bad = ~np.isfinite(t)
+    if bad.any():
+        raise NonFiniteError(f"{where}: time is not finite at row {int(np.argmax(bad))}")
+    d = np.diff(t)
+    if np.any(d <= 0):
+        k = int(np.argmax(d <= 0)) + 1
+        kind = "duplicated" if d[k - 1] == 0 else "decreasing"
+        raise ParameterError(f"{where}: time stamps must increase strictly; row {k} has a "
+                             f"{kind} time stamp t = {t[k]:.9g} after {t[k - 1]:.9g}")
+
+
+def read_table(path: str | Path, columns: Mapping[str, str] | Sequence[str], *,
+               time: str = "t", time_scale: float = 1.0, drop_nonfinite: bool = False,
+               ) -> LogSignals:
+    """Read named columns of a CSV (header row) or Parquet file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        ``.parquet``/``.pq`` read by pyarrow, anything else as CSV.
+    columns : mapping of signal name to column, or sequence of column names
+    time : str
+        The time column.
+    time_scale : float
+        Factor to seconds (``1e-6`` for microseconds).
+    drop_nonfinite : bool
+        Drop rows with a NaN/empty cell in a requested column (reported) instead of
+        raising.
+
+    Raises
+    ------
+    ParameterError
+        Missing column (the message lists those there), a cell that is not a number,
+        non-monotone or duplicated time stamps.
+    NonFiniteError
+        NaN/inf/empty in a requested column, unless ``drop_nonfinite``.
+    """
+    p = Path(path)
+    cols = dict(columns) if isinstance(columns, Mapping) else {c: c for c in columns}
+    wanted = [time, *[c for c in cols.values() if c != time]]
+    if p.suffix.lower() in (".parquet", ".pq"):
+        try:
+            import pyarrow.parquet as pq
+        except ImportError as err:
+            raise ParameterError("reading Parquet needs pyarrow: pip install pyarrow") from err
+        try:
+            table = pq.read_table(p)
+        except Exception as err:  # pyarrow raises its own ArrowInvalid and OSError kinds
+            raise ParameterError(f"{p}: not a readable Parquet file ({err})") from err
+        there = list(table.column_names)
+        missing = [c for c in wanted if c not in there]
+        if missing:
+            raise ParameterError(f"{p}: no column(s) {', '.join(missing)}; there: "
+                                 f"{', '.join(there)}")
+        data = {c: np.asarray(table.column(c).to_numpy(zero_copy_only=False),
+                              dtype=np.float64) for c in wanted}
+    else:
+        data = _read_csv(p, wanted)
+    arr = np.column_stack([data[c] for c in wanted]) if data[time].size else np.zeros(
+        (0, len(wanted)))
+    bad = ~np.all(np.isfinite(arr), axis=1)
+    report = [f"{p.name}: {arr.shape[0]} rows"]
+    if bad.any():
+        k = int(np.argmax(bad))
+        col = wanted[int(np.argmax(~np.isfinite(arr[k])))]
+        if not drop_nonfinite:
+            raise NonFiniteError(f"{p}: data row {k + 1} has a non-finite {col!r} "
+                                 f"({int(bad.sum())} such rows); drop them explicitly "
+                                 "(drop_nonfinite=True, --drop-nan)")
+        report.append(f"dropped {int(bad.sum())} row(s) with NaN/empty cells "
+                      f"(first: data row {k + 1})")
+        arr = arr[~bad]
+    t = arr[:, 0] * time_scale
+    _check_time(t, str(p))
+    signals = {name: (t, arr[:, wanted.index(c)]) for name, c in cols.items()}
+    return LogSignals(signals, str(p), tuple(report))
+
+
+def _read_csv(p: Path, wanted: Sequence[str]) -> dict[str, FloatArray]:
+    with p.open(newline="", encoding="utf-8") as fh:
+        reader = csv.reader(fh)
+        try:
+            header = [h.strip() for h in next(reader)]
+        except StopIteration:
+            raise ParameterError(f"{p}: the file is empty") from None
+        missing = [c for c in wanted if c not in header]
+        if missing:
+            raise ParameterError(f"{p}: no column(s) {', '.join(missing)}; there: "
+                                 f"{', '.join(header)}")
+        idx = [header.index(c) for c in wanted]
+        rows: list[list[float]] = []
+        for line_no, row in enumerate(reader, start=2):
+            if not row or all(not c.strip() for c in row):
+                continue
+            vals = []
+            for i, c in zip(idx, wanted, strict=True):
+                cell = row[i].strip() if i < len(row) else ""
+                if cell == "":
+                    vals.append(math.nan)
+                    continue
+                try:
+                    vals.append(float(cell))
+                except ValueError:
+                    raise ParameterError(f"{p}: line {line_no}, column {c!r}: {cell!r} is "
+                                         "not a number") from None
+            rows.append(vals)
+    a = np.asarray(rows, dtype=np.float64).reshape(-1, len(wanted))
+    return {c: a[:, j] for j, c in enumerate(wanted)}
+
+
+def yaw_from_quaternion(q: FloatArray) -> FloatArray:
+    """Heading ``ψ = atan2(2(wz + xy), 1 − 2(y² + z²))`` of unit quaternions ``[w, x, y, z]``
+    (PX4's order, Hamilton convention, body to NED), unwrapped to be continuous.
+
+    Parameters
+    ----------
+    q : ndarray, shape (n, 4)
+    """
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    return np.unwrap(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+
+
+def _ulog_complete(p: Path) -> None:
+    """Raise if the file ends inside a message (a truncated download or a crash)."""
+    raw = p.read_bytes()
+    if len(raw) < 16 or raw[:7] != b"ULog\x01\x12\x35":
+        raise ParameterError(f"{p}: not a ULog file (bad header)")
+    pos, end = 16, len(raw)
+    unpack = struct.Struct("<HB").unpack_from
+    while pos + 3 <= end:
+        size, _ = unpack(raw, pos)
+        pos += 3 + size
+    if pos != end:
+        raise ParameterError(f"{p}: the ULog is truncated: its last message ends "
+                             f"{pos - end} byte(s) past the end of the file")
+
+
+def read_ulog(path: str | Path, fields: Mapping[str, str], *, instance: int = 0
+              ) -> LogSignals:
+    """Read ``name -> "topic.field"`` signals from a PX4 ULog file (needs pyulog).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+    fields : mapping of str to str
+        ``"topic.field"`` (``"vehicle_angular_velocity.xyz[2]"``), alternatives separated
+        by ``|`` (the first present is used, and reported), or ``"topic.q:yaw"`` for the
+        heading of a quaternion field ``q``.
+    instance : int
+        The topic's multi-instance id.
+
+    Raises
+    ------
+    ParameterError
+        pyulog missing; a truncated or unreadable file; a topic or field not in the log
+        (the message lists the topics, or the topic's fields).
+    """
+    try:
+        from pyulog import ULog
+    except ImportError as err:
+        raise ParameterError("reading ULog needs pyulog: pip install 'adaptive-hinf[ulog]'"
+                             ) from err
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"{p}: no such file")
+    _ulog_complete(p)
+    try:
+        log = ULog(str(p))
+    except Exception as err:  # pyulog raises ULogException, struct.error, ...
+        raise ParameterError(f"{p}: not a readable ULog ({err})") from err
+    if getattr(log, "file_corruption", False):
+        raise ParameterError(f"{p}: pyulog reports a corrupt ULog file")
+    topics = {(d.name, d.multi_id): d for d in log.data_list}
+    names = sorted({d.name for d in log.data_list})
+    signals: dict[str, tuple[FloatArray, FloatArray]] = {}
+    report = [f"{p.name}: ULog with {len(names)} topic(s)"]
+    for name, spec in fields.items():
+        options = [s.strip() for s in spec.split("|")]
+        found = None
+        for opt in options:
+            topic, _, field = opt.partition(".")
+            d = topics.get((topic, instance))
+            if d is None:
+                continue
+            key, _, op = field.partition(":")
+            if op == "yaw":
+                qs = [f"{key}[{i}]" for i in range(4)]
+                if all(q in d.data for q in qs):
+                    found = (opt, d, yaw_from_quaternion(np.column_stack(
+                        [np.asarray(d.data[q], dtype=np.float64) for q in qs])))
+                    break
+            elif op:
+                raise ParameterError(f"signal {name!r}: unknown operation {op!r} in {opt!r}; "
+                                     "the one known is ':yaw' (of a quaternion)")
+            elif key in d.data:
+                found = (opt, d, np.asarray(d.data[key], dtype=np.float64))
+                break
+        if found is None:
+            present = [o for o in options if (o.partition(".")[0], instance) in topics]
+            if present:
+                d = topics[(present[0].partition(".")[0], instance)]
+                raise ParameterError(
+                    f"{p}: signal {name!r}: no field {present[0].partition('.')[2]!r} in "
+                    f"topic {d.name!r}; its fields: "
+                    f"{', '.join(k for k in d.data if k != 'timestamp')}")
+            raise ParameterError(f"{p}: signal {name!r}: none of the topic(s) "
+                                 f"{', '.join(o.partition('.')[0] for o in options)} (instance "
+                                 f"{instance}) is in the log; topics there: {', '.join(names)}")
+        opt, d, values = found
+        t = np.asarray(d.data["timestamp"], dtype=np.float64) * 1e-6
+        keep = np.isfinite(values) & np.concatenate([[True], np.diff(t) > 0])
+        if not keep.all():
+            report.append(f"{name}: dropped {int((~keep).sum())} sample(s) with NaN or a "
+                          "repeated time stamp")
+        t, values = t[keep], values[keep]
+        _check_time(t, f"{p}: {opt}")
+        signals[name] = (t, values)
+        report.append(f"{name} <- {opt} ({t.size} samples"
+                      + (f", median step {1e3 * float(np.median(np.diff(t))):.3g} ms"
+                         if t.size > 1 else "") + ")")
+    return LogSignals(signals, str(p), tuple(report))
+
+
+Interpolation = Literal["linear", "previous"]
+
+
+def resample(log: LogSignals, dt: float, *, max_gap: float | None = None,
+             hold: Sequence[str] = (), t_start: float | None = None,
+             t_end: float | None = None) -> Segments:
+    """Put every signal on the grid ``t_0 + k dt`` and split it at gaps.
+
+    Parameters
+    ----------
+    log : LogSignals
+    dt : float
+        Grid step in seconds.
+    max_gap : float, optional
+        A grid point is dropped when, for some signal, the two samples around it are more
+        than ``max(max_gap, 2.5 × that signal's median step)`` apart (default
+        ``max_gap = 5 dt``; the median term lets a flag logged at 10 Hz hold); the grid
+        splits into segments there.
+    hold : sequence of str
+        Signals taken as the previous sample (flags, setpoints held by a zero-order hold);
+        the others are interpolated linearly.
+    t_start, t_end : float, optional
+        Grid limits; default the span every signal covers.
+
+    Raises
+    ------
+    ParameterError
+        A non-positive ``dt``, no common time span, or no grid point left.
+    """
+    if not (math.isfinite(dt) and dt > 0):
+        raise ParameterError(f"dt must be > 0; got {dt}")
+    gap = 5.0 * dt if max_gap is None else float(max_gap)
+    if not log.signals:
+        raise ParameterError("no signal to resample")
+    lo = max(float(t[0]) for t, _ in log.signals.values())
+    hi = min(float(t[-1]) for t, _ in log.signals.values())
+    if t_start is not None:
+        lo = max(lo, float(t_start))
+    if t_end is not None:
+        hi = min(hi, float(t_end))
+    if not hi > lo:
+        raise ParameterError(f"the signals share no time span (from {lo:.6g} s to "
+                             f"{hi:.6g} s); check the time window and the fields")
+    grid = lo + dt * np.arange(math.floor((hi - lo) / dt + 1e-9) + 1)
+    ok = np.ones(grid.shape[0], dtype=bool)
+    cols: dict[str, FloatArray] = {}
+    for name, (t, v) in log.signals.items():
+        j = np.clip(np.searchsorted(t, grid, side="right"), 1, t.size - 1)
+        span = t[j] - t[j - 1]
+        exact = t[j - 1] == grid
+        own = 2.5 * float(np.median(np.diff(t))) if t.size > 1 else 0.0
+        ok &= (span <= max(gap, own)) | exact
+        if name in hold:
+            cols[name] = np.where(grid >= t[j], v[j], v[j - 1])
+        else:
+            cols[name] = np.interp(grid, t, v)
+    report = list(log.report)
+    report.append(f"resampled on {grid.size} points, dt = {dt:.6g} s, from {lo:.6g} s to "
+                  f"{grid[-1]:.6g} s ({', '.join(hold) or 'no signal'} held, others linear)")
+    if not ok.all():
+        report.append(f"dropped {int((~ok).sum())} grid point(s) in gaps longer than "
+                      f"{gap:.3g} s")
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(np.int8), [0]])))
+    segments = [{"t": grid[a:b], **{c: v[a:b] for c, v in cols.items()}}
+                for a, b in zip(edges[::2], edges[1::2], strict=True)]
+    if not segments:
+        raise ParameterError("no grid point left after removing the gaps; raise max_gap")
+    report.append(f"{len(segments)} segment(s)")
+    return Segments(segments, float(dt), tuple(report))
+
+
+def select_segments(seg: Segments, *, window: tuple[float, float] | None = None,
+                    flag: str | None = None, flag_value: float | None = None,
+                    flag_not: float | None = None, min_samples: int = 2) -> Segments:
+    """Keep a time window and the samples where ``flag == flag_value`` (or ``!= flag_not``).
+
+    PX4: ``flag="armed", flag_value=2`` (``arming_state`` 2 is armed), or
+    ``flag="landed", flag_value=0`` for airborne. Segments shorter than ``min_samples``
+    are dropped. Every choice is reported.
+
+    Raises
+    ------
+    ParameterError
+        The flag is not a signal, or nothing is left.
+    """
+    out = []
+    dropped = 0
+    total = seg.n_samples
+    for s in seg.segments:
+        keep = np.ones(s["t"].shape[0], dtype=bool)
+        if window is not None:
+            keep &= (s["t"] >= window[0]) & (s["t"] <= window[1])
+        if flag is not None:
+            if flag not in s:
+                raise ParameterError(f"flag {flag!r} is not a signal; signals: "
+                                     f"{', '.join(c for c in s if c != 't')}")
+            if flag_value is not None:
+                keep &= s[flag] == flag_value
+            if flag_not is not None:
+                keep &= s[flag] != flag_not
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], keep.astype(np.int8), [0]])))
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            if b - a >= min_samples:
+                out.append({c: v[a:b] for c, v in s.items()})
+            else:
+                dropped += b - a
+    kept = sum(int(s["t"].shape[0]) for s in out)
+    report = list(seg.report)
+    what = []
+    if window is not None:
+        what.append(f"t in [{window[0]:.6g}, {window[1]:.6g}] s")
+    if flag is not None:
+        what.append(f"{flag} == {flag_value:g}" if flag_value is not None
+                    else f"{flag} != {flag_not:g}")
+    report.append(f"selected {' and '.join(what) or 'everything'}: kept {kept} of {total} "
+                  f"samples in {len(out)} segment(s)"
+                  + (f" ({dropped} in pieces shorter than {min_samples} dropped)"
+                     if dropped else ""))
+    if not out:
+        raise ParameterError(f"no sample left after selecting {' and '.join(what)}")
+    return Segments(out, seg.dt, tuple(report))
