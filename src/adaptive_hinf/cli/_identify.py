@@ -1,6 +1,11 @@
-"""``adaptive-hinf identify DATA.csv``: set-membership identification of the yaw model.
+"""``adaptive-hinf identify DATA``: set-membership identification of a model from a log.
 
-A thin layer over :func:`adaptive_hinf.plants.identify_yaw_uncertainty`: parse,
+Two paths. With a model (``--model MODEL.toml`` or ``--term``), a thin layer over
+:func:`adaptive_hinf.identification.identify_from_log`: any linear-in-parameters model,
+CSV/Parquet/ULog data, ``γ*``, the set at a multiple of it, validation on a held-out
+segment and the uncertain plant for the design step (``--plant-out``). Without one, the
+paper's regression of eq (22) from a CSV of ``t, phi, r, theta_tr[, omega]``:
+a thin layer over :func:`adaptive_hinf.plants.identify_yaw_uncertainty`: parse,
 load, identify, print a summary, optionally write JSON and figures. With ``--design
 design.json`` (the file :func:`~adaptive_hinf.load_design` reads), Step 2 of Theorem 1 is
 redone on the identified plant and ellipsoid with the file's ``K0`` and weights, and with
@@ -15,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +28,14 @@ import numpy as np
 
 from .._atomic import atomic_write_text
 from .._exceptions import ParameterError
-from ..identification import OBEOptions
+from ..identification import (
+    PX4_YAW_FIELDS,
+    LogIdentification,
+    LogIdentificationSpec,
+    OBEOptions,
+    RegressionModel,
+    identify_from_log,
+)
 from ..models import PerformanceWeights
 from ..plants import PAPER_YAW_TRIM, YawUncertainty, identify_yaw_uncertainty, load_yaw_csv
 from ..synthesis import VariableGainDesign, load_design, save_design
@@ -32,39 +45,108 @@ from ._main import check_output_directory, check_output_file
 __all__ = ["add_parser", "run"]
 
 
+_EPILOG = """\
+examples:
+  # a yaw-rate model with a bias and a one-sample input delay from a PX4 log,
+  # set at 1.2 gamma*, last 30 % held out, uncertain plant for the design step:
+  adaptive-hinf identify flight.ulg --px4-yaw --dt 0.005 --flag armed=2 \\
+      --output-signal r --term 'r[k-1]' --term 'u[k-2]' --term 1 --names a,b,c \\
+      --holdout 0.3 --states r --inputs u --plant-out plant.json
+  # the same from a CSV with columns time,yaw_rate,torque (one row per sample):
+  adaptive-hinf identify log.csv --time time --signal r=yaw_rate --signal u=torque \\
+      --output-signal r --term 'r[k-1]' --term 'u[k-2]' --term 1 --holdout 0.3
+  # everything in a file (see docs/identification.md):
+  adaptive-hinf identify flight.ulg --model yaw_rate.toml
+  # the paper's eq (22) regression from t,phi,r,theta_tr[,omega]:
+  adaptive-hinf identify data.csv --noise-phi 0.01 --noise-r 0.05
+"""
+
+
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``identify`` subcommand to an ``argparse`` subparsers object."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "identify",
-        help="set-membership identification of the yaw model (eq 22) from a CSV file",
+        help="set-membership identification of a model (or of eq 22) from a log",
         description=(
-            "Identify k1..k5 of eq (22) by optimal bounding ellipsoids from measurements "
-            "t, phi, r, theta_tr[, omega] with bounded noise, and print the Sigma of the "
-            "paper's uncertain model (relative deviations of k5, k1 and the input gain)."),
+            "Identify the parameter set of a linear-in-parameters model y[k] = phi[k]^T "
+            "theta + e[k], |e[k]| <= gamma, from a CSV, Parquet or PX4 ULog file: the "
+            "smallest admissible bound gamma*, the set at a multiple of it, excitation "
+            "warnings, validation on held-out data and the uncertain plant for the "
+            "design step. Without a model (--model/--term): k1..k5 of the paper's eq (22) "
+            "from t, phi, r, theta_tr[, omega] and the Sigma of its uncertain model."),
+        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("data", type=Path, help="CSV with header t,phi,r,theta_tr[,omega]")
-    p.add_argument("--noise-phi", type=float, required=True,
+    p.add_argument("data", type=Path,
+                   help="CSV/Parquet table or PX4 ULog (.ulg); for eq (22) a CSV with "
+                        "header t,phi,r,theta_tr[,omega]")
+    g = p.add_argument_group("model (any linear-in-parameters regression)")
+    g.add_argument("--model", type=Path, default=None, metavar="MODEL.toml",
+                   help="the model and data settings in TOML ([data], [model], "
+                        "[identify], [plant]); options below override it")
+    g.add_argument("--output-signal", default=None, metavar="NAME",
+                   help="the model's output signal")
+    g.add_argument("--term", action="append", default=None, metavar="TERM",
+                   help="a regressor: 'r[k-1]', 'u[k-2]', 'u[k-1]^2', '1' (bias); repeat")
+    g.add_argument("--names", default=None, metavar="A,B,..",
+                   help="parameter names, one per --term")
+    g.add_argument("--signal", action="append", default=None, metavar="NAME=FIELD",
+                   help="a signal from a column or ULog 'topic.field' (alternatives "
+                        "with '|', 'topic.q:yaw' for heading); repeat")
+    g.add_argument("--px4-yaw", action="store_true",
+                   help="signals r, u, psi, armed, landed from the common PX4 yaw fields")
+    g.add_argument("--time", default=None, help="time column of a table (default t)")
+    g.add_argument("--time-scale", type=float, default=None,
+                   help="table time to seconds (1e-6 for microseconds)")
+    g.add_argument("--dt", type=float, default=None,
+                   help="resampling step in seconds (needed for ULog)")
+    g.add_argument("--max-gap", type=float, default=None,
+                   help="split the grid at gaps longer than this (default 5 dt)")
+    g.add_argument("--hold", default=None, metavar="A,B",
+                   help="signals held (previous value) when resampling, e.g. u,armed")
+    g.add_argument("--window", type=comma_floats, default=None, metavar="T0,T1",
+                   help="keep this time window (s)")
+    g.add_argument("--flag", default=None, metavar="NAME=VALUE",
+                   help="keep samples where a signal equals a value (armed=2, landed=0)")
+    g.add_argument("--drop-nan", action="store_true", default=None,
+                   help="drop table rows with NaN/empty cells (reported) instead of failing")
+    g.add_argument("--holdout", type=float, default=None,
+                   help="fraction of the time at the end held out for validation")
+    g.add_argument("--gamma", type=float, default=None,
+                   help="noise bound on |e[k]| (default: --gamma-factor times gamma*)")
+    g.add_argument("--gamma-factor", type=float, default=None,
+                   help="multiple of gamma* used when --gamma is not given (default 1.2)")
+    g.add_argument("--states", default=None, metavar="X,..",
+                   help="plant states (the model's output among them)")
+    g.add_argument("--inputs", default=None, metavar="U,..", help="plant inputs")
+    g.add_argument("--uncertain", default=None, metavar="A,..",
+                   help="uncertain parameters of the plant (default: all in A and B)")
+    g.add_argument("--plant-out", type=Path, default=None, metavar="PLANT.json",
+                   help="write the uncertain plant (read by "
+                        "adaptive_hinf.identification.load_identified_plant)")
+    e = p.add_argument_group("the paper's eq (22) regression (without --model/--term)")
+    e.add_argument("--noise-phi", type=float, default=None,
                    help="bound on the measurement noise of phi (same unit as phi)")
-    p.add_argument("--noise-r", type=float, required=True,
+    e.add_argument("--noise-r", type=float, default=None,
                    help="bound on the measurement noise of r")
-    p.add_argument("--theta-trim", type=float, default=PAPER_YAW_TRIM,
+    e.add_argument("--theta-trim", type=float, default=PAPER_YAW_TRIM,
                    help="trim pitch theta_tr0 of the linearisation (default "
                         f"{PAPER_YAW_TRIM:.4f}, where eq 22 gives the printed B0 = 72.32)")
-    p.add_argument("--method", choices=("volume", "trace", "dasgupta-huang"),
-                   default="volume", help="OBE criterion (default: Fogel-Huang volume)")
-    p.add_argument("--parameterisation", choices=("auto", "full", "lumped"), default="auto",
+    p.add_argument("--method", choices=("volume", "trace", "dasgupta-huang", "exact"),
+                   default=None, help="Fogel-Huang volume (default) or trace, "
+                   "Dasgupta-Huang, or the exact polytope (model path only)")
+    e.add_argument("--parameterisation", choices=("auto", "full", "lumped"), default="auto",
                    help="full k1..k5 or lumped k2+k4*Omega (default: auto from the data)")
-    p.add_argument("--prior-center", type=comma_floats, default=None, metavar="K1,..,K5",
+    e.add_argument("--prior-center", type=comma_floats, default=None, metavar="K1,..,K5",
                    help="prior guess of k1..k5 (default: the values printed with eq 22)")
-    p.add_argument("--prior-relative", type=float, default=1.0,
+    e.add_argument("--prior-relative", type=float, default=1.0,
                    help="prior box half width relative to |prior center| (default 1.0)")
-    p.add_argument("--noise-inflation", type=float, default=0.0,
+    e.add_argument("--noise-inflation", type=float, default=0.0,
                    help="relative inflation of the equation-error bound (default 0)")
     p.add_argument("--output", type=Path, default=None, help="write a JSON summary here")
-    p.add_argument("--design", type=Path, default=None, metavar="DESIGN.json",
+    e.add_argument("--design", type=Path, default=None, metavar="DESIGN.json",
                    help="redo Step 2 with this design's K0 and weights on the identified "
                         "plant and ellipsoid")
-    p.add_argument("--design-out", type=Path, default=None, metavar="FILE",
+    e.add_argument("--design-out", type=Path, default=None, metavar="FILE",
                    help="with --design: write the redesigned design.json here")
     p.add_argument("--plots", type=Path, default=None, metavar="DIR",
                    help="write figures of the identification to this directory")
@@ -112,6 +194,117 @@ def _redesign(ident: YawUncertainty, base: VariableGainDesign, data: Path) -> Va
     return design
 
 
+def _names(text: str | None) -> list[str] | None:
+    return None if text is None else [x.strip() for x in text.split(",") if x.strip()]
+
+
+def _pairs(items: list[str] | None, option: str) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for item in items or ():
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise ParameterError(f"{option} takes NAME=VALUE; got {item!r}")
+        out[name.strip()] = value.strip()
+    return out
+
+
+def _spec(args: argparse.Namespace) -> LogIdentificationSpec:
+    """The model path's settings: the TOML file (if any), then the options over it."""
+    signals = dict(PX4_YAW_FIELDS) if args.px4_yaw else {}
+    signals.update(_pairs(args.signal, "--signal"))
+    flag = _pairs([args.flag] if args.flag else None, "--flag")
+    over: dict[str, Any] = {
+        "time": args.time, "time_scale": args.time_scale, "dt": args.dt,
+        "max_gap": args.max_gap, "hold": _names(args.hold),
+        "window": None if args.window is None else tuple(args.window),
+        "drop_nan": args.drop_nan, "holdout": args.holdout, "method": args.method,
+        "gamma": args.gamma, "gamma_factor": args.gamma_factor,
+        "states": _names(args.states), "inputs": _names(args.inputs),
+        "uncertain": _names(args.uncertain)}
+    if flag:
+        (name, value), = flag.items()
+        try:
+            over.update(flag=name, flag_value=float(value))
+        except ValueError:
+            raise ParameterError(f"--flag {name}={value}: the value must be a number") from None
+    if args.px4_yaw and over["hold"] is None:
+        over["hold"] = ["u", "armed", "landed"]
+    if args.model is not None:
+        spec = LogIdentificationSpec.from_toml(args.model, **over)
+        if args.output_signal or args.term:
+            raise ParameterError("give the model either in --model or by --output-signal/"
+                                 "--term, not both")
+    else:
+        if not args.output_signal or not args.term:
+            raise ParameterError("a model needs --output-signal and at least one --term "
+                                 "(or --model MODEL.toml)")
+        model = RegressionModel.parse(args.output_signal, args.term,
+                                      names=_names(args.names) or ())
+        spec = LogIdentificationSpec.from_options(
+            model, {k: v for k, v in over.items() if v is not None})
+    if signals:
+        spec = replace(spec, signals={**spec.signals, **signals})
+    return spec
+
+
+def _model_summary(res: LogIdentification) -> str:
+    ident = res.identification
+    lines = [*res.report, "", f"model: {ident.model}",
+             f"status: {ident.status.value} ({ident.method}); {ident.message}",
+             f"smallest admissible noise bound gamma* = {ident.gamma_star:.6g}; "
+             f"set at gamma = {ident.gamma:.6g} ({ident.gamma / ident.gamma_star:.3g} gamma*)"
+             if ident.gamma_star > 0 else f"gamma* = 0; set at gamma = {ident.gamma:.6g}",
+             "parameter intervals, centre, least squares:"]
+    for name, (lo, hi), c, ls in zip(ident.parameter_names, ident.intervals, ident.center,
+                                     ident.least_squares, strict=True):
+        lines.append(f"  {name:>10s}: [{lo:+.6g}, {hi:+.6g}]  centre {c:+.6g}  LS {ls:+.6g}")
+    lines.append(f"information condition {ident.excitation.condition:.3g}"
+                 + "".join(f"; gamma* without {k}: x{v:.3g}"
+                           for k, v in ident.input_relevance.items()))
+    if res.check is not None:
+        c = res.check
+        lines.append(f"validation on {c.n_samples} held-out rows: {c.violations} outside "
+                     f"the set's bounds, {c.ls_violations} outside least squares "
+                     f"± {c.k_sigma:g} sigma")
+    if res.plant is not None:
+        pl = res.plant
+        lines.append(f"plant: {pl.conversion}; A0 = {pl.system.A0.tolist()}, "
+                     f"B0 = {pl.system.B0.tolist()}, bias = {pl.bias:.6g}, "
+                     f"Sigma = {np.round(pl.ellipsoid.sigma, 6).tolist()}")
+    lines.extend(f"warning: {w}" for w in res.warnings)
+    return "\n".join(lines)
+
+
+def _run_model(args: argparse.Namespace) -> int:
+    for opt in ("noise_phi", "noise_r", "design", "design_out", "prior_center"):
+        if getattr(args, opt) is not None:
+            raise ParameterError(f"--{opt.replace('_', '-')} belongs to the eq (22) path; "
+                                 "it does not apply with a model (--model/--term)")
+    if args.output is not None:
+        check_output_file(args.output, option="--output")
+    if args.plant_out is not None:
+        check_output_directory(args.plant_out.parent, option="--plant-out")
+        check_output_file(args.plant_out, option="--plant-out")
+    if args.plots is not None:
+        check_output_directory(args.plots, option="--plots")
+    spec = _spec(args)
+    if args.plant_out is not None and not spec.states:
+        raise ParameterError("--plant-out needs --states (and --inputs) for the plant")
+    res = identify_from_log(args.data, spec)
+    print(_model_summary(res))
+    ok = res.identification.success
+    if args.output is not None:
+        atomic_write_text(args.output, json.dumps(res.as_dict(), indent=2) + "\n")
+        print(f"wrote {args.output}")
+    if args.plant_out is not None and ok and res.plant is not None:
+        print(f"wrote {res.plant.save(args.plant_out)}")
+    if args.plots is not None and res.check is not None:
+        from ..report.identification_plots import save_prediction_figure
+
+        print(f"wrote {save_prediction_figure(res.check, args.plots)}")
+    return 0 if ok else 1
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the ``identify`` subcommand; returns the exit status.
 
@@ -119,6 +312,20 @@ def run(args: argparse.Namespace) -> int:
     second, not the identification; errors propagate to
     :func:`~adaptive_hinf.cli._main.run_guarded` (one line on stderr, its exit status).
     """
+    if args.model is not None or args.term or args.output_signal:
+        return _run_model(args)
+    for opt in ("plant_out", "dt", "signal", "gamma", "holdout", "states", "flag"):
+        if getattr(args, opt):
+            raise ParameterError(f"--{opt.replace('_', '-')} needs a model (--model or "
+                                 "--output-signal/--term)")
+    if args.noise_phi is None or args.noise_r is None:
+        raise ParameterError("give a model (--model MODEL.toml, or --output-signal and "
+                             "--term), or --noise-phi and --noise-r for the paper's eq (22)")
+    if args.method == "exact":
+        raise ParameterError("--method exact needs a model (--model or --term); eq (22) "
+                             "uses volume, trace or dasgupta-huang")
+    if args.method is None:
+        args.method = "volume"
     if args.design_out is not None and args.design is None:
         raise ParameterError("--design-out needs --design (the design whose K0 and weights "
                              "to use)")

@@ -25,11 +25,22 @@ from ._fogel_huang import min_trace_lambda as min_trace_lambda
 from ._fogel_huang import min_volume_lambda as min_volume_lambda
 from ._holdout import PredictionCheck as PredictionCheck
 from ._holdout import validate_prediction as validate_prediction
+from ._logs import PX4_YAW_FIELDS as PX4_YAW_FIELDS
+from ._logs import LogSignals as LogSignals
+from ._logs import Segments as Segments
+from ._logs import read_table as read_table
+from ._logs import read_ulog as read_ulog
+from ._logs import resample as resample
+from ._logs import select_segments as select_segments
+from ._logs import yaw_from_quaternion as yaw_from_quaternion
 from ._model_identification import IdentificationMethod as IdentificationMethod
 from ._model_identification import ModelIdentification as ModelIdentification
 from ._model_identification import identify_model as identify_model
 from ._noise_bound import NoiseBound as NoiseBound
 from ._noise_bound import smallest_noise_bound as smallest_noise_bound
+from ._pipeline import LogIdentification as LogIdentification
+from ._pipeline import LogIdentificationSpec as LogIdentificationSpec
+from ._pipeline import identify_from_log as identify_from_log
 from ._plant import IdentifiedPlant as IdentifiedPlant
 from ._plant import identified_plant as identified_plant
 from ._plant import load_identified_plant as load_identified_plant
@@ -44,6 +55,7 @@ from ._tightness import TightnessTable as TightnessTable
 from ._tightness import tightness_benchmark as tightness_benchmark
 
 __all__ = [
+    "PX4_YAW_FIELDS",
     "DasguptaHuangIdentifier",
     "ExactPolytopeIdentifier",
     "ExcitationReport",
@@ -53,6 +65,9 @@ __all__ = [
     "IdentificationMethod",
     "IdentificationStatus",
     "IdentifiedPlant",
+    "LogIdentification",
+    "LogIdentificationSpec",
+    "LogSignals",
     "ModelIdentification",
     "NoiseBound",
     "OBEIdentifier",
@@ -62,17 +77,24 @@ __all__ = [
     "Regression",
     "RegressionModel",
     "SampleStatus",
+    "Segments",
     "SetMembershipResult",
     "Term",
     "TightnessTable",
     "dasgupta_huang_lambda",
     "excitation_diagnostics",
     "identified_plant",
+    "identify_from_log",
     "identify_model",
     "load_identified_plant",
     "min_trace_lambda",
     "min_volume_lambda",
+    "read_table",
+    "read_ulog",
+    "resample",
+    "select_segments",
     "smallest_noise_bound",
     "tightness_benchmark",
     "validate_prediction",
+    "yaw_from_quaternion",
 ]

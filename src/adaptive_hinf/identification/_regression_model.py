@@ -11,8 +11,8 @@ given coefficient. A yaw-rate model with a bias and a one-sample input delay,
 
 ``form="continuous"`` identifies ``x' = φᵀϑ`` through the forward-Euler difference
 ``(x_{k+1} − x_k)/h`` with the regressors at ``k``; the truncation error that adds,
-``h max|x''| / 2``, is estimated from the data's second differences (an estimate, not a
-guarantee) and returned with the regression so that it can be added to ``γ``.
+``h max|x''| / 2``, is estimated from the data's second differences around each step,
+times 1.5 (an estimate, not a guarantee) and returned with the regression so that it can be added to ``γ``.
 
 The regression of eq (22) is one instance: its derived signals (``h θ``, ``h θ²``,
 ``Δφ``, ``h φ̄``, ``Δr``) are columns, the model their names at lag 0
@@ -319,7 +319,12 @@ class RegressionModel:
                 # h/2 |x''|, with x'' from second differences around each step.
                 d2 = np.abs(np.diff(x, 2)) / np.maximum(np.diff(t)[1:] ** 2, 1e-300)
                 d2 = np.concatenate([d2[:1], d2, d2[-1:]]) if d2.size else np.zeros(n)
-                err = 0.5 * h * np.maximum(d2[start:stop], d2[start + 1: stop + 1])
+                # The largest of the three estimates around the step, times 1.5 for the
+                # variation of x'' within it (an estimate, not a bound).
+                d2 = np.concatenate([d2, d2[-1:]])
+                near = np.maximum(np.maximum(d2[start:stop], d2[start + 1: stop + 1]),
+                                  d2[np.maximum(start - 1, 0) + np.arange(stop - start)])
+                err = 0.75 * h * near
             else:
                 y = x[start:stop].copy()
                 err = np.zeros(stop - start)

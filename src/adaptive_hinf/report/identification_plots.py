@@ -15,14 +15,17 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
+from .._atomic import atomic_write
 from .._exceptions import DimensionError, ParameterError
-from ..identification import PolytopeResult, SetMembershipResult
+from ..identification import PolytopeResult, PredictionCheck, SetMembershipResult
 
 __all__ = [
     "plot_interval_history",
+    "plot_prediction_bounds",
     "plot_projection_history",
     "plot_volume_history",
     "save_identification_figures",
+    "save_prediction_figure",
 ]
 
 
@@ -180,3 +183,35 @@ def save_identification_figures(
         plt.close(fig)
         paths.append(path)
     return paths
+
+
+def plot_prediction_bounds(check: PredictionCheck, *, ax: Axes | None = None) -> Axes:
+    """Held-out measurement against the set's prediction bounds and least squares ± kσ."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(8, 3.5))
+    x = check.t if np.all(np.isfinite(check.t)) else np.arange(check.n_samples)
+    ax.fill_between(x, check.lower, check.upper, color="C0", alpha=0.3, step="mid",
+                    label=f"set ± gamma ({check.violations} outside)")
+    ax.plot(x, check.ls_lower, "C1--", lw=0.8,
+            label=f"least squares ± {check.k_sigma:g}σ ({check.ls_violations} outside)")
+    ax.plot(x, check.ls_upper, "C1--", lw=0.8)
+    ax.plot(x, check.y, "k.", ms=1.5, label="measured")
+    ax.set_xlabel("t [s]" if np.all(np.isfinite(check.t)) else "sample")
+    ax.set_ylabel("output")
+    ax.set_title(f"held-out prediction bounds ({check.n_samples} samples)")
+    ax.legend(loc="best", fontsize=8)
+    return ax
+
+
+def save_prediction_figure(check: PredictionCheck, directory: str | Path, *,
+                           prefix: str = "identification", fmt: str = "png") -> Path:
+    """Write :func:`plot_prediction_bounds` atomically; return its path."""
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    ax = plot_prediction_bounds(check)
+    fig = ax.figure
+    path = out / f"{prefix}_prediction.{fmt}"
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=110,  # type: ignore[union-attr]
+                                               bbox_inches="tight"))
+    plt.close(fig)  # type: ignore[arg-type]
+    return path
