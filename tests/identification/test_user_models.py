@@ -257,8 +257,11 @@ def test_plant_errors():
 def test_identified_plant_goes_through_the_design(tmp_path):
     """identify -> plant file -> Step 1 and Step 2 of the synthesis, certified."""
     from adaptive_hinf.models import PerformanceWeights, augment_with_integrator
-    from adaptive_hinf.synthesis import NominalHinfOptions, nominal_hinf_lmi
-    from adaptive_hinf.synthesis import variable_gain_synthesis
+    from adaptive_hinf.synthesis import (
+        NominalHinfOptions,
+        nominal_hinf_lmi,
+        variable_gain_synthesis,
+    )
 
     res = identify_model(MODEL, _yaw_rate_data(2000))
     path = identified_plant(res, states=["psi", "r"], inputs=["u"], dt=0.005,

@@ -73,7 +73,7 @@ def excitation_diagnostics(
     safe = np.where(rms > 0, rms, 1.0)
     s = np.linalg.svd(Phi / safe, compute_uv=False) if n else np.zeros(m)
     cond = float(s[0] ** 2 / s[-1] ** 2) if s.size and s[-1] > 0 else float("inf")
-    for j in np.flatnonzero(rms == 0):
+    for j in (int(i) for i in np.flatnonzero(rms == 0)):
         warnings.append(f"the regressor of {names[j]} is zero throughout: {names[j]} is not "
                         "identified")
     if cond > condition_max:
@@ -81,7 +81,7 @@ def excitation_diagnostics(
                         f"{condition_max:.0e}): some combination of parameters is barely "
                         "excited; excite the system or lump parameters")
     r2: dict[str, float] = {}
-    for j in inputs:
+    for j in (int(i) for i in inputs):
         others = [i for i in range(m) if i != j]
         col = Phi[:, j]
         if not others or rms[j] == 0:

@@ -12,7 +12,8 @@ given coefficient. A yaw-rate model with a bias and a one-sample input delay,
 ``form="continuous"`` identifies ``x' = φᵀϑ`` through the forward-Euler difference
 ``(x_{k+1} − x_k)/h`` with the regressors at ``k``; the truncation error that adds,
 ``h max|x''| / 2``, is estimated from the data's second differences around each step,
-times 1.5 (an estimate, not a guarantee) and returned with the regression so that it can be added to ``γ``.
+times 1.5 (an estimate, not a guarantee), and returned with the regression so that it
+can be added to ``γ``.
 
 The regression of eq (22) is one instance: its derived signals (``h θ``, ``h θ²``,
 ``Δφ``, ``h φ̄``, ``Δr``) are columns, the model their names at lag 0

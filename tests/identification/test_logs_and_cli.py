@@ -1,0 +1,237 @@
+"""Logs as they come (CSV, Parquet, ULog), their bad forms, and ``identify`` with a model.
+
+Oracles: the truth of the synthetic flight (tests/identification/synthetic_flight.py: the
+discrete model on the 5 ms grid and its noise bound), the simulated heading for the
+quaternion conversion, hand counts of dropped rows.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from synthetic_flight import TRUTH, simulate, write_flight
+
+from adaptive_hinf import NonFiniteError, ParameterError
+from adaptive_hinf.identification import (
+    PX4_YAW_FIELDS,
+    LogIdentificationSpec,
+    RegressionModel,
+    identify_from_log,
+    read_table,
+    resample,
+    select_segments,
+)
+
+pytest.importorskip("pyulog", reason="ULog support needs the optional pyulog (extra 'ulog')")
+from adaptive_hinf.identification import read_ulog
+
+MODEL = RegressionModel.parse("r", ["r[k-1]", "u[k-2]", "1"], names=["a", "b", "c"])
+CMD = ["--output-signal", "r", "--term", "r[k-1]", "--term", "u[k-2]", "--term", "1",
+       "--names", "a,b,c"]
+
+
+@pytest.fixture(scope="module")
+def flight(tmp_path_factory):
+    return write_flight(tmp_path_factory.mktemp("ulog") / "flight.ulg")
+
+
+def _spec(**kw):
+    base = {"signals": dict(PX4_YAW_FIELDS), "dt": 0.005, "hold": ("u", "armed", "landed")}
+    return LogIdentificationSpec.from_options(MODEL, {**base, **kw})
+
+
+# ---------------------------------------------------------------------------- ULog
+def test_ulog_fields_alternatives_and_heading(flight, tmp_path):
+    log = read_ulog(flight, PX4_YAW_FIELDS)
+    assert set(log.names) == set(PX4_YAW_FIELDS)
+    assert any("vehicle_torque_setpoint.xyz[2]" in line for line in log.report)
+    sim = simulate()
+    _, psi = log.signals["psi"]
+    np.testing.assert_allclose(psi, sim["psi"], atol=1e-5)  # float32 quaternion
+    old = read_ulog(write_flight(tmp_path / "old.ulg", px4="old"), PX4_YAW_FIELDS)
+    assert any("actuator_controls_0.control[2]" in line for line in old.report)
+    np.testing.assert_array_equal(old.signals["u"][1], log.signals["u"][1])
+
+
+def test_ulog_missing_topic_and_field_list_what_is_there(flight):
+    with pytest.raises(ParameterError, match=r"topics there: .*vehicle_angular_velocity"):
+        read_ulog(flight, {"x": "sensor_combined.gyro_rad[2]"})
+    with pytest.raises(ParameterError, match=r"no field 'xyz\[5\]'.*its fields: xyz\[0\]"):
+        read_ulog(flight, {"x": "vehicle_angular_velocity.xyz[5]"})
+
+
+def test_truncated_ulog_is_an_error(flight, tmp_path):
+    raw = flight.read_bytes()
+    cut = tmp_path / "cut.ulg"
+    cut.write_bytes(raw[: len(raw) // 2 + 1])
+    with pytest.raises(ParameterError, match="truncated"):
+        read_ulog(cut, PX4_YAW_FIELDS)
+    head = tmp_path / "head.ulg"
+    head.write_bytes(raw[:10])
+    with pytest.raises(ParameterError, match="not a ULog"):
+        read_ulog(head, PX4_YAW_FIELDS)
+
+
+def test_resample_splits_at_the_gap_and_reports_it(flight):
+    seg = resample(read_ulog(flight, PX4_YAW_FIELDS), 0.005,
+                   hold=["u", "armed", "landed"])
+    assert len(seg.segments) == 2
+    gap = seg.segments[1]["t"][0] - seg.segments[0]["t"][-1]
+    assert 0.3 <= gap <= 0.31
+    assert any("dropped 59 grid point(s) in gaps" in line for line in seg.report)
+    sel = select_segments(seg, flag="armed", flag_value=2)
+    assert all(np.all(s["armed"] == 2) for s in sel.segments)
+    assert "kept" in sel.report[-1]
+
+
+def test_flight_identifies_the_truth_at_its_noise_bound(flight):
+    """Exact polytope at the simulation's noise bound: the truth is inside."""
+    res = identify_from_log(flight, _spec(flag="armed", flag_value=2, method="exact",
+                                          gamma=TRUTH["gamma"] * (1 + 1e-6)))
+    ident = res.identification
+    assert ident.success, ident.message
+    assert ident.gamma_star <= TRUTH["gamma"]
+    for name, (lo, hi) in zip(ident.parameter_names, ident.intervals, strict=True):
+        assert lo <= TRUTH[name] <= hi, (name, lo, hi)
+
+
+def test_disarmed_data_warn(flight):
+    res = identify_from_log(flight, _spec(window=(0.0, 6.0)))
+    text = " ".join(res.warnings)
+    assert "disarmed" in text
+    only_disarmed = identify_from_log(flight, _spec(flag="armed", flag_value=1))
+    assert any("barely show the input's effect" in w for w in only_disarmed.warnings)
+
+
+# ---------------------------------------------------------------------------- tables
+def _csv(path, text):
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize(("text", "error", "match"), [
+    ("t,r,u\n0,1,2\n0,1,2\n1,1,1\n", ParameterError, "duplicated time stamp"),
+    ("t,r,u\n0,1,2\n2,1,2\n1,1,1\n", ParameterError, "decreasing time stamp"),
+    ("t,r,u\n0,1,2\n1,,2\n2,1,1\n", NonFiniteError, "non-finite 'r'"),
+    ("t,r\n0,1\n", ParameterError, r"no column\(s\) u; there: t, r"),
+    ("t,r,u\n0,x,2\n", ParameterError, "'x' is not a number"),
+])
+def test_table_errors(tmp_path, text, error, match):
+    with pytest.raises(error, match=match):
+        read_table(_csv(tmp_path / "bad.csv", text), ["r", "u"])
+
+
+def test_nan_rows_dropped_on_request_and_reported(tmp_path):
+    log = read_table(_csv(tmp_path / "d.csv", "t,r,u\n0,1,2\n1,nan,2\n2,1,1\n"), ["r", "u"],
+                     drop_nonfinite=True)
+    assert log.signals["r"][0].tolist() == [0.0, 2.0]
+    assert "dropped 1 row(s)" in log.report[-1]
+
+
+def test_parquet_reads_like_csv(tmp_path):
+    pa = pytest.importorskip("pyarrow", reason="Parquet needs pyarrow")
+    import pyarrow.parquet as pq
+
+    pq.write_table(pa.table({"t": [0.0, 1.0, 2.0], "r": [1.0, 2.0, 3.0]}),
+                   tmp_path / "d.parquet")
+    log = read_table(tmp_path / "d.parquet", ["r"])
+    assert log.signals["r"][1].tolist() == [1.0, 2.0, 3.0]
+
+
+# ---------------------------------------------------------------------------- CLI
+def test_cli_one_command_from_ulog_to_plant(flight, tmp_path, capsys):
+    from adaptive_hinf.cli import main
+
+    plant, report = tmp_path / "plant.json", tmp_path / "r.json"
+    code = main(["identify", str(flight), "--px4-yaw", "--dt", "0.005", "--flag", "armed=2",
+                 *CMD, "--holdout", "0.3", "--states", "r", "--inputs", "u",
+                 "--plant-out", str(plant), "--output", str(report),
+                 "--plots", str(tmp_path / "figs")])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    assert "gamma* =" in out and "(1.2 gamma*)" in out and "held-out rows" in out
+    rep = json.loads(report.read_text())
+    ident = rep["identification"]
+    assert ident["gamma"] == pytest.approx(1.2 * ident["gamma_star"])
+    assert rep["validation"]["violations"] == 0
+    from adaptive_hinf.identification import load_identified_plant
+
+    system, ell, _ = load_identified_plant(plant)
+    assert system.n_states == 1 and ell.dim == 2
+    assert (tmp_path / "figs" / "identification_prediction.png").is_file()
+
+
+def test_cli_model_from_toml_and_csv(tmp_path, capsys):
+    from adaptive_hinf.cli import main
+
+    sim = simulate()
+    k = sim["armed"] == 2
+    rows = "\n".join(f"{float(t)!r},{float(r)!r},{float(u)!r}"
+                     for t, r, u in zip(sim["t"][k], sim["r"][k], sim["u"][k], strict=True))
+    data = _csv(tmp_path / "log.csv", "time,yaw_rate,torque\n" + rows + "\n")
+    toml = _csv(tmp_path / "m.toml", """
+[data]
+signals = { r = "yaw_rate", u = "torque" }
+time = "time"
+holdout = 0.3
+[model]
+output = "r"
+terms = ["r[k-1]", "u[k-2]", "1"]
+names = ["a", "b", "c"]
+[identify]
+method = "exact"
+gamma_factor = 1.2
+""")
+    assert main(["identify", str(data), "--model", str(toml)]) == 0
+    out = capsys.readouterr().out
+    assert "status: success (exact)" in out
+
+
+def test_cli_help_shows_ulog_and_csv_examples(capsys):
+    from adaptive_hinf.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["identify", "--help"])
+    text = capsys.readouterr().out
+    assert "flight.ulg --px4-yaw" in text and "log.csv --time time" in text
+
+
+@pytest.mark.parametrize(("model", "match"), [
+    ([*CMD, "--signal", "r=vehicle_angular_velocity.xyz[9]"], r"no field 'xyz\[9\]'"),
+    (["--output-signal", "r", "--term", "u[k-90000]"], "lags need more than"),
+    ([*CMD, "--window", "1,1.016"], "3 parameters but the data give only 2"),
+    ([*CMD, "--gamma-factor", "0.9"], None),
+])
+def test_cli_bad_input_is_one_line_and_writes_nothing(flight, tmp_path, capsys, model,
+                                                      match):
+    import re
+
+    from adaptive_hinf.cli import main
+
+    plant = tmp_path / "p.json"
+    code = main(["identify", str(flight), "--px4-yaw", "--dt", "0.005", *model,
+                 "--states", "r", "--inputs", "u", "--plant-out", str(plant)])
+    captured = capsys.readouterr()
+    assert not plant.exists()
+    if match is None:  # 0.9 gamma*: a status, exit 1
+        assert code == 1 and "status: empty_intersection" in captured.out
+        return
+    assert code == 2
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and "Traceback" not in captured.err
+    assert re.search(match, err[0]), err[0]
+
+
+def test_cli_truncated_ulog_and_duplicated_csv(flight, tmp_path, capsys):
+    from adaptive_hinf.cli import main
+
+    raw = flight.read_bytes()
+    cut = tmp_path / "cut.ulg"
+    cut.write_bytes(raw[:-7])
+    assert main(["identify", str(cut), "--px4-yaw", "--dt", "0.005", *CMD]) == 2
+    assert "truncated" in capsys.readouterr().err
+    dup = _csv(tmp_path / "d.csv", "t,r,u\n0,1,2\n0,1,2\n1,1,1\n2,1,1\n3,1,1\n")
+    assert main(["identify", str(dup), *CMD]) == 2
+    assert "duplicated" in capsys.readouterr().err
