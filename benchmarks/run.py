@@ -698,6 +698,79 @@ def obe_section(rows: list[dict[str, Any]]) -> str:
     ])
 
 
+def _yaw_rate_rows(n: int, seed: int = 0) -> dict[str, np.ndarray]:
+    """A yaw-rate log r[k] = 0.98 r[k-1] + 0.2 u[k-2] + 0.0015 + e, |e| <= 2e-3."""
+    rng = np.random.default_rng(seed)
+    u = np.repeat(rng.uniform(-1, 1, n // 50 + 1), 50)[:n]
+    e = rng.uniform(-2e-3, 2e-3, n)
+    r = np.zeros(n)
+    for k in range(2, n):  # plain loop: data generation, not timed
+        r[k] = 0.98 * r[k - 1] + 0.2 * u[k - 2] + 0.0015 + e[k]
+    return {"r": r, "u": u}
+
+
+def bench_identify_log(n: int, repeat: int) -> dict[str, Any]:
+    """``identify_model`` on an n-sample log against the plain NumPy loop of the recursion.
+
+    Time: medians of interleaved runs. Memory: peak of tracemalloc (NumPy reports its
+    buffers to it) in a separate run of each, so that tracing does not slow the timings.
+    """
+    import tracemalloc
+
+    from adaptive_hinf.identification import RegressionModel, identify_model, smallest_noise_bound
+    from benchmarks.baselines.obe_numpy_loop import fogel_huang_loop
+
+    data = _yaw_rate_rows(n)
+    model = RegressionModel.parse("r", ["r[k-1]", "u[k-2]", "1"], names=["a", "b", "c"])
+    reg = model.build(data)
+    lo, hi = np.array([-10.0, -10.0, -1.0]), np.array([10.0, 10.0, 1.0])
+    c0, P0 = 0.5 * (lo + hi), np.diag(3 * (0.5 * (hi - lo)) ** 2)
+    gamma = 1.2 * smallest_noise_bound(reg.Phi, reg.y).gamma_star
+    fns: dict[str, Callable[[], Any]] = {
+        "identify_model": lambda: identify_model(model, reg, gamma=gamma, prior_lower=lo,
+                                                 prior_upper=hi),
+        "gamma_star": lambda: smallest_noise_bound(reg.Phi, reg.y),
+        "loop": lambda: fogel_huang_loop(c0, P0, reg.Phi, reg.y, gamma),
+    }
+    fns["identify_model"]()  # compile the numba kernel
+    res = interleaved(fns, repeat)
+    peaks = {}
+    for k, fn in fns.items():
+        tracemalloc.start()
+        fn()
+        peaks[k] = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    ident = res["identify_model"][1]
+    loop_c = res["loop"][1][0]
+    return {"n": reg.n_samples, "seconds": {k: v[0] for k, v in res.items()},
+            "peak_mb": {k: v / 2**20 for k, v in peaks.items()},
+            "status": ident.status.value,
+            "center_diff": float(np.max(np.abs(ident.center - loop_c)))}
+
+
+def identify_log_section(b: dict[str, Any]) -> str:
+    s, mb = b["seconds"], b["peak_mb"]
+    rows = [["`identify_model` (volume, default options)", fmt(s["identify_model"]),
+             fmt(mb["identify_model"])],
+            ["of which γ* alone (`smallest_noise_bound`)", fmt(s["gamma_star"]),
+             fmt(mb["gamma_star"])],
+            ["plain NumPy loop of the recursion", fmt(s["loop"]), fmt(mb["loop"])]]
+    return "\n".join([
+        "### Identification of a long log",
+        "",
+        f"A yaw-rate model with bias and one-sample delay, {b['n']:,} regression rows. "
+        "`identify_model` runs γ* (LP by constraint generation), the compiled Fogel-Huang "
+        "recursion with its history, the data-consistency check, the input-relevance LP "
+        "and the excitation diagnostics; the loop runs the bare recursion only.",
+        "",
+        table(["", "seconds (median)", "peak MB (tracemalloc)"], rows),
+        "",
+        f"- status {b['status']}; max |Δ centre| against the loop {b['center_diff']:.1e} "
+        f"(the same recursion; the prior is the same box). `identify_model` is "
+        f"{s['loop'] / s['identify_model']:.1f}× faster than the loop.",
+    ])
+
+
 # ---------------------------------------------------------------------------- 7 latency
 def bench_latency(n_calls: int) -> dict[str, Any]:
     from adaptive_hinf.control import SampledController
@@ -771,6 +844,8 @@ def main(argv: list[str] | None = None) -> int:
     campaign = bench_campaign(repeat=1 if quick else 3)
     print("identification ...", flush=True)
     obe = bench_obe([3, 5] if quick else [3, 4, 6, 8, 10], 500 if quick else 2000)
+    print("identification of a long log ...", flush=True)
+    long_log = bench_identify_log(20_000 if quick else 1_000_000, 1 if quick else 3)
     print("latency ...", flush=True)
     lat = bench_latency(2_000 if quick else 20_000)
     cmd = "python -m benchmarks" + (" --quick" if quick else "")
@@ -785,6 +860,7 @@ def main(argv: list[str] | None = None) -> int:
     body = "\n\n".join([header, design_section(design), scaling_section(scaling),
                         single_section(single), batch_section(batch),
                         campaign_section(campaign), obe_section(obe),
+                        identify_log_section(long_log),
                         latency_section(lat)])
     if args.no_write:
         print(body)

@@ -20,12 +20,10 @@ from adaptive_hinf.identification import (
     RegressionModel,
     identify_from_log,
     read_table,
+    read_ulog,
     resample,
     select_segments,
 )
-
-pytest.importorskip("pyulog", reason="ULog support needs the optional pyulog (extra 'ulog')")
-from adaptive_hinf.identification import read_ulog
 
 MODEL = RegressionModel.parse("r", ["r[k-1]", "u[k-2]", "1"], names=["a", "b", "c"])
 CMD = ["--output-signal", "r", "--term", "r[k-1]", "--term", "u[k-2]", "--term", "1",
@@ -34,6 +32,8 @@ CMD = ["--output-signal", "r", "--term", "r[k-1]", "--term", "u[k-2]", "--term",
 
 @pytest.fixture(scope="module")
 def flight(tmp_path_factory):
+    pytest.importorskip("pyulog", reason="reading ULog needs the optional pyulog "
+                                         "(extra 'ulog')")
     return write_flight(tmp_path_factory.mktemp("ulog") / "flight.ulg")
 
 

@@ -254,10 +254,12 @@ def _model_summary(res: LogIdentification) -> str:
              f"smallest admissible noise bound gamma* = {ident.gamma_star:.6g}; "
              f"set at gamma = {ident.gamma:.6g} ({ident.gamma / ident.gamma_star:.3g} gamma*)"
              if ident.gamma_star > 0 else f"gamma* = 0; set at gamma = {ident.gamma:.6g}",
-             "parameter intervals, centre, least squares:"]
+             "parameter intervals, centre, least squares:" if ident.shape is not None
+             else "no parameter set (empty at this gamma); least squares:"]
     for name, (lo, hi), c, ls in zip(ident.parameter_names, ident.intervals, ident.center,
                                      ident.least_squares, strict=True):
-        lines.append(f"  {name:>10s}: [{lo:+.6g}, {hi:+.6g}]  centre {c:+.6g}  LS {ls:+.6g}")
+        lines.append(f"  {name:>10s}: [{lo:+.6g}, {hi:+.6g}]  centre {c:+.6g}  LS {ls:+.6g}"
+                     if ident.shape is not None else f"  {name:>10s}: LS {ls:+.6g}")
     lines.append(f"information condition {ident.excitation.condition:.3g}"
                  + "".join(f"; gamma* without {k}: x{v:.3g}"
                            for k, v in ident.input_relevance.items()))

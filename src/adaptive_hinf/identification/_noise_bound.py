@@ -7,9 +7,10 @@ empty; at ``γ = γ*`` it is (generically) the single point ``θ*``; above, it h
 The LP ``min t s.t. −t w_k <= y_k − φ_kᵀθ <= t w_k`` is solved by SciPy's HiGHS on a working
 set of rows that grows by the most violated constraints (constraint generation): the
 optimum of an L∞ fit is fixed by ``m + 1`` active rows, so a few rounds of small LPs
-replace one LP with ``2n`` rows (64 s at ``n = 10⁶`` on the development machine, against
-about a second). At exit every row satisfies its constraint within ``rtol``, which makes
-the working-set optimum the optimum of the full problem.
+replace one LP with ``2n`` rows (64 s at ``n = 10⁶`` on the development machine). At exit
+every row outside the working set satisfies its constraint within ``rtol``, so the
+working-set optimum is the optimum of the full problem (to HiGHS's tolerance); the
+reported ``γ*`` is the largest residual at the minimiser, a bound that point attains.
 """
 
 from __future__ import annotations
@@ -56,7 +57,8 @@ def _lp(Phi: FloatArray, y: FloatArray, w: FloatArray) -> tuple[float, FloatArra
     c = np.zeros(m + 1)
     c[-1] = 1.0
     res = linprog(c, A_ub=A, b_ub=b, bounds=[(None, None)] * m + [(0.0, None)],
-                  method="highs")
+                  method="highs", options={"primal_feasibility_tolerance": 1e-10,
+                                           "dual_feasibility_tolerance": 1e-10})
     if res.status != 0:
         raise SolverError(f"HiGHS failed on the smallest-noise-bound LP (status "
                           f"{res.status}: {res.message}); try rescaling the regressors")
@@ -126,10 +128,15 @@ def smallest_noise_bound(
         r = yy - ph @ theta
         scale = np.abs(yy) + np.abs(ph) @ np.abs(theta)
         excess = np.abs(r) - (t * w * (1.0 + rtol) + rtol * scale)
-        bad = np.flatnonzero(excess > 0)
+        bad = np.setdiff1d(np.flatnonzero(excess > 0), rows, assume_unique=True)
         if bad.size == 0:
-            active = np.flatnonzero(np.abs(r) >= t * w * (1.0 - 1e-7) - rtol * scale)
-            return NoiseBound(gamma_star=t, theta=theta, active=active, rounds=rounds)
+            # Every row outside the working set holds; those inside hold to HiGHS's
+            # tolerance. γ* is the largest residual at θ*: attained, so the set at γ* is
+            # not empty (θ* is in it), and within round-off of the LP's optimum t.
+            ratio = np.abs(r) / w
+            g = float(np.max(ratio))
+            active = np.flatnonzero(ratio >= g * (1.0 - 1e-7))
+            return NoiseBound(gamma_star=g, theta=theta, active=active, rounds=rounds)
         add = bad[np.argsort(-excess[bad])[:working_set]]
         rows = np.union1d(rows, add)
     raise SolverError(f"the smallest-noise-bound LP did not converge in {max_rounds} rounds "
