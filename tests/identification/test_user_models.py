@@ -274,3 +274,16 @@ def test_identified_plant_goes_through_the_design(tmp_path):
     design = variable_gain_synthesis(aug, ell, weights, nominal.K)
     assert design.success, design.message
     assert design.certificate is not None and design.certificate.passed
+
+
+def test_weighted_bound_scales_gamma_star():
+    """|e_k| <= gamma w_k: gamma* of the weighted residual; doubling every weight halves it
+    (oracle: the definition, max |r|/w at the minimiser)."""
+    reg = MODEL.build(_yaw_rate_data(800, seed=7))
+    w = np.linspace(1.0, 2.0, reg.n_samples)
+    one = identify_model(MODEL, reg, weights=w, method="exact")
+    two = identify_model(MODEL, reg, weights=2 * w, method="exact")
+    assert two.gamma_star == pytest.approx(one.gamma_star / 2, rel=1e-7)
+    r = np.abs(reg.y - reg.Phi @ one.noise_bound.theta) / w
+    assert r.max() == pytest.approx(one.gamma_star, rel=1e-12)
+    np.testing.assert_allclose(one.intervals, two.intervals, rtol=1e-6, atol=1e-9)

@@ -68,8 +68,12 @@ class PredictionCheck:
 
 
 def validate_prediction(ident: ModelIdentification, holdout: Regression, *,
-                        k_sigma: float = 3.0) -> PredictionCheck:
+                        k_sigma: float = 3.0, weights: FloatArray | None = None
+                        ) -> PredictionCheck:
     """Prediction intervals of ``ident``'s set on ``holdout`` rows and violation counts.
+
+    ``weights`` are the held-out rows' relative bounds (``|e_k| <= γ w_k``), ones by
+    default.
 
     Raises
     ------
@@ -88,13 +92,14 @@ def validate_prediction(ident: ModelIdentification, holdout: Regression, *,
         half = np.abs(Phi) @ (0.5 * (ident.intervals[:, 1] - ident.intervals[:, 0]))
     else:
         half = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", Phi, ident.shape, Phi), 0.0))
-    g = ident.gamma + holdout.discretisation_error
+    w = np.ones(holdout.n_samples) if weights is None else np.asarray(weights, dtype=float)
+    g = ident.gamma * w + holdout.discretisation_error
     lower, upper = mid - half - g, mid + half + g
     ls_mid = Phi @ ident.least_squares
-    w = k_sigma * ident.residual_std
+    band = k_sigma * ident.residual_std
     y = holdout.y
     return PredictionCheck(
-        t=holdout.t, y=y, lower=lower, upper=upper, ls_lower=ls_mid - w, ls_upper=ls_mid + w,
-        k_sigma=float(k_sigma),
+        t=holdout.t, y=y, lower=lower, upper=upper, ls_lower=ls_mid - band,
+        ls_upper=ls_mid + band, k_sigma=float(k_sigma),
         violations=int(np.count_nonzero((y < lower) | (y > upper))),
-        ls_violations=int(np.count_nonzero((y < ls_mid - w) | (y > ls_mid + w))))
+        ls_violations=int(np.count_nonzero((y < ls_mid - band) | (y > ls_mid + band))))

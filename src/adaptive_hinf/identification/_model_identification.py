@@ -152,6 +152,7 @@ def identify_model(
     options: OBEOptions | None = None,
     alpha: float = 0.9,
     relevance_min: float = 1.25,
+    weights: ArrayLike | None = None,
 ) -> ModelIdentification:
     r"""Identify the parameter set of ``model`` from ``data``.
 
@@ -177,6 +178,9 @@ def identify_model(
         Dasgupta-Huang's bound on ``λ``.
     relevance_min : float
         Warn when removing an input regressor raises ``γ*`` by less than this factor.
+    weights : array_like, shape (n,), optional
+        Relative bounds per row, ``|e_k| <= γ w_k`` (a weighted sup norm; ``γ*`` is then
+        of the weighted residual). All ones by default.
 
     Returns
     -------
@@ -206,7 +210,9 @@ def identify_model(
         raise ParameterError(f"method must be one of {_METHODS}; got {method!r}")
     reg = data if isinstance(data, Regression) else model.build(data)
     m = model.dim
-    nb = smallest_noise_bound(reg.Phi, reg.y - 0.0, weights=None)
+    w = (np.ones(reg.n_samples) if weights is None
+         else as_vector(weights, "weights", reg.n_samples))
+    nb = smallest_noise_bound(reg.Phi, reg.y, weights=w)
     if gamma is None:
         factor = as_positive_scalar(gamma_factor, "gamma_factor")
         g = factor * nb.gamma_star
@@ -215,7 +221,7 @@ def identify_model(
                                  "positive --gamma (the measurement resolution, say)")
     else:
         g = as_positive_scalar(gamma, "gamma")
-    per_row = g + reg.discretisation_error
+    per_row = g * w + reg.discretisation_error
     if prior_lower is None or prior_upper is None:
         lo, hi = _prior(nb, reg, as_positive_scalar(prior_scale, "prior_scale"))
         if prior_lower is not None:
@@ -249,7 +255,8 @@ def identify_model(
         others = [i for i in range(m) if i != j]
         if not others or nb.gamma_star <= 0:
             continue
-        ratio = smallest_noise_bound(reg.Phi[:, others], reg.y).gamma_star / nb.gamma_star
+        ratio = (smallest_noise_bound(reg.Phi[:, others], reg.y, weights=w).gamma_star
+                 / nb.gamma_star)
         relevance[names[j]] = ratio
         if ratio < relevance_min:
             warnings.append(
