@@ -235,3 +235,15 @@ def test_cli_truncated_ulog_and_duplicated_csv(flight, tmp_path, capsys):
     dup = _csv(tmp_path / "d.csv", "t,r,u\n0,1,2\n0,1,2\n1,1,1\n2,1,1\n3,1,1\n")
     assert main(["identify", str(dup), *CMD]) == 2
     assert "duplicated" in capsys.readouterr().err
+
+
+def test_irregular_table_without_dt_warns(tmp_path):
+    t = np.cumsum(np.r_[0.0, np.tile([0.0024, 0.0049], 200)])
+    rng = np.random.default_rng(0)
+    text = "t,r,u\n" + "\n".join(f"{x!r},{rng.normal()!r},{rng.normal()!r}"
+                                 for x in t.tolist())
+    path = _csv(tmp_path / "irregular.csv", text + "\n")
+    res = identify_from_log(path, LogIdentificationSpec.from_options(MODEL, {}))
+    assert any("taken as sampled" in w for w in res.warnings)
+    regular = identify_from_log(path, LogIdentificationSpec.from_options(MODEL, {"dt": 0.004}))
+    assert not any("taken as sampled" in w for w in regular.warnings)

@@ -242,10 +242,16 @@ def identify_from_log(path: str | Path, spec: LogIdentificationSpec) -> LogIdent
                              "irregular time stamps): give --dt")
     else:
         seg = _as_segments(log)
+    warnings: list[str] = []
+    if spec.dt is None and seg.segments[0]["t"].size > 2:
+        steps = np.diff(seg.segments[0]["t"])
+        if float(np.max(steps)) > 1.5 * float(np.min(steps)):
+            warnings.append(f"the time steps vary from {np.min(steps):.4g} s to "
+                            f"{np.max(steps):.4g} s but the rows are taken as sampled: lags "
+                            "and delays count rows, not seconds. Resample with dt (--dt)")
     if spec.window is not None or spec.flag is not None:
         seg = select_segments(seg, window=spec.window, flag=spec.flag,
                               flag_value=spec.flag_value)
-    warnings: list[str] = []
     if spec.armed_signal in log.signals:
         off = sum(int(np.count_nonzero(s[spec.armed_signal] != spec.armed_value))
                   for s in seg.segments)
