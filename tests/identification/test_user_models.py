@@ -287,3 +287,22 @@ def test_weighted_bound_scales_gamma_star():
     r = np.abs(reg.y - reg.Phi @ one.noise_bound.theta) / w
     assert r.max() == pytest.approx(one.gamma_star, rel=1e-12)
     np.testing.assert_allclose(one.intervals, two.intervals, rtol=1e-6, atol=1e-9)
+
+
+def test_polytope_by_constraint_generation_matches_the_full_lp(monkeypatch):
+    """Oracle: the same LPs over every row at once (HiGHS); both directions of status."""
+    from adaptive_hinf.identification import ExactPolytopeIdentifier
+    from adaptive_hinf.identification import _exact_polytope as ep
+
+    reg = MODEL.build(_yaw_rate_data(6000, seed=8))
+    lo, hi = [-10, -10, -1], [10, 10, 1]
+    full = ExactPolytopeIdentifier(lo, hi).fit(reg.Phi, reg.y, 1.1 * EPS)
+    monkeypatch.setattr(ep, "_CG_ROWS", 500)
+    cg = ExactPolytopeIdentifier(lo, hi).fit(reg.Phi, reg.y, 1.1 * EPS)
+    assert full.success and cg.success
+    width = full.upper - full.lower
+    np.testing.assert_allclose(cg.lower, full.lower, atol=1e-4 * width.min())
+    np.testing.assert_allclose(cg.upper, full.upper, atol=1e-4 * width.min())
+    gs = smallest_noise_bound(reg.Phi, reg.y).gamma_star
+    empty = ExactPolytopeIdentifier(lo, hi).fit(reg.Phi, reg.y, 0.9 * gs)
+    assert empty.status is IdentificationStatus.EMPTY_INTERSECTION

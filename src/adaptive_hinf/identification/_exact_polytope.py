@@ -111,8 +111,38 @@ class PolytopeResult:
         return np.asarray(pts, dtype=np.float64)
 
 
+#: Above this many constraint rows an LP is solved by constraint generation.
+_CG_ROWS = 20_000
+
+
 def _solve(c: FloatArray, A: FloatArray, b: FloatArray, lo: FloatArray, hi: FloatArray
            ) -> tuple[int, FloatArray]:
+    """``min cᵀθ`` over ``Aθ <= b`` and the box: ``(status, θ)``, status 2 if infeasible.
+
+    With many rows, on a working set grown by the most violated rows: a subset that is
+    infeasible proves the whole infeasible, and a subset optimum that violates no other
+    row is the optimum of the whole (the same LP, to HiGHS's tolerance).
+    """
+    n = A.shape[0]
+    if n <= _CG_ROWS:
+        return _solve_all(c, A, b, lo, hi)
+    rows = np.unique(np.linspace(0, n - 1, 4000).astype(np.int64))
+    for _ in range(200):
+        st, x = _solve_all(c, A[rows], b[rows], lo, hi)
+        if st == 2:
+            return st, x
+        viol = A @ x - b
+        tol = 1e-9 * (np.abs(b) + np.abs(A) @ np.abs(x) + 1.0)
+        bad = np.setdiff1d(np.flatnonzero(viol > tol), rows, assume_unique=True)
+        if bad.size == 0:
+            return st, x
+        rows = np.union1d(rows, bad[np.argsort(-viol[bad])[:4000]])
+    raise SolverError("the membership LP did not converge by constraint generation in 200 "
+                      "rounds; try rescaling the regressors")
+
+
+def _solve_all(c: FloatArray, A: FloatArray, b: FloatArray, lo: FloatArray, hi: FloatArray
+               ) -> tuple[int, FloatArray]:
     res = linprog(c, A_ub=A if A.size else None, b_ub=b if A.size else None,
                   bounds=list(zip(lo, hi, strict=True)), method="highs")
     if res.status == 2:
