@@ -306,3 +306,17 @@ def test_polytope_by_constraint_generation_matches_the_full_lp(monkeypatch):
     gs = smallest_noise_bound(reg.Phi, reg.y).gamma_star
     empty = ExactPolytopeIdentifier(lo, hi).fit(reg.Phi, reg.y, 0.9 * gs)
     assert empty.status is IdentificationStatus.EMPTY_INTERSECTION
+
+
+def test_eq22_path_warns_when_the_prior_decides():
+    """The issue's case: noise bounds so large that the set is the prior. Oracle: the
+    running intervals equal the prior ellipsoid's projections (nothing learnt)."""
+    from adaptive_hinf.plants import identify_yaw_uncertainty, yaw_identification_experiment
+
+    data = yaw_identification_experiment(duration=20.0).data
+    fine = identify_yaw_uncertainty(data, noise_phi=0.05, noise_r=0.1)
+    assert fine.result.success and fine.warnings == ()
+    coarse = identify_yaw_uncertainty(data, noise_phi=0.5, noise_r=1.0)
+    assert coarse.result.success
+    assert any("prior decides" in w for w in coarse.warnings)
+    assert coarse.as_dict()["warnings"] == list(coarse.warnings)

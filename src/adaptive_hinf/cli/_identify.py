@@ -175,6 +175,7 @@ def _summary(report: dict[str, Any]) -> str:
     ax = report["sigma_axis_aligned"]
     lines.append("axis-aligned Sigma containing it: diag(" + ", ".join(f"{v:.4f}" for v in ax)
                  + f")   (paper: diag{tuple(report['paper_sigma'])})")
+    lines.extend(f"warning: {w}" for w in report.get("warnings", ()))
     return "\n".join(lines)
 
 

@@ -7,7 +7,8 @@ Three checks, each a warning in plain words when it fails:
 * per parameter, how much of the prior's width the set keeps (computed by the caller from
   the set; see :func:`set_shrinkage_warnings`);
 * for each input regressor (a term without the output), the squared multiple correlation
-  ``R²`` with the other regressors: close to 1, the input is (nearly) a linear function of
+  ``R²`` with the regressors that are not inputs (the output's lags, the constant): close
+  to 1, the input is (nearly) a linear function of
   the output's own history, the signature of closed-loop data without an external
   excitation (a controller answering disturbances, or motors off and the vehicle moved by
   hand), and its parameter cannot be separated from the others.
@@ -36,7 +37,7 @@ class ExcitationReport:
     column_rms : ndarray, shape (m,)
         Root mean square of each regressor column.
     input_r2 : dict of str to float
-        ``R²`` of each input regressor on the other regressors.
+        ``R²`` of each input regressor on the regressors that are not inputs.
     warnings : tuple of str
     """
 
@@ -81,8 +82,9 @@ def excitation_diagnostics(
                         f"{condition_max:.0e}): some combination of parameters is barely "
                         "excited; excite the system or lump parameters")
     r2: dict[str, float] = {}
+    own = [i for i in range(m) if i not in set(int(k) for k in inputs)]
     for j in (int(i) for i in inputs):
-        others = [i for i in range(m) if i != j]
+        others = own  # the output's history and the constant: feedback shows there
         col = Phi[:, j]
         if not others or rms[j] == 0:
             continue
@@ -96,7 +98,7 @@ def excitation_diagnostics(
         if val > r2_max:
             warnings.append(
                 f"the input regressor of {names[j]} is explained to R^2 = {val:.3f} by the "
-                "other regressors: closed-loop data without external excitation (or motors "
+                "output's own history: closed-loop data without external excitation (or motors "
                 f"off); {names[j]} cannot be separated from the others, so a set excluding "
                 "0 says nothing about control effectiveness. Add an excitation signal "
                 "(a chirp or steps on the setpoint) or use open-loop data")

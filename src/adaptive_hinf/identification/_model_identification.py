@@ -277,7 +277,9 @@ def identify_model(
         half = 0.5 * (intervals[:, 1] - intervals[:, 0])
         shape = None if status is IdentificationStatus.EMPTY_INTERSECTION else result.shape
     if status is not IdentificationStatus.EMPTY_INTERSECTION:
-        warnings.extend(set_shrinkage_warnings(0.5 * (hi - lo), half, names))
+        # The prior's own projection: the box, or the ellipsoid through its corners.
+        prior_half = 0.5 * (hi - lo) * (1.0 if method == "exact" else math.sqrt(m))
+        warnings.extend(set_shrinkage_warnings(prior_half, half, names))
     ls, *_ = np.linalg.lstsq(reg.Phi, reg.y, rcond=None)
     res = reg.y - reg.Phi @ ls
     dof = max(reg.n_samples - m, 1)

@@ -24,6 +24,7 @@ from ..identification import (
     OBEOptions,
     SetMembershipResult,
 )
+from ..identification._excitation import excitation_diagnostics, set_shrinkage_warnings
 from ..models import Ellipsoid, UncertainAffineSystem
 from .paper_constants import PAPER_SIGMA, PAPER_YAW_K, PAPER_YAW_OMEGA, PAPER_YAW_TRIM
 from .paper_yaw import yaw_uncertain_system
@@ -63,6 +64,10 @@ class YawUncertainty:
         ``Σ_d = sqrt(κ) · sigma_diagonal`` with ``κ`` the largest eigenvalue of the
         correlation matrix of ``Σ²`` (``1 <= κ <= 3``; ``Σ_d² ⪰ Σ²``).
     theta_trim : float
+    warnings : tuple of str
+        Excitation diagnostics of the regression and parameters whose set keeps more than
+        half of the prior box's width (see
+        :func:`adaptive_hinf.identification.excitation_diagnostics`).
     """
 
     result: SetMembershipResult
@@ -73,6 +78,7 @@ class YawUncertainty:
     sigma_diagonal: FloatArray
     sigma_axis_aligned: FloatArray
     theta_trim: float
+    warnings: tuple[str, ...] = ()
 
     @property
     def ellipsoid(self) -> Ellipsoid:
@@ -106,6 +112,7 @@ class YawUncertainty:
             "sigma_axis_aligned": self.sigma_axis_aligned.tolist(),
             "paper_sigma": list(PAPER_SIGMA),
             "gamma_max": float(np.max(self.gamma)),
+            "warnings": list(self.warnings),
         }
 
 
@@ -201,7 +208,16 @@ def identify_yaw_uncertainty(
     s2 = sigma @ sigma
     half = np.sqrt(np.diag(s2))
     kappa = float(np.linalg.eigvalsh(s2 / np.outer(half, half))[-1])
+    # θ_tr enters through the columns h θ and h θ² (the second and third).
+    exc = excitation_diagnostics(reg.Phi, reg.parameter_names, (1, 2))
+    warnings = list(exc.warnings)
+    if result.success:
+        run = result.running_intervals
+        # Against the prior ellipsoid's projections, sqrt(m) times the box's half widths.
+        prior_half = 0.5 * (hi - lo) * np.sqrt(lo.shape[0])
+        warnings += set_shrinkage_warnings(prior_half, 0.5 * (run[:, 1] - run[:, 0]),
+                                           reg.parameter_names)
     return YawUncertainty(result=result, regression=reg, gamma=gamma, nominal=nominal,
                           sigma=sigma, sigma_diagonal=half,
                           sigma_axis_aligned=np.sqrt(kappa) * half,
-                          theta_trim=float(theta_trim))
+                          theta_trim=float(theta_trim), warnings=tuple(warnings))
