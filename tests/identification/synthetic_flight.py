@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from dataflash_writer import write_dataflash
 from ulog_writer import write_ulog
 
 TAU, GAIN, BIAS, H, EPS = 0.25, 40.0, 0.3, 0.005, 2e-3
@@ -96,6 +97,23 @@ def write_flight(path: str | Path, *, duration: float = 30.0, disarmed_s: float 
                                          {"timestamp": ts5, "control": np.column_stack(
                                              [torque, np.zeros((n, 5), np.float32)])})
     return write_ulog(path, topics)
+
+
+def write_flight_dataflash(path: str | Path, *, duration: float = 30.0,
+                           disarmed_s: float = 5.0, seed: int = 0) -> Path:
+    """The same flight as an ArduPilot DataFlash log on the 5 ms grid (RATE.Y, RATE.YOut,
+    ATT.Yaw in degrees and deg/s as ArduPilot logs them, ARM.ArmState 1 when armed)."""
+    s = simulate(duration, disarmed_s, seed)
+    ts = (1_000_000 + np.round(s["t"] * 1e6)).astype(np.uint64)
+    deg = 180.0 / math.pi
+    return write_dataflash(path, {
+        "RATE": ("Qfff", ["TimeUS", "Y", "YDes", "YOut"],
+                 {"TimeUS": ts, "Y": s["r"] * deg, "YDes": np.zeros_like(s["r"]),
+                  "YOut": s["u"]}),
+        "ATT": ("Qf", ["TimeUS", "Yaw"], {"TimeUS": ts, "Yaw": s["psi"] * deg}),
+        "ARM": ("QB", ["TimeUS", "ArmState"],
+                {"TimeUS": ts[::20], "ArmState": (s["armed"][::20] == 2).astype(np.uint8)}),
+    })
 
 
 if __name__ == "__main__":  # python tests/identification/synthetic_flight.py out.ulg

@@ -247,3 +247,56 @@ def test_irregular_table_without_dt_warns(tmp_path):
     assert any("taken as sampled" in w for w in res.warnings)
     regular = identify_from_log(path, LogIdentificationSpec.from_options(MODEL, {"dt": 0.004}))
     assert not any("taken as sampled" in w for w in regular.warnings)
+
+
+# ---------------------------------------------------------------------------- ArduPilot
+@pytest.fixture(scope="module")
+def dataflash(tmp_path_factory):
+    pytest.importorskip("pymavlink", reason="reading DataFlash needs the optional pymavlink "
+                                            "(extra 'ardupilot')")
+    from synthetic_flight import write_flight_dataflash
+
+    return write_flight_dataflash(tmp_path_factory.mktemp("df") / "flight.bin")
+
+
+def test_dataflash_fields_and_errors(dataflash, tmp_path):
+    from adaptive_hinf.identification import ARDUPILOT_YAW_FIELDS, read_dataflash
+
+    log = read_dataflash(dataflash, ARDUPILOT_YAW_FIELDS)
+    sim = simulate()
+    np.testing.assert_allclose(log.signals["r"][1], np.degrees(sim["r"]), rtol=1e-6,
+                               atol=1e-6)  # float32 in the log
+    with pytest.raises(ParameterError, match=r"messages there: .*RATE"):
+        read_dataflash(dataflash, {"x": "GYR.GyrZ"})
+    with pytest.raises(ParameterError, match=r"no field 'Q' in message 'RATE'; its fields: Y"):
+        read_dataflash(dataflash, {"x": "RATE.Q"})
+    cut = tmp_path / "cut.bin"
+    cut.write_bytes(dataflash.read_bytes()[:-5])
+    with pytest.raises(ParameterError, match="truncated"):
+        read_dataflash(cut, ARDUPILOT_YAW_FIELDS)
+
+
+def test_dataflash_identifies_the_truth(dataflash):
+    """Rate in deg/s: a and the scaled b, c; exact polytope at the noise bound in deg/s."""
+    from adaptive_hinf.identification import ARDUPILOT_YAW_FIELDS
+
+    spec = LogIdentificationSpec.from_options(MODEL, {
+        "signals": dict(ARDUPILOT_YAW_FIELDS), "dt": 0.005, "hold": ("u", "armed"),
+        "flag": "armed", "flag_value": 1, "armed_value": 1, "method": "exact",
+        # the noise bound in deg/s plus float32 rounding of r[k] and r[k-1] in the log
+        "gamma": np.degrees(TRUTH["gamma"])
+        + (1 + TRUTH["a"]) * np.degrees(np.abs(simulate()["r"]).max()) * 2.0**-24})
+    ident = identify_from_log(dataflash, spec).identification
+    assert ident.success, ident.message
+    truth = {"a": TRUTH["a"], "b": np.degrees(TRUTH["b"]), "c": np.degrees(TRUTH["c"])}
+    for name, (lo, hi) in zip(ident.parameter_names, ident.intervals, strict=True):
+        assert lo <= truth[name] <= hi, (name, lo, hi)
+
+
+def test_cli_dataflash(dataflash, capsys):
+    from adaptive_hinf.cli import main
+
+    assert main(["identify", str(dataflash), "--ardupilot-yaw", "--dt", "0.005",
+                 "--flag", "armed=1", *CMD, "--holdout", "0.3"]) == 0
+    out = capsys.readouterr().out
+    assert "r <- RATE.Y" in out and "held-out rows" in out and "disarmed" not in out

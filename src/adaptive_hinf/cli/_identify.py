@@ -29,6 +29,7 @@ import numpy as np
 from .._atomic import atomic_write_text
 from .._exceptions import ParameterError
 from ..identification import (
+    ARDUPILOT_YAW_FIELDS,
     PX4_YAW_FIELDS,
     LogIdentification,
     LogIdentificationSpec,
@@ -55,6 +56,9 @@ examples:
   # the same from a CSV with columns time,yaw_rate,torque (one row per sample):
   adaptive-hinf identify log.csv --time time --signal r=yaw_rate --signal u=torque \\
       --output-signal r --term 'r[k-1]' --term 'u[k-2]' --term 1 --holdout 0.3
+  # ArduPilot DataFlash (rates in deg/s; ARM.ArmState 1 is armed):
+  adaptive-hinf identify flight.bin --ardupilot-yaw --dt 0.0025 --flag armed=1 \\
+      --output-signal r --term 'r[k-1]' --term 'u[k-2]' --term 1 --holdout 0.3
   # everything in a file (see docs/identification.md):
   adaptive-hinf identify flight.ulg --model yaw_rate.toml
   # the paper's eq (22) regression from t,phi,r,theta_tr[,omega]:
@@ -77,8 +81,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("data", type=Path,
-                   help="CSV/Parquet table or PX4 ULog (.ulg); for eq (22) a CSV with "
-                        "header t,phi,r,theta_tr[,omega]")
+                   help="CSV/Parquet table, PX4 ULog (.ulg) or ArduPilot DataFlash (.bin); "
+                        "for eq (22) a CSV with header t,phi,r,theta_tr[,omega]")
     g = p.add_argument_group("model (any linear-in-parameters regression)")
     g.add_argument("--model", type=Path, default=None, metavar="MODEL.toml",
                    help="the model and data settings in TOML ([data], [model], "
@@ -94,6 +98,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                         "with '|', 'topic.q:yaw' for heading); repeat")
     g.add_argument("--px4-yaw", action="store_true",
                    help="signals r, u, psi, armed, landed from the common PX4 yaw fields")
+    g.add_argument("--ardupilot-yaw", action="store_true",
+                   help="signals r, u, psi, armed from ArduPilot DataFlash (RATE.Y, "
+                        "RATE.YOut, ATT.Yaw, ARM.ArmState; degrees; armed is 1)")
     g.add_argument("--time", default=None, help="time column of a table (default t)")
     g.add_argument("--time-scale", type=float, default=None,
                    help="table time to seconds (1e-6 for microseconds)")
@@ -211,7 +218,10 @@ def _pairs(items: list[str] | None, option: str) -> dict[str, str]:
 
 def _spec(args: argparse.Namespace) -> LogIdentificationSpec:
     """The model path's settings: the TOML file (if any), then the options over it."""
-    signals = dict(PX4_YAW_FIELDS) if args.px4_yaw else {}
+    if args.px4_yaw and args.ardupilot_yaw:
+        raise ParameterError("--px4-yaw and --ardupilot-yaw exclude each other")
+    signals = (dict(PX4_YAW_FIELDS) if args.px4_yaw
+               else dict(ARDUPILOT_YAW_FIELDS) if args.ardupilot_yaw else {})
     signals.update(_pairs(args.signal, "--signal"))
     flag = _pairs([args.flag] if args.flag else None, "--flag")
     over: dict[str, Any] = {
@@ -230,6 +240,10 @@ def _spec(args: argparse.Namespace) -> LogIdentificationSpec:
             raise ParameterError(f"--flag {name}={value}: the value must be a number") from None
     if args.px4_yaw and over["hold"] is None:
         over["hold"] = ["u", "armed", "landed"]
+    if args.ardupilot_yaw:
+        over["armed_value"] = 1.0
+        if over["hold"] is None:
+            over["hold"] = ["u", "armed"]
     if args.model is not None:
         spec = LogIdentificationSpec.from_toml(args.model, **over)
         if args.output_signal or args.term:

@@ -10,6 +10,10 @@ returns what it kept and a line saying what it dropped (:attr:`LogSignals.report
   adaptive-hinf[ulog]``): each signal is ``topic.field``, with alternatives separated by
   ``|`` for fields that moved between PX4 versions, and ``topic.q:yaw`` for the heading from
   a quaternion. Each signal keeps its own time stamps.
+* :func:`read_dataflash` reads ArduPilot DataFlash ``.bin`` logs through the optional
+  ``pymavlink`` (``pip install adaptive-hinf[ardupilot]``): ``MSG.Field`` signals
+  (``RATE.Y``, ``RATE.YOut``, ``ATT.Yaw``, ``ARM.ArmState``; degrees). MAVLink telemetry
+  logs (``.tlog``) are not read.
 * :func:`resample` puts the signals on one grid of step ``dt`` (linear interpolation, or the
   previous value for flags and setpoints) and splits it where a signal has a gap longer than
   ``max_gap``.
@@ -342,6 +346,87 @@ def read_ulog(path: str | Path, fields: Mapping[str, str], *, instance: int = 0
         report.append(f"{name} <- {opt} ({t.size} samples"
                       + (f", median step {1e3 * float(np.median(np.diff(t))):.3g} ms"
                          if t.size > 1 else "") + ")")
+    return LogSignals(signals, str(p), tuple(report))
+
+
+#: ArduPilot DataFlash fields for a yaw-rate model (degrees; ``YOut`` is -1..1).
+ARDUPILOT_YAW_FIELDS: dict[str, str] = {
+    "r": "RATE.Y",
+    "u": "RATE.YOut",
+    "psi": "ATT.Yaw",
+    "armed": "ARM.ArmState",
+}
+
+
+def read_dataflash(path: str | Path, fields: Mapping[str, str]) -> LogSignals:
+    """Read ``name -> "MSG.Field"`` signals from an ArduPilot DataFlash ``.bin`` log (needs
+    pymavlink); alternatives separated by ``|``; time from ``TimeUS``.
+
+    Raises
+    ------
+    ParameterError
+        pymavlink missing; a truncated file (bytes left that form no message); a message or
+        field not in the log (the message lists those there).
+    """
+    try:
+        from pymavlink import DFReader
+    except ImportError as err:
+        raise ParameterError("reading DataFlash needs pymavlink: pip install "
+                             "'adaptive-hinf[ardupilot]'") from err
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"{p}: no such file")
+    try:
+        reader = DFReader.DFReader_binary(str(p))
+    except Exception as err:  # pymavlink raises plain Exceptions and struct errors
+        raise ParameterError(f"{p}: not a readable DataFlash log ({err})") from err
+    wanted = {o.strip().partition(".")[0] for spec in fields.values() for o in spec.split("|")}
+    columns: dict[str, dict[str, list[float]]] = {}
+    while True:
+        msg = reader.recv_match(type=sorted(wanted))
+        if msg is None:
+            break
+        data = msg.to_dict()
+        cols = columns.setdefault(msg.get_type(), {})
+        for key, value in data.items():
+            if isinstance(value, (int, float)):
+                cols.setdefault(key, []).append(float(value))
+    if reader.offset != reader.data_len:
+        raise ParameterError(f"{p}: the DataFlash log is truncated: "
+                             f"{reader.data_len - reader.offset} byte(s) at the end form no "
+                             "message")
+    names = sorted(f.name for f in reader.formats.values())
+    signals: dict[str, tuple[FloatArray, FloatArray]] = {}
+    report = [f"{p.name}: DataFlash log with {len(names)} message type(s)"]
+    for name, spec in fields.items():
+        options = [o.strip() for o in spec.split("|")]
+        found = None
+        for opt in options:
+            msg_name, _, field = opt.partition(".")
+            got = columns.get(msg_name)
+            if got is not None and field in got and "TimeUS" in got:
+                found = (opt, np.asarray(got["TimeUS"]) * 1e-6, np.asarray(got[field]))
+                break
+        if found is None:
+            present = [o for o in options if o.partition(".")[0] in columns]
+            if present:
+                msg_name = present[0].partition(".")[0]
+                raise ParameterError(
+                    f"{p}: signal {name!r}: no field {present[0].partition('.')[2]!r} in "
+                    f"message {msg_name!r}; its fields: "
+                    f"{', '.join(k for k in columns[msg_name] if k != 'TimeUS')}")
+            raise ParameterError(f"{p}: signal {name!r}: none of the message(s) "
+                                 f"{', '.join(o.partition('.')[0] for o in options)} is in the "
+                                 f"log; messages there: {', '.join(names)}")
+        opt, t, values = found
+        keep = np.isfinite(values) & np.concatenate([[True], np.diff(t) > 0])
+        if not keep.all():
+            report.append(f"{name}: dropped {int((~keep).sum())} sample(s) with NaN or a "
+                          "repeated time stamp")
+        t, values = t[keep], values[keep]
+        _check_time(t, f"{p}: {opt}")
+        signals[name] = (t, values)
+        report.append(f"{name} <- {opt} ({t.size} samples)")
     return LogSignals(signals, str(p), tuple(report))
 
 

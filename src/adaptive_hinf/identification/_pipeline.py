@@ -46,7 +46,15 @@ import numpy as np
 
 from .._exceptions import ParameterError
 from ._holdout import PredictionCheck, validate_prediction
-from ._logs import LogSignals, Segments, read_table, read_ulog, resample, select_segments
+from ._logs import (
+    LogSignals,
+    Segments,
+    read_dataflash,
+    read_table,
+    read_ulog,
+    resample,
+    select_segments,
+)
 from ._model_identification import IdentificationMethod, ModelIdentification, identify_model
 from ._plant import IdentifiedPlant, identified_plant
 from ._regression_model import RegressionModel
@@ -228,8 +236,10 @@ def identify_from_log(path: str | Path, spec: LogIdentificationSpec) -> LogIdent
     for extra in (*spec.hold, spec.flag, spec.armed_signal):
         if extra and extra in spec.signals and extra not in wanted:
             wanted[extra] = spec.signals[extra]
-    is_ulog = p.suffix.lower() in _ULOG_SUFFIXES
-    if is_ulog:
+    is_ulog = p.suffix.lower() in (*_ULOG_SUFFIXES, ".bin")
+    if p.suffix.lower() == ".bin":
+        log = read_dataflash(p, wanted)
+    elif is_ulog:
         log = read_ulog(p, wanted)
     else:
         log = read_table(p, wanted, time=spec.time, time_scale=spec.time_scale,
@@ -238,8 +248,8 @@ def identify_from_log(path: str | Path, spec: LogIdentificationSpec) -> LogIdent
         seg = resample(log, spec.dt, max_gap=spec.max_gap,
                        hold=[h for h in spec.hold if h in log.signals])
     elif is_ulog:
-        raise ParameterError("a ULog needs a resampling step dt (its topics have their own, "
-                             "irregular time stamps): give --dt")
+        raise ParameterError("a flight log needs a resampling step dt (its messages have "
+                             "their own, irregular time stamps): give --dt")
     else:
         seg = _as_segments(log)
     warnings: list[str] = []
