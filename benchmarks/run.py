@@ -180,7 +180,7 @@ def design_section(d: dict[str, Any]) -> str:
          d["fast_iters"], f"{d['gamma_fast']:.9f}"],
     ]
     parts = [
-        "### Design (issue item 2): Step 2 + certificate on the paper's problem",
+        "### Design: Step 2 + certificate on the paper's problem",
         "",
         table(["path", "median s", "speed-up vs baseline", "LMIs", "IPM iters", "γ"], rows),
         "",
@@ -338,7 +338,7 @@ def scaling_section(rows: list[dict[str, Any]]) -> str:
         "expressions).",
     ]
     return "\n".join([
-        "### Scaling with N (issue item 3)",
+        "### Scaling with N",
         "",
         "Seeded random companion-form plants (`benchmarks/_family.py`: uncertainty in the "
         "last row of A and in the input gain, so every coordinate enters LMI (16)), "
@@ -485,7 +485,7 @@ def single_section(s: dict[str, Any]) -> str:
             ["**`simulate()`** (default: the compiled kernel)", fmt(s["t_fast"]),
              f"**{r:.0f}**", fmt(s["diff_fast_sim"]), f"{s['smooth_fast']:.1e}"]]
     return "\n".join([
-        "### One 10 s paper run at 1 kHz with the adaptive law (issue item 4)",
+        "### One 10 s paper run at 1 kHz with the adaptive law",
         "",
         table(["path", "median s", "speed-up vs python-control",
                "max |x̄ − x̄_numpy| (paper run)", "smooth case: max rel. error vs DOP853 "
@@ -545,7 +545,7 @@ def batch_section(b: dict[str, Any]) -> str:
             [f"**`simulate_batch(backend='{b['backend']}')`**, {b['n_runs']} runs",
              fmt(b["tps"]), f"**{b['tps'] / b['tps_simulate']:.0f}**"]]
     return "\n".join([
-        "### Batched Monte Carlo (issue item 5)",
+        "### Batched Monte Carlo",
         "",
         f"{b['n_runs']:,} trajectories × 10 s at 1 kHz (the paper's run, adaptive law, "
         "random smooth θ(t) paths inside the ellipsoid, `ParameterPaths.sinusoids`), records "
@@ -678,7 +678,7 @@ def obe_section(rows: list[dict[str, Any]]) -> str:
             f"{r['center_diff']:.1e}", f"{r['default_diff']:.1e}"] for r in rows]
     worst = min(r["sps_default"] / r["sps_loop"] for r in rows)
     return "\n".join([
-        "### Identification throughput (issue item 6)",
+        "### Identification throughput",
         "",
         "Fogel-Huang minimum-volume OBE, 2,000 samples of a random regression with "
         "|v| ≤ 0.1. The default call is `FogelHuangIdentifier(c, P0).fit(Phi, y, 0.1)` "
@@ -800,7 +800,7 @@ def bench_latency(n_calls: int) -> dict[str, Any]:
 
 def latency_section(lat: dict[str, Any]) -> str:
     return "\n".join([
-        "### Controller latency (issue item 7)",
+        "### Controller latency",
         "",
         table(["call", "median µs", "99th percentile µs"], [
             ["`SampledController.step(x, r)` (validation, integral, law (17))",

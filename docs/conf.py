@@ -44,7 +44,8 @@ source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
 exclude_patterns = ["_build", "README.md", "**/README.md", "gallery/*.ipynb",
                     "gallery/*.py", "gallery/*.zip", "gallery/*.md5", "gallery/*.json"]
-templates_path: list[str] = []
+# numpydoc_docstring.rst: numpydoc's section order with the examples before the notes (theory)
+templates_path = ["_templates"]
 
 # --- maths: offline -----------------------------------------------------------------------
 html_math_renderer = "plain"
