@@ -155,19 +155,23 @@ def data_docstring(package: str, name: str) -> str:
     return ""
 
 
-def render_object_page(entry: ApiEntry) -> str:
+def render_object_page(entry: ApiEntry, entries: list[ApiEntry]) -> str:
     """The reStructuredText of the page of one class, exception or function.
 
-    Titled by the bare name; the dotted path to import it from is the first line. The
+    Titled by the bare name; the packages that export it (of all ``entries``) are the first
+    line, the signature with its dotted path the second. The
     docstring follows as numpydoc renders it with ``docs/_templates/numpydoc_docstring.rst``
     (summary, parameters, returns, examples, and the notes and references after them).
+    The page is in no toctree (``:orphan:``): the package page's table links to it. With
+    270 pages in the toctree, furo's navigation sidebar, recomputed for every page, was
+    most of the build time.
     """
     module = importlib.import_module(entry.home)
+    exporters = [e.package for e in entries if e.target == entry.target]
     title = f"``{entry.name}``"
-    out = [_GENERATED, "", title, "=" * len(title), "",
+    out = [":orphan:", "", _GENERATED, "", title, "=" * len(title), "",
            f".. currentmodule:: {entry.home}", "",
-           f"{entry.kind.capitalize()} of :mod:`{entry.home}`. "
-           f"``from {entry.home} import {entry.name}``", "",
+           "Exported by " + " and ".join(f":mod:`{p}`" for p in exporters) + ".", "",
            *_directive(entry, getattr(module, entry.name)), ""]
     return "\n".join(out)
 
@@ -186,7 +190,8 @@ def render_page(package: str, entries: list[ApiEntry]) -> str:
         out += [heading, "-" * len(heading), ""]
         if kind != "data":  # autosummary would show the docstring of the value's type
             # a re-exported name links (through _resolve_reexport) to its home's page
-            out += [".. autosummary::", "", *(f"   {e.name}" for e in group), ""]
+            out += [".. autosummary::", "   :nosignatures:", "",
+                    *(f"   {e.name}" for e in group), ""]
             continue
         for e in group:
             if e.documented_here:
@@ -195,9 +200,6 @@ def render_page(package: str, entries: list[ApiEntry]) -> str:
                 out += [f"* :py:data:`{e.name} <{e.target}>` (documented in "
                         f":mod:`{e.home}`)"]
             out.append("")
-    pages = [e.target for e in entries if has_own_page(e)]
-    if pages:
-        out += [".. toctree::", "   :hidden:", "", *(f"   {p}" for p in pages), ""]
     return "\n".join(out)
 
 
@@ -229,7 +231,7 @@ def write_api_pages(outdir: str | Path, root: str = ROOT) -> list[Path]:
         pages[f"{p}.rst"] = render_page(p, [e for e in entries if e.package == p])
     for e in entries:
         if has_own_page(e):
-            pages[f"{e.target}.rst"] = render_object_page(e)
+            pages[f"{e.target}.rst"] = render_object_page(e, entries)
     written = []
     for filename, text in pages.items():
         path = outdir / filename

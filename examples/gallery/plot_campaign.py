@@ -7,6 +7,10 @@ families, simulates every controller on every scenario, and stores the metrics i
 that a rerun resumes. Here a small campaign is given in memory (the same TOML as a file
 like ``examples/campaigns/demo.toml``, which ``adaptive-hinf campaign FILE.toml`` runs),
 executed in this process and written to a temporary directory.
+
+Its 24 runs take a second or two. The first campaign after an install takes longer: numba
+compiles the simulation kernel once (about two minutes of CPU time) and keeps it in its
+on-disk cache for every later run.
 """
 
 # %%
@@ -24,11 +28,11 @@ from adaptive_hinf import campaign
 TEXT = """
 [campaign]
 name = "gallery"
-runs = 48
+runs = 24
 seed = 2026
 t_final = 10.0
 dt = 2e-3
-chunk_size = 16
+chunk_size = 8
 
 [design]
 source = "paper"     # the published K0, Step 2 synthesised
@@ -88,7 +92,7 @@ for name in results.controllers:
 fig, ax = plt.subplots(figsize=(7, 3.2))
 for name in results.controllers:
     sel = m["controller"] == name
-    ax.hist(m["l2_gain"][sel], bins=20, alpha=0.6, label=name)
+    ax.hist(m["l2_gain"][sel], bins=12, alpha=0.6, label=name)
     ax.axvline(results.certificates[name].gamma, ls="--", color="k", lw=0.8)
 ax.set_xlabel("empirical L2 gain of a run (dashed: certified γ)")
 ax.set_ylabel("runs")

@@ -1,5 +1,8 @@
 """The generated API reference covers every public name, each documented exactly once.
 
+A class, exception or function has a page of its own (``api/<home>.<name>``), a constant is
+documented on its home package's page, and every package page lists what it exports.
+
 Oracle: the ``__all__`` lists themselves, collected here by an independent walk of the
 package (``pkgutil`` over the source tree, public packages only), compared with the pages
 that ``docs/_ext/api_reference.py`` writes. No Sphinx build is needed for these; the slow
@@ -66,14 +69,26 @@ def _documented_targets(text: str) -> list[str]:
     return auto + [f"{module}.{name}" for name, module in data]
 
 
+def _page_of(entry: object) -> str:
+    """The page that documents ``entry``: its own for a class, exception or function, its
+    home package's for a constant."""
+    return entry.target if entry.kind != "data" else entry.home  # type: ignore[attr-defined]
+
+
+OWN_PAGES = sorted({e.target for e in ENTRIES if e.documented_here and e.kind != "data"})
+
+
 def test_the_generator_sees_exactly_the_public_exports() -> None:
     assert sorted((e.package, e.name) for e in ENTRIES) == sorted(PUBLIC_NAMES)
 
 
-def test_there_is_a_page_per_public_package(pages: dict[str, str]) -> None:
-    assert set(pages) == set(EXPORTS) | {"index"}
+def test_there_is_a_page_per_package_and_per_class_and_function(pages: dict[str, str]) -> None:
+    assert set(pages) == set(EXPORTS) | set(OWN_PAGES) | {"index"}
     for package in EXPORTS:
         assert f"   {package}\n" in pages["index"] + "\n"
+    # an object page is in no toctree (the package page's table links to it)
+    for target in OWN_PAGES:
+        assert pages[target].startswith(":orphan:\n")
 
 
 @pytest.mark.parametrize(("package", "name"), PUBLIC_NAMES,
@@ -85,9 +100,24 @@ def test_every_public_name_is_in_the_reference(pages: dict[str, str], package: s
     home = importlib.import_module(entry.home)
     assert name in home.__all__
     assert getattr(home, name) is getattr(importlib.import_module(package), name)
-    assert entry.target in _documented_targets(pages[entry.home])
-    if not entry.documented_here:
-        assert f":py:obj:`{name} <{entry.target}>`" in pages[package]
+    assert _documented_targets(pages[_page_of(entry)]).count(entry.target) == 1
+    # and the package that exports it lists it (the summary table, or a link for constants)
+    if entry.kind != "data":
+        exported_by = next(line for line in pages[entry.target].splitlines()
+                           if line.startswith("Exported by "))
+        assert f":mod:`{package}`" in exported_by
+        assert re.search(rf"^\.\. autosummary::\n   :nosignatures:\n\n(?:   \S+\n)*   {name}$",
+                         pages[package], re.M)
+    elif not entry.documented_here:
+        assert f":py:data:`{name} <{entry.target}>`" in pages[package]
+
+
+def test_an_object_page_is_titled_by_its_name(pages: dict[str, str]) -> None:
+    for target in OWN_PAGES:
+        name = target.rsplit(".", 1)[1]
+        lines = pages[target].splitlines()
+        title = lines.index(f"``{name}``")
+        assert set(lines[title + 1]) == {"="} and len(lines[title + 1]) == len(name) + 4
 
 
 def test_no_object_is_documented_twice(pages: dict[str, str]) -> None:
@@ -137,8 +167,15 @@ def test_sphinx_build_without_warnings(tmp_path: Path) -> None:
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-6000:]
     assert (tmp_path / "html" / "gallery" / "index.html").is_file()
-    # every public name has its anchor in the built page of its home package
-    built = {p: (tmp_path / "html" / "api" / f"{p}.html").read_text(encoding="utf-8")
-             for p in EXPORTS}
-    missing = [e.target for e in ENTRIES if f'id="{e.target}"' not in built[e.home]]
+    # every public name has its anchor in the built page that documents it
+    html = tmp_path / "html" / "api"
+    built = {page: (html / f"{page}.html").read_text(encoding="utf-8")
+             for page in {_page_of(e) for e in ENTRIES}}
+    missing = [e.target for e in ENTRIES if f'id="{e.target}"' not in built[_page_of(e)]]
     assert missing == []
+    # on an object page the examples come before the notes (docs/_templates): the rubrics
+    text = built["adaptive_hinf.synthesis.variable_gain_synthesis"]
+    assert 0 < text.index(">Examples</p>") < text.index(">Notes</p>")
+    # and a package page's table links a re-exported name to the page that documents it
+    top = (html / "adaptive_hinf.html").read_text(encoding="utf-8")
+    assert 'href="adaptive_hinf.simulation.simulate.html#adaptive_hinf.simulation.simulate"' in top
