@@ -7,8 +7,10 @@ Build (offline, warnings as errors)::
 
 Nothing is fetched at build or reading time: no intersphinx, no remote images, no MathJax
 (formulas are shown as their TeX source by ``_ext/plain_math.py``). The API reference is
-written from every public ``__all__`` by ``_ext/api_reference.py`` at ``builder-inited``; the
-gallery runs every ``examples/gallery/*.py``.
+written from every public ``__all__`` by ``_ext/api_reference.py`` at ``builder-inited`` (a
+page per package listing its names, a page per class, exception and function; numpydoc's
+section order in ``_templates/numpydoc_docstring.rst``); the gallery runs every
+``examples/gallery/*.py``.
 """
 
 from __future__ import annotations
@@ -73,7 +75,7 @@ numpydoc_validation_checks: set[str] = set()
 # To add an example, drop a file examples/gallery/<name>.py (any name not starting with "_")
 # whose module docstring opens with a reST title; "# %%" comment blocks become text. Use
 # public names only, write files to a temporary directory, and keep it to well under a
-# minute (the whole build runs in CI).
+# minute (the whole build runs in CI, and should stay within 90 s of CPU time).
 sphinx_gallery_conf = {
     "examples_dirs": [str(HERE.parent / "examples" / "gallery")],
     "gallery_dirs": ["gallery"],
