@@ -6,10 +6,16 @@ writable and in memory otherwise (one warning per process, whichever function me
 first), and gives ``None`` when numba is not installed or cannot compile it (the caller
 then runs the plain Python or NumPy form). Every function is compiled with the same
 floating-point options, :data:`JIT_OPTIONS`.
+
+:func:`cached_on_disk` says, without compiling, whether numba's cache holds a compilation
+of a function that this process can load: the back-ends' ``"auto"`` choice uses it to
+avoid a compile that costs more than it saves, and :func:`compile_once` to tell the user
+(through :mod:`logging`) when a compile does happen.
 """
 
 from __future__ import annotations
 
+import hashlib
 import importlib.util
 import logging
 import threading
@@ -17,7 +23,8 @@ import warnings
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-__all__ = ["JIT_OPTIONS", "compile_once", "have_numba", "njit"]
+__all__ = ["JIT_OPTIONS", "cached_on_disk", "compile_once", "have_numba", "is_built",
+           "njit"]
 
 logger = logging.getLogger(__name__)
 
@@ -32,6 +39,7 @@ T = TypeVar("T")
 _LOCK = threading.RLock()
 _BUILT: dict[str, Any] = {}
 _STATE: dict[str, bool] = {}
+_ON_DISK: dict[Callable[..., Any], bool] = {}
 
 
 def have_numba() -> bool:
@@ -59,7 +67,48 @@ def njit(fn: Callable[..., Any], *, cache: bool, **options: Any) -> Any:
     return numba.njit(cache=cache, **{**JIT_OPTIONS, **options})(fn)
 
 
-def compile_once(key: str, build: Callable[[bool], T], what: str) -> T | None:
+def cached_on_disk(py_func: Callable[..., Any]) -> bool:
+    """Whether numba's on-disk cache holds a compilation of ``py_func`` this process can load.
+
+    Reads the cache index numba itself would read (the directory its locators choose:
+    ``NUMBA_CACHE_DIR`` when set, else ``__pycache__`` beside the source when writable,
+    else the user-wide cache directory) and looks for an entry for the current source file,
+    numba version, bytecode and CPU (numba's index key). Nothing is compiled; numba is
+    imported. The answer is kept for the process (:func:`compile_once` sets it once it has
+    compiled).
+
+    Returns
+    -------
+    bool
+        ``False`` without numba, without a writable cache location (a read-only install
+        without ``NUMBA_CACHE_DIR``: numba then compiles in memory at every start), for a
+        stale or foreign index, and whenever numba's cache layout is not the one expected
+        (its index is private API): the caller then assumes a compile.
+    """
+    if py_func not in _ON_DISK:
+        _ON_DISK[py_func] = have_numba() and _index_has_entry(py_func)
+    return _ON_DISK[py_func]
+
+
+def _index_has_entry(py_func: Callable[..., Any]) -> bool:
+    try:
+        from numba.core.caching import FunctionCache
+        from numba.core.registry import cpu_target
+
+        index = FunctionCache(py_func)._cache_file._load_index()
+        if not index:
+            return False
+        magic = cpu_target.target_context.codegen().magic_tuple()
+        code = hashlib.sha256(py_func.__code__.co_code).hexdigest()
+        return any(key[1] == magic and key[2][0] == code for key in index)
+    except Exception as err:  # no locator (RuntimeError), unreadable index, layout changed
+        logger.debug("numba cache index of %s not readable (%s)", py_func.__qualname__, err)
+        return False
+
+
+def compile_once(key: str, build: Callable[[bool], T], what: str, *,
+                 entry: Callable[..., Any] | None = None,
+                 compile_seconds: float = 0.0) -> T | None:
     """The object ``build(cache)`` compiles, built on the first call for ``key``.
 
     Parameters
@@ -71,6 +120,13 @@ def compile_once(key: str, build: Callable[[bool], T], what: str) -> T | None:
         compiled object; it raises RuntimeError when numba finds no writable cache.
     what : str
         What is compiled, for the messages.
+    entry : callable, optional
+        The Python function whose compilation ``build`` returns: when numba's cache holds
+        none (:func:`cached_on_disk`), the user is told that a compile follows, at WARNING
+        level when ``compile_seconds >= 5`` and at INFO otherwise.
+    compile_seconds : float
+        About how long the compile takes on an empty cache (CPU seconds on the 2-core
+        machine, docs/performance.md), for the message.
 
     Returns
     -------
@@ -83,6 +139,8 @@ def compile_once(key: str, build: Callable[[bool], T], what: str) -> T | None:
             return _BUILT[key]
         built: T | None = None
         if have_numba():
+            if entry is not None and not cached_on_disk(entry):
+                _announce(what, compile_seconds)
             try:
                 try:
                     built = build(True)
@@ -102,6 +160,17 @@ def compile_once(key: str, build: Callable[[bool], T], what: str) -> T | None:
                 built = None
         _BUILT[key] = built
         return built
+
+
+def is_built(key: str) -> bool:
+    """Whether :func:`compile_once` has built ``key`` in this process (``None`` included)."""
+    return key in _BUILT
+
+
+def _announce(what: str, seconds: float) -> None:
+    level = logging.WARNING if seconds >= 5.0 else logging.INFO
+    logger.log(level, "numba is compiling %s (not in its cache yet): about %.0f s of CPU "
+               "once; later runs load it from numba's cache", what, max(seconds, 1.0))
 
 
 def _warn_no_cache(err: Exception) -> None:

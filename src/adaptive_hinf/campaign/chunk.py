@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..simulation import Scenario, SimulationStatus, simulate_batch
+from ..simulation.batch import pinned_backend
 from ..simulation.engine import time_grid
 from ..simulation.signals import DrawnSignal
 from .controllers import build_law
@@ -89,7 +90,8 @@ def compute_chunk(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> Chu
 
     All controllers fly all runs of the chunk in one call of
     :func:`~adaptive_hinf.simulation.simulate_batch` (the compiled back-end when numba is
-    installed; the signals are sampled once for all of them); a run's row does not depend
+    installed, whatever its cache holds: :func:`~adaptive_hinf.simulation.batch.pinned_backend`;
+    the signals are sampled once for all of them); a run's row does not depend
     on the chunk it is in. The ``status`` column is ``"success"``, ``"diverged"`` (the
     closed loop left the divergence bound with a step the integrator is stable with:
     ``l2_gain = inf``) or ``"numerically_unstable"``
@@ -122,7 +124,7 @@ def compute_chunk(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> Chu
     flown = simulate_batch(  # type: ignore[call-overload]
         design.system, [build_law(design, c) for c in spec.controllers], scenarios_in,
         dt=spec.dt, method=spec.method, record_every=stride, step_check="warn",
-        **spec.simulation_options())
+        backend=pinned_backend(), **spec.simulation_options())
     for bt in flown:
         met = {name: np.asarray(getattr(bt.metrics, name), dtype=np.float64).copy()
                for name in METRIC_NAMES if name != "theta_radius_max"}

@@ -32,6 +32,7 @@ import numpy as np
 
 from .._validation import FloatArray
 from ..simulation import Scenario, SimulationStatus, simulate_batch
+from ..simulation.batch import pinned_backend
 from ..simulation.signals import PiecewiseConstant
 from .controllers import ControllerCertificate, ControllerSpec, build_law
 from .design import CampaignDesign
@@ -238,7 +239,8 @@ def worst_case_search(
         pop = np.atleast_2d(xs.T)
         bt = simulate_batch(  # type: ignore[call-overload]
             design.system, law, [dec.scenario(x, design) for x in pop], dt=spec.dt,
-            method=method, step_check="warn", **spec.simulation_options())
+            method=method, step_check="warn", backend=pinned_backend(),
+            **spec.simulation_options())
         evaluations += pop.shape[0]
         gains = _gains(bt)
         history.append(float(np.max(gains)) if not history
@@ -259,7 +261,8 @@ def worst_case_search(
     best = np.asarray(res.x)
     bt = simulate_batch(  # type: ignore[call-overload]
         design.system, law, [dec.scenario(best, design)], dt=spec.dt, method=method,
-        record_every=1, step_check="warn", **spec.simulation_options())
+        record_every=1, step_check="warn", backend=pinned_backend(),
+        **spec.simulation_options())
     gain = float(_gains(bt)[0])
     times, levels, ref, dist = dec.decode(best)
     gamma = certificate.gamma

@@ -472,6 +472,7 @@ def compiled_variable_gain_law() -> Callable[..., None]:
         With the signature of :func:`evaluate_variable_gain_law`.
     """
     if not _COMPILED:
-        built = compile_once("variable-gain law", _build_law, "the adaptive law (17)")
+        built = compile_once("variable-gain law", _build_law, "the adaptive law (17)",
+                             entry=evaluate_variable_gain_law, compile_seconds=2.0)
         _COMPILED.append(built if built is not None else evaluate_variable_gain_law)
     return _COMPILED[0]

@@ -241,7 +241,8 @@ def _compiled_volume_kernel() -> Callable[..., Any]:
     """numba's compilation of :func:`_volume_kernel`, on first use (:mod:`adaptive_hinf._jit`:
     cached on disk when it can be, one warning otherwise), or the Python function itself
     when numba cannot compile it."""
-    built = compile_once("Fogel-Huang kernel", _build_volume_kernel, "the Fogel-Huang kernel")
+    built = compile_once("Fogel-Huang kernel", _build_volume_kernel, "the Fogel-Huang kernel",
+                         entry=_volume_kernel, compile_seconds=3.0)
     return built if built is not None else _volume_kernel
 
 

@@ -17,7 +17,6 @@ from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.integrate import solve_ivp
 
 from .._exceptions import NumericalError, ParameterError
 from .._validation import FloatArray, as_vector
@@ -332,6 +331,8 @@ def linearization_error(nonlinear: YawPlant, linear: YawPlant, trim: TrimPoint,
     times = np.linspace(0.0, horizon, n_times)
     steps = np.empty(exc.size)
     phis = {"nl": np.empty((exc.size, n_times)), "lin": np.empty((exc.size, n_times))}
+    from scipy.integrate import solve_ivp  # imported here: 0.3-0.7 s, this function only
+
     for k, dphi in enumerate(exc):
         du = -(b_pinv @ (a @ e_phi)) * dphi
         steps[k] = float(du[0])

@@ -36,7 +36,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import integrate, optimize
 
 from .._exceptions import NumericalError, ParameterError
 from .._validation import FloatArray, as_finite_array, as_positive_scalar
@@ -443,6 +442,8 @@ def blade_element_quadrature(pitch: float, rotor: RotorParameters, *,
     NumericalError
         The quadrature did not reach its tolerance.
     """
+    from scipy import integrate, optimize  # imported here: 0.3-0.7 s, blade elements only
+
     th = float(as_finite_array(pitch, "pitch"))
     rho, a, b, c = rotor.air_density, rotor.lift_slope, rotor.n_blades, rotor.chord
     om, r0, big_r = rotor.speed, rotor.root_cutout, rotor.radius

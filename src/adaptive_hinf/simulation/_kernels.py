@@ -12,7 +12,9 @@ not depend on the batch it is in.
 Nothing is compiled at import: :func:`compiled_kernel` compiles on first use, with numba's
 on-disk cache when a cache directory is writable and without it otherwise (one warning),
 and returns ``None`` when numba is not installed or cannot compile (the caller then uses
-the NumPy back-end).
+the NumPy back-end). :func:`auto_compiles` is the ``backend="auto"`` choice: the kernel
+when it needs no compile (built in this process, or in numba's cache), else NumPy until
+the work would pay for the compile.
 """
 
 from __future__ import annotations
@@ -23,10 +25,21 @@ from typing import Any
 
 import numpy as np
 
-from .._jit import compile_once, have_numba, njit
+from .._jit import cached_on_disk, compile_once, have_numba, is_built, njit
 from ..control.adaptive_law import evaluate_variable_gain_law
 
-__all__ = ["compiled_kernel", "have_numba"]
+__all__ = ["BREAK_EVEN_STEPS", "COMPILE_SECONDS", "auto_compiles", "compiled_kernel",
+           "have_numba", "kernel_ready"]
+
+_KEY = "simulation kernel"
+#: CPU seconds numba takes to compile the kernel on an empty cache (2-core machine;
+#: docs/performance.md, "Cold start"), for the compile notice.
+COMPILE_SECONDS = 30.0
+#: Run-steps (runs x time steps) the NumPy back-end does in about the time of that compile
+#: (about 55 µs of CPU per RK4 step of the paper's loop with the adaptive law): the
+#: break-even of ``backend="auto"`` on an empty cache.
+BREAK_EVEN_STEPS = 500_000
+_NUMPY_STEPS = [0]  # run-steps "auto" sent to NumPy in this process, kernel not compiled
 
 # Module globals the kernels call; replaced by their compiled versions in compiled_kernel().
 _law: Callable[..., Any] = evaluate_variable_gain_law
@@ -308,6 +321,28 @@ def compiled_kernel() -> Callable[..., Any] | None:
     without it and warns once (a read-only install: neither the package directory, nor
     ``NUMBA_CACHE_DIR``, nor the home directory is writable).
     """
-    kernel: Callable[..., Any] | None = compile_once("simulation kernel", _compile,
-                                                      "the simulation kernel")
+    kernel: Callable[..., Any] | None = compile_once(
+        _KEY, _compile, "the simulation kernel", entry=_advance,
+        compile_seconds=COMPILE_SECONDS)
     return kernel
+
+
+def kernel_ready() -> bool:
+    """Whether the kernel runs without a compile: built in this process, or in numba's
+    on-disk cache (:func:`~adaptive_hinf._jit.cached_on_disk`)."""
+    return is_built(_KEY) or cached_on_disk(_advance)
+
+
+def auto_compiles(work: int) -> bool:
+    """The ``backend="auto"`` choice for ``work`` run-steps the kernel could run.
+
+    ``True`` (run the kernel) when it needs no compile (:func:`kernel_ready`), or when the
+    run-steps ``"auto"`` has already sent to NumPy in this process plus ``work`` reach
+    :data:`BREAK_EVEN_STEPS` (rent until the rent would pay for the purchase: at most
+    about twice the time of the better choice made knowing the future). ``False`` (run
+    NumPy) otherwise, and ``work`` is counted.
+    """
+    if kernel_ready() or _NUMPY_STEPS[0] + work >= BREAK_EVEN_STEPS:
+        return True
+    _NUMPY_STEPS[0] += work
+    return False

@@ -10,6 +10,7 @@ bit independent of its position in the batch and of how a campaign splits its ru
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Sequence
@@ -56,15 +57,20 @@ __all__ = [
     "ParameterPaths",
     "as_plant_model",
     "kernel_refusal",
+    "pinned_backend",
     "resolve_backend",
     "simulate_batch",
 ]
 
 #: ``"numba"``: the compiled kernel; ``"numpy"``: the NumPy stepping core; ``"auto"``:
-#: numba when it is installed and the run is one the kernel covers (linear plant, a
-#: variable-gain law, no actuator; simulate_batch also in "sampled" mode), NumPy otherwise.
+#: numba when it is installed, the run is one the kernel covers (linear plant, a
+#: variable-gain law, no actuator; simulate_batch also in "sampled" mode) and the kernel
+#: needs no compile or the work pays for it (:func:`_kernels.auto_compiles`), NumPy
+#: otherwise.
 Backend = Literal["auto", "numba", "numpy"]
 BACKENDS: tuple[str, ...] = get_args(Backend)
+
+logger = logging.getLogger(__name__)
 
 _BAND, _FINAL_FRACTION = 0.02, 0.1
 #: Grid steps per kernel call (signals are sampled per block; a constant, so that a run's
@@ -226,9 +232,11 @@ class BatchSimulationResult:
         return self.n_runs * self.n_steps / self.elapsed if self.elapsed > 0 else math.inf
 
 
-def resolve_backend(backend: str, *, compiled_ok: bool, why: str = "") -> str:
+def resolve_backend(backend: str, *, compiled_ok: bool, why: str = "", work: int = 0) -> str:
     """``"numba"`` or ``"numpy"`` for a requested back-end (``ParameterError`` if the
-    compiled kernel is requested but cannot serve: ``why`` says why not)."""
+    compiled kernel is requested but cannot serve: ``why`` says why not); ``work`` is the
+    run-steps (runs x steps x laws) of the call, for ``"auto"``'s compile-or-not choice
+    (:func:`~adaptive_hinf.simulation._kernels.auto_compiles`)."""
     if backend not in BACKENDS:
         raise ParameterError(f"backend must be one of {BACKENDS}; got {backend!r}")
     if backend == "numpy":
@@ -242,7 +250,17 @@ def resolve_backend(backend: str, *, compiled_ok: bool, why: str = "") -> str:
         if backend == "numba":
             raise ParameterError("backend='numba' needs numba installed (pip install numba)")
         return "numpy"
+    if backend == "auto" and not _kernels.auto_compiles(work):
+        return "numpy"
     return "numba" if _kernels.compiled_kernel() is not None else "numpy"
+
+
+def pinned_backend() -> Backend:
+    """``"numba"`` when numba is installed, else ``"numpy"``, whatever numba's cache holds:
+    the back-end of every run of a campaign, so that its rows are bit for bit the same
+    whichever chunk, worker or resumption computes them (``"auto"`` may run small work on
+    NumPy while the kernel is not compiled, and agrees with the kernel to rounding only)."""
+    return "numba" if _kernels.have_numba() else "numpy"
 
 
 def kernel_refusal(plant: PlantModel, law: StateFeedbackLaw, *, method: str,
@@ -383,8 +401,9 @@ def simulate_batch(
     get_integrator(method)
     why = "; ".join(w for w in (kernel_refusal(plant, one, method=method, continuous=True,
                                                actuator=None) for one in laws) if w)
-    chosen = resolve_backend(backend, compiled_ok=not why, why=why)
     n_steps = step_count(t_final, as_positive_scalar(dt, "dt"))
+    chosen = resolve_backend(backend, compiled_ok=not why, why=why,
+                             work=len(scenarios) * len(laws) * n_steps)
     rec = 0 if record_every is None else int(record_every)
     if rec < 0:
         raise ParameterError(f"record_every must be a positive integer; got {record_every}")
@@ -527,9 +546,11 @@ def _law_state(law: StateFeedbackLaw, y0: FloatArray, n_rec: int, p: int, m: int
                big_n: int) -> tuple[tuple[Any, ...], list[Any]]:
     """The kernel's law tuple and the per-run state arrays of one law (see ``_advance``)."""
     a = law.law_arrays()
-    law_t = (a.adaptive, np.ascontiguousarray(a.G, dtype=np.float64),
-             np.ascontiguousarray(a.Kall, dtype=np.float64),
-             np.ascontiguousarray(a.sigma, dtype=np.float64), float(a.hold_factor),
+    # Writable C copies, whatever the law holds (read-only views, fresh arrays): one numba
+    # type signature for every law, so one compile and one cache entry, not one per layout.
+    law_t = (a.adaptive, np.array(a.G, dtype=np.float64, order="C"),
+             np.array(a.Kall, dtype=np.float64, order="C"),
+             np.array(a.sigma, dtype=np.float64, order="C"), float(a.hold_factor),
              float(a.layer_factor))
     n_b, nbar = y0.shape
     state = [y0.copy(), np.repeat(np.asarray(a.theta_hat0, np.float64)[None], n_b, axis=0),
@@ -545,6 +566,8 @@ def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
     kernel = _kernels.compiled_kernel()
     if kernel is None:  # pragma: no cover - resolve_backend checked
         raise ParameterError("the compiled kernel is not available")
+    first_call = not getattr(kernel, "signatures", ())  # compile or cache load follows
+    started = time.perf_counter()
     system = plant.system
     n, m, p = system.n_states, system.n_inputs, system.n_outputs
     l, big_n, nbar = system.n_disturbances, system.n_params, p + n
@@ -556,7 +579,7 @@ def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
     plant_t = (np.ascontiguousarray(np.hstack([system.A0, system.B0, system.Bw0])),
                np.ascontiguousarray(nz, dtype=np.int64).reshape(-1, 3),
                np.ascontiguousarray(dirs[tuple(nz.T)], dtype=np.float64),
-               np.ascontiguousarray(system.C1), p, n, m, l)
+               np.array(system.C1, dtype=np.float64, order="C"), p, n, m, l)
     tab = get_integrator(method).tableau
     interior, mid_times = grid.stage_times(tab.c)
     stage_mid = np.array([interior.index(c) if 0.0 < c < 1.0 else -1 for c in tab.c],
@@ -608,6 +631,9 @@ def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
             kernel(k0, k1, grid.n_steps, grid.h, law_t, plant_t, tab_t, table, n_slot,
                    wmat, _BAND, final_start, r_final, y_start, bound, rec, y_all, mem, div,
                    sums, over, lastout, esum, recs, sampling, held)
+    if first_call:
+        logger.info("first call of the simulation kernel in this process (numba's compile "
+                    "or cache load, and %d runs): %.1f s", n_b, time.perf_counter() - started)
     recorded = (np.stack([_signal_block(sc, t[::rec], sizes) for sc in scenarios]) if rec
                 else np.zeros((n_b, 0, p + l + big_n)))
     return [_finish(grid, rec, recs, nbar, m, p, l, div, sums, over, lastout, esum, r_final,

@@ -381,9 +381,12 @@ def simulate(
         :class:`~adaptive_hinf.control.AdaptiveLaw` or
         :class:`~adaptive_hinf.control.FixedGainLaw`, ``"continuous"`` mode, no actuator);
         ``"numpy"``: the NumPy stepping core (every plant, mode and option);
-        ``"auto"`` (default): numba where it applies and is installed, NumPy otherwise.
-        The two agree to rounding (where law (17) switches, an estimate may flip one
-        step apart; the tests state the tolerances).
+        ``"auto"`` (default): numba where it applies and is installed, and when the kernel
+        needs no compile (in numba's cache, or compiled earlier in the process) or the
+        work pays for the compile (the NumPy runs of this process reach 500,000
+        run-steps, about 50 runs of 10 s at 1 kHz); NumPy otherwise. A compile is announced through
+        :mod:`logging` (WARNING). The two agree to rounding (where law (17) switches, an
+        estimate may flip one step apart; the tests state the tolerances).
     step_check : {"error", "warn", "off"}, optional
         Before running, the frozen loops (the linear plant at the samples of ``θ(t)``
         under ``K0`` and under the gains at the corners of the law's ellipsoid) are held
@@ -436,7 +439,8 @@ def simulate(
     why = kernel_refusal(plant, law, method=opts.method,
                          continuous=opts.controller_update == "continuous",
                          actuator=opts.actuator)
-    compiled = resolve_backend(opts.backend, compiled_ok=not why, why=why) == "numba"
+    compiled = resolve_backend(opts.backend, compiled_ok=not why, why=why,
+                               work=step_count(scenario.t_final, opts.dt)) == "numba"
     unstable = _check_before_run(plant, law, scenario, setup, opts, check_step=not compiled)
     if compiled:  # simulate_batch runs the step-size check itself
         return _simulate_compiled(plant, law, scenario, setup, opts, progress)
