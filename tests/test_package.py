@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -27,6 +29,50 @@ def test_core_import_does_not_pull_plotting_or_cluster_extras():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "", f"core imports optional extras: {out}"
+
+
+HEAVY = ("scipy", "cvxpy", "clarabel", "numba", "llvmlite", "matplotlib", "dask", "control",
+         "jinja2")
+
+
+def _imported_after(statement: str) -> list[str]:
+    code = (f"import sys; {statement}; "
+            f"print(','.join(m for m in {HEAVY!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    return [m for m in out.split(",") if m]
+
+
+def test_package_import_is_light():
+    # Oracle: sys.modules of a fresh interpreter (issue 16: `import adaptive_hinf` within
+    # 0.5 s; the public names are imported on first access, PEP 562).
+    assert _imported_after("import adaptive_hinf") == []
+
+
+def test_simulation_import_leaves_solvers_and_compilers_alone():
+    got = _imported_after("from adaptive_hinf import simulate, AdaptiveLaw")
+    assert not {"cvxpy", "clarabel", "numba", "llvmlite", "matplotlib", "dask",
+                "control"} & set(got)
+    assert "scipy.integrate" not in subprocess.run(
+        [sys.executable, "-c", "import sys; from adaptive_hinf import simulate; "
+         "print(' '.join(sys.modules))"], capture_output=True, text=True,
+        check=True).stdout.split()
+
+
+def test_lazy_public_names_resolve_to_their_homes():
+    import importlib
+
+    import adaptive_hinf
+
+    assert set(adaptive_hinf.__all__) <= set(dir(adaptive_hinf))
+    for name, home in adaptive_hinf._LAZY.items():
+        assert name in adaptive_hinf.__all__
+        module = importlib.import_module(home, "adaptive_hinf")
+        assert getattr(adaptive_hinf, name) is getattr(module, name)
+    eager = set(adaptive_hinf.__all__) - set(adaptive_hinf._LAZY) - {"__version__"}
+    assert all(isinstance(getattr(adaptive_hinf, n), type) for n in eager)  # the exceptions
+    with pytest.raises(AttributeError, match="no attribute 'not_a_name'"):
+        adaptive_hinf.not_a_name  # noqa: B018
 
 
 def test_cli_help_lists_subcommands():

@@ -13,8 +13,8 @@ Nothing is compiled at import: :func:`compiled_kernel` compiles on first use, wi
 on-disk cache when a cache directory is writable and without it otherwise (one warning),
 and returns ``None`` when numba is not installed or cannot compile (the caller then uses
 the NumPy back-end). :func:`auto_compiles` is the ``backend="auto"`` choice: the kernel
-when it needs no compile (built in this process, or in numba's cache), else NumPy until
-the work would pay for the compile.
+when it is built in this process, else NumPy until the work would pay for loading it from
+numba's cache or, when it is not there, for compiling it.
 """
 
 from __future__ import annotations
@@ -28,17 +28,20 @@ import numpy as np
 from .._jit import cached_on_disk, compile_once, have_numba, is_built, njit
 from ..control.adaptive_law import evaluate_variable_gain_law
 
-__all__ = ["BREAK_EVEN_STEPS", "COMPILE_SECONDS", "auto_compiles", "compiled_kernel",
-           "have_numba", "kernel_ready"]
+__all__ = ["BREAK_EVEN_STEPS", "COMPILE_SECONDS", "LOAD_BREAK_EVEN_STEPS", "auto_compiles",
+           "compiled_kernel", "have_numba", "kernel_cached"]
 
 _KEY = "simulation kernel"
 #: CPU seconds numba takes to compile the kernel on an empty cache (2-core machine;
 #: docs/performance.md, "Cold start"), for the compile notice.
-COMPILE_SECONDS = 30.0
+COMPILE_SECONDS = 55.0
 #: Run-steps (runs x time steps) the NumPy back-end does in about the time of that compile
-#: (about 55 µs of CPU per RK4 step of the paper's loop with the adaptive law): the
+#: (about 52 µs of CPU per RK4 step of the paper's loop with the adaptive law): the
 #: break-even of ``backend="auto"`` on an empty cache.
-BREAK_EVEN_STEPS = 500_000
+BREAK_EVEN_STEPS = 1_000_000
+#: The same for a kernel in numba's cache: importing numba and loading the kernel take
+#: about 1 s of CPU, some 20,000 NumPy steps (the README's one 10 s run stays on NumPy).
+LOAD_BREAK_EVEN_STEPS = 20_000
 _NUMPY_STEPS = [0]  # run-steps "auto" sent to NumPy in this process, kernel not compiled
 
 # Module globals the kernels call; replaced by their compiled versions in compiled_kernel().
@@ -327,22 +330,27 @@ def compiled_kernel() -> Callable[..., Any] | None:
     return kernel
 
 
-def kernel_ready() -> bool:
-    """Whether the kernel runs without a compile: built in this process, or in numba's
-    on-disk cache (:func:`~adaptive_hinf._jit.cached_on_disk`)."""
-    return is_built(_KEY) or cached_on_disk(_advance)
+def kernel_cached() -> bool:
+    """Whether numba's on-disk cache holds the kernel
+    (:func:`~adaptive_hinf._jit.cached_on_disk`: read, nothing compiled)."""
+    return cached_on_disk(_advance)
 
 
 def auto_compiles(work: int) -> bool:
     """The ``backend="auto"`` choice for ``work`` run-steps the kernel could run.
 
-    ``True`` (run the kernel) when it needs no compile (:func:`kernel_ready`), or when the
-    run-steps ``"auto"`` has already sent to NumPy in this process plus ``work`` reach
-    :data:`BREAK_EVEN_STEPS` (rent until the rent would pay for the purchase: at most
-    about twice the time of the better choice made knowing the future). ``False`` (run
-    NumPy) otherwise, and ``work`` is counted.
+    ``True`` (run the kernel) when it is built in this process, or when the run-steps
+    ``"auto"`` has already sent to NumPy in this process plus ``work`` reach the cost of
+    getting the kernel: :data:`LOAD_BREAK_EVEN_STEPS` when it is in numba's cache
+    (:func:`kernel_cached`), :data:`BREAK_EVEN_STEPS` when it must be compiled. Rent until
+    the rent would pay for the purchase: at most about twice the time of the better
+    choice made knowing the future. ``False`` (run NumPy) otherwise, and ``work`` is
+    counted.
     """
-    if kernel_ready() or _NUMPY_STEPS[0] + work >= BREAK_EVEN_STEPS:
+    if is_built(_KEY):
+        return True
+    cost = LOAD_BREAK_EVEN_STEPS if kernel_cached() else BREAK_EVEN_STEPS
+    if _NUMPY_STEPS[0] + work >= cost:
         return True
     _NUMPY_STEPS[0] += work
     return False

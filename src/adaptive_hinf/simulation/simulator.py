@@ -381,12 +381,13 @@ def simulate(
         :class:`~adaptive_hinf.control.AdaptiveLaw` or
         :class:`~adaptive_hinf.control.FixedGainLaw`, ``"continuous"`` mode, no actuator);
         ``"numpy"``: the NumPy stepping core (every plant, mode and option);
-        ``"auto"`` (default): numba where it applies and is installed, and when the kernel
-        needs no compile (in numba's cache, or compiled earlier in the process) or the
-        work pays for the compile (the NumPy runs of this process reach 500,000
-        run-steps, about 50 runs of 10 s at 1 kHz); NumPy otherwise. A compile is announced through
-        :mod:`logging` (WARNING). The two agree to rounding (where law (17) switches, an
-        estimate may flip one step apart; the tests state the tolerances).
+        ``"auto"`` (default): numba where it applies and is installed, once the kernel is
+        built in the process or the work pays for getting it (the NumPy runs of this
+        process reach 20,000 run-steps when numba's cache holds the kernel, 1,000,000,
+        about 100 runs of 10 s at 1 kHz, when it must be compiled); NumPy otherwise. A
+        compile is announced through :mod:`logging` (WARNING). The two agree to rounding
+        (where law (17) switches, an estimate may flip one step apart; the tests state
+        the tolerances).
     step_check : {"error", "warn", "off"}, optional
         Before running, the frozen loops (the linear plant at the samples of ``θ(t)``
         under ``K0`` and under the gains at the corners of the law's ellipsoid) are held
