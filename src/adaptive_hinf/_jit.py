@@ -169,8 +169,9 @@ def is_built(key: str) -> bool:
 
 def _announce(what: str, seconds: float) -> None:
     level = logging.WARNING if seconds >= 5.0 else logging.INFO
-    logger.log(level, "numba is compiling %s (not in its cache yet): about %.0f s of CPU "
-               "once; later runs load it from numba's cache", what, max(seconds, 1.0))
+    logger.log(level, "numba is compiling %s (not in its cache): about %.0f s of CPU, "
+               "once while the cache stays (numba's cache directory, or NUMBA_CACHE_DIR)",
+               what, max(seconds, 1.0))
 
 
 def _warn_no_cache(err: Exception) -> None:
