@@ -1,6 +1,7 @@
 """Run every benchmark side by side with its baseline and regenerate docs/performance.md.
 
-    python -m benchmarks            # everything (about 10-15 minutes on the 2-core machine)
+    python -m benchmarks            # everything (about 10-15 minutes on the 2-core machine,
+                                    # and the cold start: about 3 min of CPU, measured)
     python -m benchmarks --quick    # smaller sizes, for a smoke run
 
 Each benchmark times the fast path and its baseline in the same process, interleaved, and
@@ -867,7 +868,10 @@ def main(argv: list[str] | None = None) -> int:
     else:
         write_doc(body)
         print(f"wrote {DOC.relative_to(ROOT)} and {IMG.relative_to(ROOT)}/scaling.png")
-    return 0
+    from benchmarks import cold_start  # its own section of the same document
+
+    return cold_start.main((["--no-reproduce"] if quick else [])
+                           + (["--no-write"] if args.no_write else []))
 
 
 if __name__ == "__main__":
