@@ -431,7 +431,9 @@ def bench_single(repeat: int) -> dict[str, Any]:
         return theta_sig.batch(np.array([tt]))[0]
 
     fixed_step = {"max_step": 1e-3, "first_step": 1e-3, "rtol": 1e10, "atol": 1e10}
-    simulate(plant, law, paper_scenario(t_final=0.01))  # compile / load
+    # Compile / load the kernel: once it is built in the process, "auto" runs it (a small
+    # run alone would stay on NumPy while the kernel is not loaded, see "Cold start").
+    simulate(plant, law, paper_scenario(t_final=0.01), backend="numba")
     res = interleaved({
         "fast": lambda: simulate(plant, law, sc),  # the default call (backend="auto")
         "simulate": lambda: simulate(plant, law, sc, backend="numpy"),
@@ -517,7 +519,8 @@ def bench_batch(n_runs: int) -> dict[str, Any]:
     ell = paper_yaw_ellipsoid()
     paths = ParameterPaths.sinusoids(ell, n_runs, np.random.default_rng(2026))
     runs = paths.scenarios(sc)
-    simulate_batch(plant, law, paths.scenarios(paper_scenario(t_final=0.01))[:2])  # compile
+    simulate_batch(plant, law, paths.scenarios(paper_scenario(t_final=0.01))[:2],
+                   backend="numba")  # compile / load, outside the timing
     t_one, one = median_time(lambda: simulate(plant, law, sc, backend="numpy"), 1)
     t_fast1, _ = median_time(lambda: simulate(plant, law, sc), 3)
     res = simulate_batch(plant, law, runs, record_every=100)  # the default call
