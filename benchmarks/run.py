@@ -1,6 +1,7 @@
 """Run every benchmark side by side with its baseline and regenerate docs/performance.md.
 
-    python -m benchmarks            # everything (about 10-15 minutes on the 2-core machine)
+    python -m benchmarks            # everything (about 10-15 minutes on the 2-core machine,
+                                    # and the cold start: about 3 min of CPU, measured)
     python -m benchmarks --quick    # smaller sizes, for a smoke run
 
 Each benchmark times the fast path and its baseline in the same process, interleaved, and
@@ -430,7 +431,9 @@ def bench_single(repeat: int) -> dict[str, Any]:
         return theta_sig.batch(np.array([tt]))[0]
 
     fixed_step = {"max_step": 1e-3, "first_step": 1e-3, "rtol": 1e10, "atol": 1e10}
-    simulate(plant, law, paper_scenario(t_final=0.01))  # compile / load
+    # Compile / load the kernel: once it is built in the process, "auto" runs it (a small
+    # run alone would stay on NumPy while the kernel is not loaded, see "Cold start").
+    simulate(plant, law, paper_scenario(t_final=0.01), backend="numba")
     res = interleaved({
         "fast": lambda: simulate(plant, law, sc),  # the default call (backend="auto")
         "simulate": lambda: simulate(plant, law, sc, backend="numpy"),
@@ -516,7 +519,8 @@ def bench_batch(n_runs: int) -> dict[str, Any]:
     ell = paper_yaw_ellipsoid()
     paths = ParameterPaths.sinusoids(ell, n_runs, np.random.default_rng(2026))
     runs = paths.scenarios(sc)
-    simulate_batch(plant, law, paths.scenarios(paper_scenario(t_final=0.01))[:2])  # compile
+    simulate_batch(plant, law, paths.scenarios(paper_scenario(t_final=0.01))[:2],
+                   backend="numba")  # compile / load, outside the timing
     t_one, one = median_time(lambda: simulate(plant, law, sc, backend="numpy"), 1)
     t_fast1, _ = median_time(lambda: simulate(plant, law, sc), 3)
     res = simulate_batch(plant, law, runs, record_every=100)  # the default call
@@ -867,7 +871,10 @@ def main(argv: list[str] | None = None) -> int:
     else:
         write_doc(body)
         print(f"wrote {DOC.relative_to(ROOT)} and {IMG.relative_to(ROOT)}/scaling.png")
-    return 0
+    from benchmarks import cold_start  # its own section of the same document
+
+    return cold_start.main((["--no-reproduce"] if quick else [])
+                           + (["--no-write"] if args.no_write else []))
 
 
 if __name__ == "__main__":
