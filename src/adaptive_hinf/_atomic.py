@@ -19,6 +19,17 @@ Stale temporaries
     target whose process no longer exists are removed (:func:`remove_stale_temporaries`).
     A temporary of a live process (another run writing the same file right now, or this
     process's other threads) is never touched.
+
+Links
+    :func:`os.replace` replaces a symbolic link at the target by the new file; it never
+    writes through it. A link among the *directories* of an output tree would send the
+    file elsewhere: :func:`refuse_links` checks every component of a path below the
+    output's root, and writers of an output tree call it first.
+
+Several files
+    :func:`atomic_write_texts` writes every file to its temporary first and renames only
+    when all of them are written: a failure while writing (a full disk) leaves every old
+    file as it was, never one new file beside an old one.
 """
 
 from __future__ import annotations
@@ -34,6 +45,8 @@ __all__ = [
     "atomic_write",
     "atomic_write_bytes",
     "atomic_write_text",
+    "atomic_write_texts",
+    "refuse_links",
     "remove_stale_temporaries",
     "temporary_name",
 ]
@@ -141,6 +154,74 @@ def atomic_write(path: str | os.PathLike[str], writer: Callable[[Path], object])
             tmp.unlink()
     _fsync_dir(target.parent)
     return target
+
+
+def refuse_links(root: str | os.PathLike[str], path: str | os.PathLike[str]) -> Path:
+    """Refuse ``path`` if it, or a directory between ``root`` and it, is a symbolic link.
+
+    ``root`` itself (the output the user named) may be a link; everything below it that
+    exists must be a real directory or, for the last component, not a link.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ParameterError
+        Naming the link and where it points.
+    """
+    from ._exceptions import ParameterError
+
+    base, target = Path(root), Path(path)
+    try:
+        parts = target.relative_to(base).parts
+    except ValueError:
+        raise ParameterError(f"{target} is not inside {base}") from None
+    current = base
+    for part in parts:
+        current = current / part
+        if current.is_symlink():
+            try:
+                where = os.readlink(current)
+            except OSError:
+                where = "?"
+            raise ParameterError(
+                f"refusing to write through the symbolic link {current} (-> {where}): "
+                f"files are written only inside {base}; remove the link")
+    return target
+
+
+def atomic_write_texts(files: dict[Path, str]) -> list[Path]:
+    """Write several text files, all or none: every temporary first, then the renames.
+
+    A failure while writing (a full disk, an exception) removes the temporaries and leaves
+    every target as it was. Only a failure between two renames (which need no space) could
+    leave some targets new and others old.
+    """
+    staged: list[tuple[Path, Path]] = []
+    try:
+        for path, text in files.items():
+            target = Path(path)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            remove_stale_temporaries(target.parent, name=target.name)
+            tmp = temporary_name(target)
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+            staged.append((tmp, target))
+            with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+                fh.write(text)
+                fh.flush()
+                os.fsync(fh.fileno())
+        for tmp, target in staged:
+            os.replace(tmp, target)
+    finally:
+        for tmp, _ in staged:
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
+    for parent in {target.parent for _, target in staged}:
+        _fsync_dir(parent)
+    return [target for _, target in staged]
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:

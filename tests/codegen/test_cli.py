@@ -19,6 +19,10 @@ from adaptive_hinf.plants import ActuatorLimits
 from adaptive_hinf.workflows import paper_design
 
 
+def _code(text):
+    return text.split("*/", 1)[1].rsplit("/* adaptive-hinf export: sha256", 1)[0]
+
+
 @pytest.fixture(scope="module")
 def design_file(tmp_path_factory):
     path = tmp_path_factory.mktemp("design") / "design.json"
@@ -46,8 +50,8 @@ def test_export_writes_code_that_matches_the_design(design_file, tmp_path, capsy
                              actuator=ActuatorLimits(-3.0, 4.0, rate=150.0),
                              anti_windup=AntiWindup("back_calculation"))
     c = build_c(ctrl, name="yaw")  # rebuilt in its own folder, compared with the CLI text
-    assert c.result.source.read_text().split("*/", 1)[1] == \
-        (out / "yaw.c").read_text().split("*/", 1)[1]
+    # the code between the header comment and the closing digest line is the same
+    assert _code(c.result.source.read_text()) == _code((out / "yaw.c").read_text())
     rng = np.random.default_rng(4)
     xs, rs = 0.3 * rng.standard_normal((2000, 2)), 0.3 * rng.standard_normal((2000, 1))
     got, want = c.run(xs, rs), python_trace(ctrl, xs, rs)

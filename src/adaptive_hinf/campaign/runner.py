@@ -48,6 +48,7 @@ from .store import (
     clean_temporaries,
     owned_file,
     read_json,
+    refuse_output_links,
     sha256_file,
     verify_chunks,
     write_chunk,
@@ -414,6 +415,7 @@ def prepare_output(spec: CampaignSpec, out_dir: str | Path) -> PreparedOutput:
     out = Path(out_dir)
     notes: list[str] = []
     with campaign_lock(out):
+        refuse_output_links(out)
         for d in (out, out / "chunks", out / "worst_case"):
             clean_temporaries(d)
         manifest_path = out / MANIFEST_NAME

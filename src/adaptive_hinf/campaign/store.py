@@ -43,6 +43,7 @@ import json
 import os
 import re
 import socket
+import stat
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
@@ -53,7 +54,7 @@ import numpy as np
 
 from .._atomic import atomic_write_bytes as _atomic_write_bytes
 from .._atomic import atomic_write_text as atomic_write_text
-from .._atomic import remove_stale_temporaries
+from .._atomic import refuse_links, remove_stale_temporaries
 from .._exceptions import AdaptiveHinfError, ParameterError
 
 __all__ = [
@@ -70,6 +71,7 @@ __all__ = [
     "read_json",
     "read_metrics",
     "read_trajectories",
+    "refuse_output_links",
     "sha256_bytes",
     "sha256_file",
     "verify_chunks",
@@ -104,6 +106,57 @@ def _holder(fd: int) -> str:
     return "a process that has not yet recorded itself"
 
 
+def _open_lock(path: Path) -> int:
+    """Open (or create) the lock file itself: never through a link, never a special file.
+
+    ``O_NOFOLLOW`` makes the kernel refuse a symbolic link at ``path`` (a link would have
+    the holder's record written over its target), ``O_NONBLOCK`` keeps a FIFO from
+    blocking the open, and a file that is not regular is refused before anything is
+    written.
+    """
+    flags = os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC
+    try:
+        fd = os.open(path, flags, 0o666)
+    except OSError:
+        if path.is_symlink():
+            raise ParameterError(
+                f"refusing to follow the symbolic link {path} (-> {os.readlink(path)}): the "
+                "campaign writes its lock only inside --out; remove the link") from None
+        raise
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise ParameterError(f"{path} is not a regular file; remove it (the campaign's "
+                             "lock is a plain file)")
+    return fd
+
+
+#: Names in an output directory that a campaign writes, and so refuses as links.
+_TREE_NAMES = ("campaign.json", "design.json", "certificates.json", "report.html",
+               "chunks", "worst_case")
+
+
+def refuse_output_links(out_dir: str | Path) -> None:
+    """Refuse an output tree in which a name the campaign writes is a symbolic link.
+
+    Checks the top-level names (``chunks/`` and ``worst_case/`` included) and every entry
+    of those two directories: a pre-placed link would send the campaign's files outside
+    ``--out``.
+
+    Raises
+    ------
+    ParameterError
+        Naming the first link found.
+    """
+    out = Path(out_dir)
+    for name in _TREE_NAMES:
+        refuse_links(out, out / name)
+    for sub in ("chunks", "worst_case"):
+        d = out / sub
+        if d.is_dir():
+            for entry in d.iterdir():
+                refuse_links(out, entry)
+
+
 @contextlib.contextmanager
 def campaign_lock(out_dir: str | Path) -> Iterator[Path]:
     """Hold the exclusive lock of ``out_dir`` (created if needed) for the ``with`` block.
@@ -132,7 +185,7 @@ def campaign_lock(out_dir: str | Path) -> Iterator[Path]:
         finally:
             _HELD[key] -= 1
         return
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    fd = _open_lock(path)
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)

@@ -13,11 +13,14 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from .._exceptions import AdaptiveHinfError, ParameterError
 from ..codegen import export_c
@@ -85,7 +88,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                         "a minute) and write it into the header")
     p.add_argument("--force", action="store_true",
                    help="export even when a frozen corner loop sampled at --sample-time is "
-                        "unstable (exact ZOH check of the adaptive law)")
+                        "unstable (exact ZOH check of the adaptive law; the header then says "
+                        "so), and replace <name>.h/<name>.c that export did not write")
     p.set_defaults(func=run)
     return p
 
@@ -98,6 +102,7 @@ class _Loaded:
     certified_interval: float | None
     design: Any
     law: str
+    notes: tuple[str, ...] = ()
 
 
 def _controller_from_design_file(path: Path, args: argparse.Namespace) -> _Loaded:
@@ -145,10 +150,48 @@ def _controller_from_design_file(path: Path, args: argparse.Namespace) -> _Loade
         x_trim=args.x_trim if args.x_trim is not None else dep.x_trim,
         u_trim=args.u_trim if args.u_trim is not None else dep.u_trim,
         integration=args.integration or dep.integration, actuator=limits, anti_windup=aw)
-    gamma = float(design.gamma)
-    return _Loaded(controller=ctrl, gamma=gamma if gamma == gamma and gamma > 0 else None,
-                   source=str(path.name), certified_interval=args.certified_interval,
-                   design=design, law=law_name)
+    gamma, notes = _verified_gamma(design, law_name, beta)
+    return _Loaded(controller=ctrl, gamma=gamma, source=str(path.name),
+                   certified_interval=args.certified_interval, design=design, law=law_name,
+                   notes=notes)
+
+
+def _verified_gamma(design: Any, law: str, beta: float) -> tuple[float | None, tuple[str, ...]]:
+    """The γ the header may state: Theorem 1's certificate, checked anew with NumPy.
+
+    A design file is not a certificate (its ``"gamma"`` can be edited): the gains and ``X``
+    are certified again (:func:`~adaptive_hinf.synthesis.certify_variable_gains`, LMI (16)
+    at every corner pair) and the certified value is what the header states; a value in
+    the file that differs, or a failed check, is written into the header as a note.
+    """
+    from ..synthesis.certificate import certify_variable_gains
+
+    if law != "adaptive":
+        return None, ("gamma of Theorem 1 certifies the adaptive law; the fixed gain K0 "
+                      "exported here is not covered by it.",)
+    stated = float(design.gamma)
+    try:
+        cert = certify_variable_gains(design.aug, design.ellipsoid, design.weights,
+                                      design.K0, design.K, design.X)
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError) as err:
+        return None, (f"NO continuous-time certificate: the check of Theorem 1 could not be "
+                      f"evaluated ({type(err).__name__}: {err}); design.json states gamma "
+                      f"= {stated!r}, which is NOT verified.",)
+    if not cert.passed or not math.isfinite(cert.gamma_certified):
+        reason = "; ".join(cert.messages) or "not certified"
+        return None, (f"NO continuous-time certificate: the NumPy check of Theorem 1 fails "
+                      f"({reason}); design.json states gamma = {stated!r}, which is NOT "
+                      "verified.",)
+    gamma = float(cert.gamma_certified)
+    notes: list[str] = []
+    if not (math.isfinite(stated) and abs(stated - gamma) <= 1e-6 * gamma):
+        notes.append(f"design.json states gamma = {stated!r}; the check at export certifies "
+                     f"{gamma!r}, which is the value stated above.")
+    if beta > 0:
+        notes.append(f"gamma is certified for the paper's law (beta = 0); the boundary "
+                     f"layer beta = {beta!r} keeps it only with the LMI margin of "
+                     "AdaptiveLaw's Notes.")
+    return gamma, tuple(notes)
 
 
 def _sampled_checks(loaded: _Loaded, args: argparse.Namespace) -> _Loaded:
@@ -172,6 +215,11 @@ def _sampled_checks(loaded: _Loaded, args: argparse.Namespace) -> _Loaded:
             if not args.force:
                 raise ParameterError(f"refused: {text}, or pass --force to export anyway")
             print(f"{PROG}: warning: {text} (exported because of --force)", file=sys.stderr)
+            loaded = dataclasses.replace(loaded, notes=(
+                *loaded.notes, f"WARNING: UNSTABLE AT THIS SAMPLE TIME: {text}. Exported "
+                "anyway (--force); no certificate covers this code."))
+    if loaded.certified_interval is not None:
+        loaded = _verify_interval(loaded)
     if args.certify and loaded.certified_interval is None:
         if loaded.law != "adaptive":
             raise ParameterError("--certify certifies the adaptive law of the design; with "
@@ -187,6 +235,36 @@ def _sampled_checks(loaded: _Loaded, args: argparse.Namespace) -> _Loaded:
     return loaded
 
 
+def _verify_interval(loaded: _Loaded) -> _Loaded:
+    """Check a ``--certified-interval`` before the header repeats it.
+
+    The sampled-data LMIs are solved and NumPy-verified at that interval
+    (:func:`~adaptive_hinf.synthesis.certify_sampled`, which covers every sample
+    interval up to it); a limit that does not verify is not written as one.
+    """
+    from ..synthesis import certify_sampled
+
+    h = float(loaded.certified_interval)  # type: ignore[arg-type]
+    why = None
+    if loaded.law != "adaptive":
+        why = "the sampled-data certificate is of the adaptive law"
+    elif loaded.controller.integration != "forward_euler":
+        why = "the sampled-data certificate covers the forward-Euler integral only"
+    elif loaded.controller.actuator is not None:
+        why = "the sampled-data certificate does not cover an actuator model"
+    else:
+        cert = certify_sampled(loaded.design, h)
+        if cert.passed:
+            return dataclasses.replace(loaded, notes=(
+                *loaded.notes, f"Sampled-data check at export: certify_sampled at h = {h!r} "
+                f"s passed (gamma_h = {cert.gamma_certified!r})."))
+        why = f"certify_sampled at h = {h!r} s does not pass ({cert.message})"
+    print(f"{PROG}: warning: --certified-interval {h:g} is not verified: {why}; the header "
+          "says so", file=sys.stderr)
+    return dataclasses.replace(loaded, certified_interval=None, notes=(
+        *loaded.notes, f"--certified-interval {h!r} s was given but NOT VERIFIED: {why}."))
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the ``export`` subcommand; returns the exit status."""
     try:
@@ -198,8 +276,9 @@ def run(args: argparse.Namespace) -> int:
             res = export_c(loaded.controller, args.out, name=args.name,
                            precision=args.precision,
                            certified_sample_interval=loaded.certified_interval,
-                           gamma=loaded.gamma, design_source=loaded.source)
-    except (AdaptiveHinfError, OSError) as err:
+                           gamma=loaded.gamma, design_source=loaded.source,
+                           notes=loaded.notes, overwrite=args.force)
+    except AdaptiveHinfError as err:
         print(f"{PROG}: error: {err}", file=sys.stderr)
         return 2
     for w in caught:

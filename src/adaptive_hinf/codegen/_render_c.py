@@ -42,12 +42,15 @@ class HeaderFacts:
         The design's certified level γ (Theorem 1), if known.
     certificate_line : str
         The sampled-data statement (certified, NOT CERTIFIED, or not checked).
+    notes : tuple of str
+        Further statements (an instability exported anyway, a certificate that failed).
     """
 
     version: str
     source: str
     gamma: float | None
     certificate_line: str
+    notes: tuple[str, ...] = ()
 
 
 def c_literal(value: float, precision: Precision) -> str:
@@ -161,6 +164,7 @@ def _header_comment(w: _Writer, facts: HeaderFacts, role: str) -> list[str]:
         f" * gamma:       {gamma}",
         f" * Sample time: T_s = {_fmt(spec.sample_time)} s",
         f" * {facts.certificate_line}",
+        *(f" * {note}" for note in facts.notes),
         *_options_lines(spec),
         f" * Precision:   {w.precision}",
         f" * Sizes:       n = {spec.n} states, p = {spec.p} tracked outputs, m = {spec.m} "

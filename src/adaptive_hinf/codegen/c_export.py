@@ -2,15 +2,18 @@ r"""Export a :class:`~adaptive_hinf.control.SampledController` as dependency-fre
 
 from __future__ import annotations
 
+import hashlib
 import keyword
 import os
 import re
+import stat
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import get_args
 
-from .._atomic import atomic_write_text
+from .._atomic import atomic_write_texts
 from .._exceptions import ParameterError
 from .._validation import as_positive_scalar
 from ..control import SampledController
@@ -33,6 +36,62 @@ _STANDARD_HEADERS = frozenset("""
     stdarg stdbool stddef stdint stdio stdlib string tgmath time wchar wctype
     """.split())
 _MAX_NAME = 31  # C99 5.2.4.1: 31 significant initial characters of an external identifier
+
+
+#: The last line of every generated file: the SHA-256 of everything before it. A file
+#: that ends with the digest of its own text was written by :func:`export_c` and not
+#: edited since, and may be replaced; any other existing file is kept unless
+#: ``overwrite=True``.
+_STAMP = "/* adaptive-hinf export: sha256 {digest} of the text above */\n"
+_STAMP_RE = re.compile(r"/\* adaptive-hinf export: sha256 ([0-9a-f]{64}) of the text above "
+                       r"\*/\n\Z")
+_MAX_EXISTING = 64 * 2**20  # a larger file at a target name is not one export_c wrote
+
+
+def _stamped(text: str) -> str:
+    body = text if text.endswith("\n") else text + "\n"
+    digest = hashlib.sha256(body.encode("utf-8")).hexdigest()
+    return body + _STAMP.format(digest=digest)
+
+
+def _written_by_export(path: Path) -> bool:
+    """Whether ``path`` is a regular file that :func:`export_c` wrote, unedited."""
+    try:
+        info = os.lstat(path)
+    except FileNotFoundError:
+        return True  # nothing to lose
+    if not stat.S_ISREG(info.st_mode) or info.st_size > _MAX_EXISTING:
+        return False
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return False
+    tail = data[-200:].decode("utf-8", errors="replace")
+    match = _STAMP_RE.search(tail)
+    if match is None:
+        return False
+    body = data[: len(data) - len(match.group(0).encode("utf-8"))]
+    return hashlib.sha256(body).hexdigest() == match.group(1)
+
+
+def _check_targets(folder: Path, targets: Sequence[Path], overwrite: bool) -> None:
+    """Refuse links in the way and files that export_c did not write (unless overwrite)."""
+    if folder.is_symlink() and not folder.is_dir():
+        raise ParameterError(f"out_dir {str(folder)!r} is a dangling symbolic link")
+    for target in targets:
+        if target.is_symlink():
+            if not overwrite:
+                raise ParameterError(
+                    f"{target} is a symbolic link (-> {os.readlink(target)}); export writes "
+                    "only inside out_dir and never through a link: remove it, or overwrite "
+                    "(--force) to replace the link itself")
+            continue  # os.replace replaces the link, never its target
+        if not overwrite and not _written_by_export(target):
+            kind = "a file" if target.is_file() else "something"
+            raise ParameterError(
+                f"{target} exists and is {kind} that adaptive-hinf export did not write (or "
+                "was edited since): move it away, or overwrite it (--force, "
+                "overwrite=True)")
 
 
 class UncertifiedSampleTimeWarning(UserWarning):
@@ -123,6 +182,8 @@ def export_c(
     certified_sample_interval: float | None = None,
     gamma: float | None = None,
     design_source: str = "a SampledController built in Python",
+    notes: Sequence[str] = (),
+    overwrite: bool = False,
 ) -> ExportResult:
     r"""Write a dependency-free C99 implementation of ``controller.step``.
 
@@ -158,6 +219,15 @@ def export_c(
         The design's certified level γ, for the header comment.
     design_source : str, optional
         Where the design came from, for the header comment.
+    notes : sequence of str, optional
+        Further lines for the header comment (the CLI writes an instability exported with
+        ``--force`` and the outcome of its certificate checks here).
+    overwrite : bool, optional
+        Replace ``<name>.h``/``<name>.c`` even when they were not written by
+        :func:`export_c` or were edited since (a symbolic link there is then replaced,
+        never followed). Default ``False``: such a file is kept and ``ParameterError``
+        raised. Every generated file ends with the SHA-256 of its text, which is how an
+        unedited export is recognised.
 
     Returns
     -------
@@ -168,8 +238,9 @@ def export_c(
     ParameterError
         If ``controller`` cannot be exported (the message lists the supported laws), its
         sample time is not positive and finite, ``name`` is not a usable C identifier,
-        ``precision`` is unknown, ``out_dir`` is an existing file, or a constant
-        overflows ``float``.
+        ``precision`` is unknown, ``out_dir`` is an existing file, a target file exists
+        that export_c did not write (without ``overwrite``) or is a symbolic link, or a
+        constant overflows ``float``.
     NonFiniteError
         If ``certified_sample_interval`` or ``gamma`` is NaN or infinite.
 
@@ -209,12 +280,13 @@ def export_c(
                       "limit, or a design certified for this rate.",
                       UncertifiedSampleTimeWarning, stacklevel=2)
     facts = HeaderFacts(version=__version__, source=str(design_source), gamma=level,
-                        certificate_line=line)
-    header_text = render_header(spec, name, precision, facts)
-    source_text = render_source(spec, name, precision, facts)
+                        certificate_line=line, notes=tuple(str(n) for n in notes))
+    header_text = _stamped(render_header(spec, name, precision, facts))
+    source_text = _stamped(render_source(spec, name, precision, facts))
+    header, source = folder / f"{name}.h", folder / f"{name}.c"
+    _check_targets(folder, (header, source), overwrite)
     folder.mkdir(parents=True, exist_ok=True)
-    header = atomic_write_text(folder / f"{name}.h", header_text)
-    source = atomic_write_text(folder / f"{name}.c", source_text)
+    atomic_write_texts({header: header_text, source: source_text})
     return ExportResult(
         header=header, source=source, name=name, precision=precision, law=spec.law,
         n_states=spec.n, n_outputs=spec.p, n_inputs=spec.m, n_params=spec.n_params,
