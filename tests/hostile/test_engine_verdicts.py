@@ -26,7 +26,7 @@ from adaptive_hinf.plants import (
     paper_yaw_system,
     paper_yaw_weights,
 )
-from adaptive_hinf.simulation import Scenario, SimulationStatus, simulate
+from adaptive_hinf.simulation import DIVERGENCE_FACTOR, Scenario, SimulationStatus, simulate
 from adaptive_hinf.simulation._kernels import have_numba
 from adaptive_hinf.workflows import paper_scenario
 
@@ -62,7 +62,8 @@ def test_an_unstable_integration_is_never_success(backend, adaptive):
     assert res.status is SimulationStatus.NUMERICALLY_UNSTABLE
     assert "numerically unstable" in res.message
     assert np.all(np.isfinite(res.x))
-    assert np.max(np.abs(res.xbar)) <= 1e8 * 20.0 * 1.0000001  # the relative bound held
+    # the relative bound held
+    assert np.max(np.abs(res.xbar)) <= DIVERGENCE_FACTOR * 20.0 * 1.0000001
 
 
 def test_a_growing_sampled_run_is_diverged_not_success():
@@ -73,7 +74,7 @@ def test_a_growing_sampled_run_is_diverged_not_success():
     res = simulate(paper_yaw_system(), law, paper_scenario(t_final=10.0),
                    controller_update="sampled", sample_time=0.025)
     assert res.status is SimulationStatus.DIVERGED
-    assert np.max(np.abs(res.xbar)) <= 1e8 * 20.0 * 1.0000001
+    assert np.max(np.abs(res.xbar)) <= DIVERGENCE_FACTOR * 20.0 * 1.0000001
 
 
 def test_an_absurd_horizon_is_refused_with_the_numbers_and_can_be_forced():

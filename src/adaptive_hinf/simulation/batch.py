@@ -633,14 +633,19 @@ def _finish(grid: TimeGrid, rec: int, recs: FloatArray, nbar: int, m: int, p: in
     (shared by the laws of the group)."""
     t = grid.t
     last = np.where(div >= 0, div - 1, grid.n_steps)
+    # A step the check found unsafe taints every run, whether or not it left the bound.
     bad = SimulationStatus.NUMERICALLY_UNSTABLE if unstable else SimulationStatus.DIVERGED
-    status = np.array([bad if d >= 0 else SimulationStatus.SUCCESS for d in div], dtype=object)
+    status = np.array([bad if d >= 0 or unstable else SimulationStatus.SUCCESS for d in div],
+                      dtype=object)
     t_rec = t[::rec] if rec else np.zeros(0)
     if rec:
         recs[np.arange(recs.shape[1])[None, :] * rec > last[:, None]] = np.nan
     else:
         recs = recs[:, :0]
     metrics = _metrics_from_sums(sums, over, lastout, esum, div, r_final, y_start, t, has_z)
+    if unstable:  # no metric of a run the integrator cannot resolve (as the numpy back-end)
+        metrics = BatchMetrics(**{k: np.full(np.shape(v), np.nan)
+                                  for k, v in vars(metrics).items()})
     return {"t": t_rec, "xbar": recs[:, :, :nbar], "u": recs[:, :, nbar:nbar + m],
             "theta_hat": recs[:, :, nbar + m:], "theta": sig[:, :, p + l:],
             "reference": sig[:, :, :p], "disturbance": sig[:, :, p:p + l], "metrics": metrics,
@@ -695,7 +700,7 @@ def _numpy_batch(plant: PlantModel, law: StateFeedbackLaw, scenarios: list[Scena
                        method=method, backend="numpy", step_check="off" if unstable else
                        step_check, memory_limit=None, controller_update=opts.controller_update,
                        integral_rule=opts.integral_rule, sample_time=opts.sample_time)
-        if unstable and res.status is SimulationStatus.DIVERGED:
+        if unstable and res.status is not SimulationStatus.NUMERICALLY_UNSTABLE:
             res = res.relabel(SimulationStatus.NUMERICALLY_UNSTABLE)
         ok = res.status is SimulationStatus.SUCCESS
         status.append(res.status)

@@ -47,8 +47,12 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 #: A run whose augmented state exceeds this factor times its scale
-#: (:func:`running_scale`) is stopped as diverged.
-DIVERGENCE_FACTOR = 1e8
+#: (:func:`running_scale`) is stopped as diverged: 10⁵ (100 dB) above the largest of its
+#: initial state, reference and disturbance is no transient of a working loop (the
+#: paper's loop, sampled at 50 Hz, peaks at 1.7 times it in its step scenario), and a
+#: sampled loop that is unstable at its rate crosses it within the horizon instead of
+#: ending as a "success" at 10⁷ (issue 19).
+DIVERGENCE_FACTOR = 1e5
 
 #: Default largest estimated memory of a run or batch (bytes, 2 GiB), see :func:`check_memory`.
 MEMORY_LIMIT = 2.0 * 2**30

@@ -401,9 +401,10 @@ def simulate(
     -------
     SimulationResult
         With ``status`` ``DIVERGED`` (arrays truncated) if the state becomes non-finite
-        or exceeds ``DIVERGENCE_FACTOR = 1e8`` times the scale of the scenario
+        or exceeds ``DIVERGENCE_FACTOR = 1e5`` times the scale of the scenario
         (``max(1, |x0|, |x_trim|, |u_trim|)`` and the largest ``|r_d|``, ``|ω|`` so far),
-        ``NUMERICALLY_UNSTABLE`` instead when the step-size check had flagged ``dt``.
+        ``NUMERICALLY_UNSTABLE`` when the step-size check had flagged ``dt`` (also for a
+        run that reaches ``t_final``: its numbers are not evidence either way).
 
     Raises
     ------
@@ -485,7 +486,9 @@ def _simulate_compiled(plant: PlantModel, law: StateFeedbackLaw, scenario: Scena
     keep = slice(0, last + 1)
     status = res.status[0]
     message = "reached t_final"
-    if status is not SimulationStatus.SUCCESS:
+    if status is SimulationStatus.NUMERICALLY_UNSTABLE and last == res.n_steps:
+        message = _UNSTABLE_TO_THE_END
+    elif status is not SimulationStatus.SUCCESS:
         message = _diverged_message(status, float(res.t[min(last + 1, res.n_steps)]),
                                     float(res.t[last]))
     grid = _Grid(t=res.t, h=float(res.t[1] - res.t[0]), reference=res.reference[0],
@@ -496,6 +499,13 @@ def _simulate_compiled(plant: PlantModel, law: StateFeedbackLaw, scenario: Scena
     if progress is not None:
         progress(float(res.t[last]), float(res.t[-1]))
     return _assemble(setup, grid, run, opts)
+
+
+#: The message of a run that reached ``t_final`` with a step the check found unsafe.
+_UNSTABLE_TO_THE_END = (
+    "reached t_final, but the integration is numerically unstable with this dt (see the "
+    "step-size warning): a mode the integrator amplifies spuriously makes the numbers say "
+    "nothing about the system, so the run is not a success")
 
 
 def _diverged_message(status: SimulationStatus, t_out: float, t_last: float) -> str:
@@ -778,6 +788,8 @@ def _integrate(plant: PlantModel, law: StateFeedbackLaw, setup: _Setup, grid: _G
             progress(float(t[k]), float(t[-1]))
     if progress is not None:
         progress(float(t[last]), float(t[-1]))
+    if unstable and status is SimulationStatus.SUCCESS:
+        status, message = SimulationStatus.NUMERICALLY_UNSTABLE, _UNSTABLE_TO_THE_END
     keep = slice(0, last + 1)
     return _Run(xbar=xs[keep], u_dev=us[keep], theta_hat=ths[keep], last=last,
                 status=status, message=message,
