@@ -7,6 +7,7 @@ of Theorem 1 with independent certificates, the adaptive law (17) and a closed-l
 
 from ._exceptions import AdaptiveHinfError as AdaptiveHinfError
 from ._exceptions import DimensionError as DimensionError
+from ._exceptions import MeasurementError as MeasurementError
 from ._exceptions import NonFiniteError as NonFiniteError
 from ._exceptions import NotStabilizableError as NotStabilizableError
 from ._exceptions import NumericalError as NumericalError
@@ -83,6 +84,7 @@ __all__ = [
     "FixedGainLaw",
     "FogelHuangIdentifier",
     "LinearUncertainPlant",
+    "MeasurementError",
     "NominalDesign",
     "NominalHinfOptions",
     "NonFiniteError",

@@ -11,6 +11,7 @@ from __future__ import annotations
 __all__ = [
     "AdaptiveHinfError",
     "DimensionError",
+    "MeasurementError",
     "NonFiniteError",
     "NotStabilizableError",
     "NumericalError",
@@ -29,6 +30,19 @@ class DimensionError(AdaptiveHinfError, ValueError):
 
 class NonFiniteError(AdaptiveHinfError, ValueError):
     """An array holds NaN or infinite entries."""
+
+
+class MeasurementError(AdaptiveHinfError, ValueError):
+    """A controller refused a measurement: outside its envelope, or one whose step would
+    overflow to NaN/inf. The controller's state is unchanged.
+
+    ``reason`` is ``"envelope"`` or ``"overflow"`` (the generated C step's
+    ``ERR_ENVELOPE`` and ``ERR_OVERFLOW``).
+    """
+
+    def __init__(self, message: str, *, reason: str = "envelope") -> None:
+        super().__init__(message)
+        self.reason = reason
 
 
 class ParameterError(AdaptiveHinfError, ValueError):

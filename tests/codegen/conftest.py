@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from adaptive_hinf import NonFiniteError, augment_with_integrator, export_c
+from adaptive_hinf import MeasurementError, NonFiniteError, augment_with_integrator, export_c
 from adaptive_hinf.control import AdaptiveLaw, FixedGainLaw, SampledController
 from adaptive_hinf.models import Ellipsoid, UncertainAffineSystem
 from adaptive_hinf.plants import PAPER_GAINS, paper_yaw_ellipsoid, paper_yaw_system
@@ -117,7 +117,8 @@ class Trace:
 
 
 def run_python(ctrl: SampledController, xs: np.ndarray, rs: np.ndarray) -> Trace:
-    """The reference: ``SampledController.step`` on every sample (NaN where it refuses)."""
+    """The reference: ``SampledController.step`` on every sample (NaN where it refuses,
+    with the C step's return code: 1 non-finite, 2 outside the envelope, 3 overflow)."""
     ctrl.reset()
     steps, m = xs.shape[0], ctrl.law.n_inputs
     big_n = ctrl.law.n_params if isinstance(ctrl.law, AdaptiveLaw) else 0
@@ -129,6 +130,8 @@ def run_python(ctrl: SampledController, xs: np.ndarray, rs: np.ndarray) -> Trace
             out.u[k] = ctrl.step(xs[k], rs[k])
         except NonFiniteError:
             out.rc[k] = 1
+        except MeasurementError as err:  # the C step's ERR_ENVELOPE / ERR_OVERFLOW
+            out.rc[k] = {"envelope": 2, "overflow": 3}[err.reason]
         out.theta[k] = ctrl.theta_hat[:big_n]
         out.integral[k] = ctrl.integral
         out.applied[k] = ctrl.applied_input

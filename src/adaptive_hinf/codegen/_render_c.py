@@ -212,6 +212,10 @@ def render_header(spec: ControllerSpec, name: str, precision: Precision,
         f"#define {up}_OK 0             /* the step succeeded */",
         f"#define {up}_ERR_NONFINITE 1  /* x or r holds NaN/inf: nothing changed, u not "
         "written */",
+        f"#define {up}_ERR_ENVELOPE 2   /* |x - x_trim| beyond the measurement envelope: "
+        "nothing changed, u not written */",
+        f"#define {up}_ERR_OVERFLOW 3   /* a number of the step would be NaN/inf (an absurd "
+        "x): nothing changed, u not written */",
         "",
         f"typedef {precision} {real};",
         "",
@@ -234,12 +238,14 @@ def render_header(spec: ControllerSpec, name: str, precision: Precision,
         "    unsigned long n_steps;       /* accepted steps since init */",
         f"}} {name}_state;",
         "",
-        "/* Reset to t = 0: zero integral, theta_hat = its initial boundary point. */",
+        "/* Reset to t = 0: zero integral, theta_hat = its initial boundary point. Call it",
+        " * to start, and to recover from anything (it is the controller's reset). */",
         f"void {name}_init({name}_state *state);",
         "",
         "/* One sample: x = measured plant state x(t_k), r = reference r_d(t_k); writes the",
         " * input u_k = u_trim + u_law to hold until the next sample (the actuator's",
-        f" * command). Returns {up}_OK, or {up}_ERR_NONFINITE (state unchanged). */",
+        f" * command). Returns {up}_OK, or {up}_ERR_NONFINITE, {up}_ERR_ENVELOPE or",
+        f" * {up}_ERR_OVERFLOW (state unchanged, u not written: hold the last input). */",
         f"int {name}_step({name}_state *state, const {real} x[{up}_N_STATES],",
         f"    const {real} r[{up}_N_OUTPUTS], {real} u[{up}_N_INPUTS]);",
         "",
@@ -268,6 +274,12 @@ def _constants(w: _Writer) -> list[str]:
     out += w.matrix("C1", spec.C1, "C1: tracked output y = C1 x, e = r_d - C1 x (eq 10)")
     out += w.vector("X_TRIM", spec.x_trim, "x_trim: the law sees x - x_trim")
     out += w.vector("U_TRIM", spec.u_trim, "u_trim: added to the law's output")
+    if spec.envelope is not None:
+        finite = np.where(np.isfinite(spec.envelope), spec.envelope, np.finfo(np.float64).max
+                          if w.precision == "double" else np.finfo(np.float32).max)
+        out += w.vector("X_ENVELOPE", finite,
+                        "measurement envelope: |x - x_trim| <= X_ENVELOPE (the largest "
+                        "number where unbounded)")
     nbar, m, big_n = spec.nbar, spec.m, spec.n_params
     if spec.law == "adaptive":
         rows = np.vstack([spec.G, spec.K0, spec.K.reshape(big_n * m, nbar)])
@@ -332,6 +344,24 @@ def _dot(w: _Writer) -> list[str]:
         "        acc += a[k] * b[k];",
         "    }",
         "    return acc;",
+        "}",
+    ]
+
+
+def _all_finite(w: _Writer) -> list[str]:
+    r = w.real
+    zero = w.lit(0.0)
+    return [
+        "/* 1 if every a[k] is finite (a - a is 0 for a finite number only) */",
+        f"static int all_finite(const {r} *a, int len)",
+        "{",
+        "    int k;",
+        "    for (k = 0; k < len; ++k) {",
+        f"        if (!(a[k] - a[k] == {zero})) {{",
+        "            return 0;",
+        "        }",
+        "    }",
+        "    return 1;",
         "}",
     ]
 
@@ -535,6 +565,22 @@ def _step(w: _Writer) -> list[str]:
         "        }",
         "    }",
         "",
+    ]
+    if spec.envelope is not None:
+        out += [
+            "    /* reject a measurement outside the physical envelope (a sensor glitch) */",
+            f"    for (i = 0; i < {n}; ++i) {{",
+            f"        {r} d = x[i] - X_TRIM[i];",
+            f"        if (d < {zero}) {{",
+            "            d = -d;",
+            "        }",
+            "        if (!(d <= X_ENVELOPE[i])) {",
+            f"            return {w.up}_ERR_ENVELOPE;",
+            "        }",
+            "    }",
+            "",
+        ]
+    out += [
         "    /* tracking error e_k = r_d(t_k) - C1 x(t_k) (eq 10) */",
         f"    for (i = 0; i < {p}; ++i) {{",
         f"        e[i] = r[i] - dot(C1[i], x, {n});",
@@ -637,6 +683,16 @@ def _step(w: _Writer) -> list[str]:
         out += [f"    for (i = 0; i < {p}; ++i) {{",
                 "        next_integral[i] = xi[i];",
                 "    }"]
+    checks = [f"all_finite(e, {p})", f"all_finite(xbar, {nbar})",
+              f"all_finite(next_integral, {p})", f"all_finite(cmd, {m})",
+              f"all_finite(applied, {m})"]
+    if spec.law == "adaptive":
+        checks.append(f"all_finite(theta, {big_n})")
+    out += ["", "    /* refuse a step in which a number would not be finite (an absurd but "
+            "finite x) */",
+            "    if (!(" + "\n          && ".join(checks) + ")) {",
+            f"        return {w.up}_ERR_OVERFLOW;",
+            "    }"]
     out += ["", "    /* commit */", f"    for (i = 0; i < {p}; ++i) {{",
             "        s->last_integral[i] = xi[i];",
             "        s->integral[i] = next_integral[i];",
@@ -680,7 +736,7 @@ def render_source(spec: ControllerSpec, name: str, precision: Precision,
         "",
     ]
     out += _constants(w)
-    out += ["", *_dot(w), ""]
+    out += ["", *_dot(w), "", *_all_finite(w), ""]
     if adaptive:
         out += [*_law17(w), ""]
     if spec.anti_windup is not None:

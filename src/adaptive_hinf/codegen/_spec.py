@@ -78,6 +78,9 @@ class ControllerSpec:
         ``K_I = K0[:, :p]`` (conditional integration).
     back_calculation : ndarray, shape (p, m)
         ``k_aw K_I⁺``.
+    envelope : ndarray, shape (n,) or None
+        The bound on ``|x - x_trim|`` of :attr:`SampledController.measurement_envelope`
+        (``inf`` entries unbounded); ``None`` without one.
     """
 
     n: int
@@ -109,6 +112,7 @@ class ControllerSpec:
     anti_windup_gain: float
     integral_gain: FloatArray
     back_calculation: FloatArray
+    envelope: FloatArray | None = None
 
     @property
     def nbar(self) -> int:
@@ -198,4 +202,5 @@ def controller_spec(controller: SampledController) -> ControllerSpec:
         layer_factor=float(layer_factor), hold_tol=float(hold_tol),
         boundary_layer=float(beta), lower=lower, upper=upper, max_move=max_move,
         has_actuator=limits is not None, anti_windup=mode, anti_windup_gain=aw_gain,
-        integral_gain=k_i, back_calculation=kaw_m)
+        integral_gain=k_i, back_calculation=kaw_m,
+        envelope=controller.measurement_envelope)

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._exceptions import DimensionError, ParameterError
+from .._exceptions import DimensionError, NumericalError, ParameterError
 from .._jit import compile_once, njit
 from .._validation import (
     FloatArray,
@@ -31,6 +31,26 @@ DEFAULT_HOLD_TOL = 1e-10
 _SAFE_LOW, _SAFE_HIGH = 1e-100, 1e100
 #: Default tolerance on ``|sqrt(θ̂ᵀΣ⁻²θ̂) - 1|`` for a user-supplied initial estimate.
 DEFAULT_BOUNDARY_TOL = 1e-8
+
+
+#: Largest entry of the design's matrices the law evaluates: ``g = x̄ᵀ H x̄`` and
+#: ``‖Σg‖²`` are formed in double (products of up to four such numbers), so a matrix
+#: beyond ``10^50`` cannot be evaluated reliably (issue 19: ``P·1e150`` gave a bare
+#: ``OverflowError`` or an SVD that did not converge).
+MAX_DESIGN_ENTRY = 1e50
+
+
+def _check_magnitudes(aug: AugmentedSystem, k0: FloatArray, k: FloatArray,
+                      p: FloatArray) -> None:
+    """Refuse matrices too large for the law's arithmetic (``ParameterError``)."""
+    for name, arr in (("P", p), ("K0", k0), ("K", k), ("the plant's A_i", aug.A),
+                      ("the plant's B_i", aug.B)):
+        big = float(np.max(np.abs(arr), initial=0.0))
+        if big > MAX_DESIGN_ENTRY:
+            raise ParameterError(
+                f"{name} has an entry of magnitude {big:.3g}, beyond {MAX_DESIGN_ENTRY:.0e}: "
+                "law (17) cannot be evaluated in double precision with such numbers; "
+                "rescale the design (P is defined up to a positive factor)")
 
 
 class AdaptiveLaw(StateFeedbackLaw):
@@ -149,6 +169,7 @@ class AdaptiveLaw(StateFeedbackLaw):
         k0 = as_matrix(K0, "K0", (m, nbar))
         k = as_matrix_stack(K, "K", big_n, (m, nbar))
         p = check_symmetric(as_matrix(P, "P", (nbar, nbar)), "P", rtol=1e-9)
+        _check_magnitudes(aug, k0, k, p)
         eig = np.linalg.eigvalsh(p)
         if eig[0] <= 0:
             raise ParameterError(
@@ -165,6 +186,10 @@ class AdaptiveLaw(StateFeedbackLaw):
         self._G = np.ascontiguousarray(np.transpose(h, (0, 2, 1)).reshape(big_n * nbar, nbar))
         self._scale = float(np.linalg.norm(sigma, 2)) * math.sqrt(
             sum(float(np.linalg.norm(h[i], 2)) ** 2 for i in range(big_n)))
+        if not (np.all(np.isfinite(h)) and math.isfinite(self._scale)):
+            raise NumericalError(
+                "the law's regressor H_i = P (A_i + B_i K0) overflows for these numbers; "
+                "rescale the design (P is defined up to a positive factor)")
         self._hold_factor = self._hold_tol * self._scale
         self._boundary_layer = as_positive_scalar(boundary_layer, "boundary_layer",
                                                   allow_zero=True)

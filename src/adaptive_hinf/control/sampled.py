@@ -8,7 +8,7 @@ from typing import Any, Literal, get_args
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._exceptions import DimensionError, ParameterError
+from .._exceptions import DimensionError, MeasurementError, ParameterError
 from .._validation import FloatArray, as_matrix, as_positive_scalar, as_vector
 from ..plants.actuator import ActuatorLimits
 from .actuator_model import DeviationActuator
@@ -27,6 +27,23 @@ def check_integral_rule(value: object) -> IntegralRule:
     if value not in INTEGRAL_RULES:
         raise ParameterError(f"integration must be one of {INTEGRAL_RULES}; got {value!r}")
     return value  # type: ignore[return-value]
+
+
+def _check_envelope(value: ArrayLike | None, n: int) -> FloatArray | None:
+    """Validate ``measurement_envelope``: positive, finite or ``inf``, shape ``(n,)``."""
+    if value is None:
+        return None
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise DimensionError(f"measurement_envelope must be a number or have shape ({n},); "
+                             f"got shape {arr.shape}")
+    if np.any(np.isnan(arr)) or np.any(arr <= 0):
+        raise ParameterError(f"measurement_envelope must be positive (inf: unbounded); got "
+                             f"{arr.tolist()}")
+    arr.setflags(write=False)
+    return arr
 
 
 class SampledController:
@@ -64,6 +81,12 @@ class SampledController:
     anti_windup : AntiWindup, optional
         Protection of ``ξ`` against windup (needs ``actuator``); see :class:`AntiWindup`
         for the discrete laws. Default ``None``.
+    measurement_envelope : float or array_like, shape (n,), optional
+        The physical envelope of the measurement: :meth:`step` refuses a sample with
+        ``|x_i - x_trim_i| > measurement_envelope_i`` (a sensor glitch) with
+        :class:`~adaptive_hinf.MeasurementError` and leaves the state untouched. Default
+        ``None``: no envelope (non-finite measurements, and samples whose step would
+        overflow, are refused all the same).
 
     Raises
     ------
@@ -82,7 +105,11 @@ class SampledController:
 
     :meth:`step` validates and only then calls :meth:`_step_impl`, which computes the new
     state in locals and commits it at the end: a rejected measurement leaves the
-    controller unchanged.
+    controller unchanged. A measurement is rejected when it is not finite, when it is
+    outside ``measurement_envelope``, and when any number of the step (the error, the
+    integral, the command, the applied input, the law's memory) would not be finite: a
+    finite but absurd sample such as ``x = (1e308, 1e308)`` cannot return NaN, nor leave
+    a huge integral behind. :meth:`reset` returns to ``t = 0``.
 
     *Anti-windup in discrete time.* With ``u_cmd,k`` the command and ``v_k`` the applied
     input at sample ``k``, forward Euler updates
@@ -126,6 +153,7 @@ class SampledController:
         integration: IntegralRule = "forward_euler",
         actuator: ActuatorLimits | None = None,
         anti_windup: AntiWindup | None = None,
+        measurement_envelope: ArrayLike | None = None,
     ) -> None:
         if not isinstance(law, StateFeedbackLaw):
             raise ParameterError(
@@ -148,6 +176,7 @@ class SampledController:
                           else DeviationActuator(actuator, self._u_trim))
         self._protection = compile_anti_windup(law, p, anti_windup, actuator=actuator,
                                                period=self._ts)
+        self._envelope = _check_envelope(measurement_envelope, n)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -186,6 +215,11 @@ class SampledController:
     def u_trim(self) -> FloatArray:
         """The trim input added to the law's output (a copy), shape ``(m,)``."""
         return self._u_trim.copy()
+
+    @property
+    def measurement_envelope(self) -> FloatArray | None:
+        """The bound on ``|x - x_trim|`` per state (a copy), shape ``(n,)``, or ``None``."""
+        return None if self._envelope is None else self._envelope.copy()
 
     @property
     def integration(self) -> IntegralRule:
@@ -381,12 +415,38 @@ class SampledController:
             If a size is wrong (the message gives the expected and actual shape).
         NonFiniteError
             If the measurement or the reference holds NaN/inf; the state is unchanged.
+        MeasurementError
+            If the measurement is outside ``measurement_envelope``, or the step would
+            produce a non-finite number (an absurd but finite sample); the state is
+            unchanged.
         """
         x = as_vector(measurement_x, "measurement_x", self._n)
         r = as_vector(reference, "reference", self._p)
+        if self._envelope is not None:
+            with np.errstate(over="ignore", invalid="ignore"):
+                outside = ~(np.abs(x - self._x_trim) <= self._envelope)
+            if np.any(outside):
+                i = int(np.argmax(outside))
+                raise MeasurementError(
+                    f"measurement_x[{i}] = {float(x[i])!r} is outside the envelope "
+                    f"|x - x_trim| <= {float(self._envelope[i])!r}: refused, the "
+                    "controller's state is unchanged", reason="envelope")
         return self._step_impl(x, r)
 
+    def _refuse_overflow(self, *values: FloatArray) -> None:
+        """Refuse a step in which a number would not be finite (before anything commits)."""
+        if not all(bool(np.all(np.isfinite(v))) for v in values):
+            raise MeasurementError(
+                "the step overflows on this measurement (a number of the step would be "
+                "NaN or infinite): refused, the controller's state is unchanged; give the "
+                "controller a measurement_envelope to refuse such samples by their size",
+                reason="overflow")
+
     def _step_impl(self, x: FloatArray, r: FloatArray) -> FloatArray:
+        with np.errstate(over="ignore", invalid="ignore"):  # refused below, not warned
+            return self._step_checked(x, r)
+
+    def _step_checked(self, x: FloatArray, r: FloatArray) -> FloatArray:
         if self._actuator is not None:
             return self._step_limited(x, r, self._actuator)
         e = r - self._C1 @ x
@@ -399,6 +459,7 @@ class SampledController:
             next_integral = xi
         xbar = np.concatenate([xi, x - self._x_trim])
         u, memory = self._law._evaluate(xbar, self._memory)
+        self._refuse_overflow(e, xbar, next_integral, u, np.asarray(memory))
         # commit
         self._last_integral = xi
         self._integral = next_integral
@@ -431,6 +492,7 @@ class SampledController:
                                   else prot.increment(delta, u, applied, ts))
         else:
             next_integral = xi
+        self._refuse_overflow(e, xbar, next_integral, u, applied, np.asarray(memory))
         # commit
         self._last_integral = xi
         self._integral = next_integral
