@@ -18,11 +18,11 @@ import math
 
 import numpy as np
 import pytest
+from tests.codegen.conftest import CController, find_c_compiler, run_python
 
 from adaptive_hinf import MeasurementError, NonFiniteError, ParameterError
 from adaptive_hinf.control import AdaptiveLaw, SampledController
 from adaptive_hinf.workflows import paper_design
-from tests.codegen.conftest import CController, find_c_compiler, run_python
 
 #: The glitches: the issue's, a finite huge one that only the envelope catches, a spike
 #: far outside the envelope, and NaN.
