@@ -1,0 +1,197 @@
+"""Issue 19, items 1 and 3: nothing written outside ``--out``, nothing overwritten that the
+tool did not write, a write completes or leaves the old state, and the header of
+generated code claims only what the export verified.
+
+Oracles: the bytes of files outside the output (unchanged, compared with what was put
+there), the bytes of a hand-edited file (kept), the directory listing (no temporaries,
+no half pair), and for γ the NumPy certificate of Theorem 1
+(``certify_variable_gains``: LMI (16) at every corner pair) and the exact ZOH check of
+the frozen corner loops (``frozen_sampled_check``).
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from adaptive_hinf import load_design, save_design
+from adaptive_hinf.cli._main import main
+from adaptive_hinf.synthesis import frozen_sampled_check
+from adaptive_hinf.synthesis.certificate import certify_variable_gains
+from adaptive_hinf.workflows import paper_design
+
+from .conftest import one_line_error, run_cli, tiny_campaign
+
+SECRET = b'{"precious": "user data that no campaign may touch"}\n'
+
+
+# ---------------------------------------------------------------------- campaign
+def test_a_lock_that_is_a_link_is_refused_and_its_target_untouched(tmp_path: Path):
+    target = tmp_path / "precious.json"
+    target.write_bytes(SECRET)
+    out = tmp_path / "O"
+    out.mkdir()
+    (out / "campaign.lock").symlink_to(target)
+    proc = run_cli("campaign", tiny_campaign(tmp_path), "--out", out, "--workers", "0",
+                   "--quiet", "--no-report")
+    one_line_error(proc, 2, "symbolic link", "campaign.lock")
+    assert target.read_bytes() == SECRET
+    assert (out / "campaign.lock").is_symlink()
+
+
+def test_a_lock_that_is_a_fifo_is_refused_without_hanging(tmp_path: Path):
+    out = tmp_path / "O"
+    out.mkdir()
+    os.mkfifo(out / "campaign.lock")
+    proc = run_cli("campaign", tiny_campaign(tmp_path), "--out", out, "--workers", "0",
+                   "--quiet", "--no-report", timeout=120)
+    one_line_error(proc, 2, "not a regular file")
+
+
+@pytest.mark.parametrize("name", ["chunks", "worst_case", "design.json"])
+def test_a_preplaced_link_in_the_output_tree_is_refused(tmp_path: Path, name: str):
+    outside = tmp_path / "elsewhere"
+    outside.mkdir()
+    out = tmp_path / "O"
+    out.mkdir()
+    (out / name).symlink_to(outside, target_is_directory=True)
+    proc = run_cli("campaign", tiny_campaign(tmp_path), "--out", out, "--workers", "0",
+                   "--quiet", "--no-report")
+    one_line_error(proc, 2, "symbolic link", name)
+    assert list(outside.iterdir()) == []
+
+
+def test_a_link_inside_chunks_is_refused(tmp_path: Path):
+    target = tmp_path / "precious.json"
+    target.write_bytes(SECRET)
+    out = tmp_path / "O"
+    (out / "chunks").mkdir(parents=True)
+    (out / "chunks" / "chunk-000000.json").symlink_to(target)
+    proc = run_cli("campaign", tiny_campaign(tmp_path), "--out", out, "--workers", "0",
+                   "--quiet", "--no-report")
+    one_line_error(proc, 2, "symbolic link", "chunk-000000.json")
+    assert target.read_bytes() == SECRET
+
+
+# ---------------------------------------------------------------------- export
+@pytest.fixture(scope="module")
+def design():
+    return paper_design(gains="published")
+
+
+@pytest.fixture(scope="module")
+def design_file(design, tmp_path_factory):
+    path = tmp_path_factory.mktemp("design") / "design.json"
+    save_design(design, path)
+    return path
+
+
+def _export(design_file: Path, out: Path, *extra: str) -> int:
+    return main(["export", str(design_file), "--out", str(out), "--sample-time", "0.01",
+                 *extra])
+
+
+def test_export_keeps_a_hand_edited_file_unless_forced(design_file, tmp_path, capsys):
+    out = tmp_path / "o"
+    assert _export(design_file, out) == 0
+    assert _export(design_file, out) == 0  # its own, unedited files: replaced quietly
+    edited = (out / "ahinf.c").read_text() + "\n/* my fix */\n"
+    (out / "ahinf.c").write_text(edited)
+    capsys.readouterr()
+    assert _export(design_file, out) == 2
+    err = capsys.readouterr().err
+    assert "did not write (or was edited since)" in err and "Traceback" not in err
+    assert (out / "ahinf.c").read_text() == edited
+    assert _export(design_file, out, "--force") == 0
+    assert "my fix" not in (out / "ahinf.c").read_text()
+
+
+def test_export_never_writes_through_a_link(design_file, tmp_path, capsys):
+    target = tmp_path / "precious.h"
+    target.write_bytes(SECRET)
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "ahinf.h").symlink_to(target)
+    assert _export(design_file, out) == 2
+    assert "symbolic link" in capsys.readouterr().err
+    assert target.read_bytes() == SECRET
+    assert not (out / "ahinf.c").exists()
+    # with --force the link itself is replaced, its target still untouched
+    assert _export(design_file, out, "--force") == 0
+    assert not (out / "ahinf.h").is_symlink() and target.read_bytes() == SECRET
+
+
+def test_export_on_a_full_disk_leaves_the_old_pair(design_file, tmp_path, capsys,
+                                                   monkeypatch):
+    import adaptive_hinf._atomic as atomic
+
+    out = tmp_path / "o"
+    assert _export(design_file, out, "--name", "yaw") == 0
+    old = {p.name: p.read_bytes() for p in out.iterdir()}
+    real_fsync = os.fsync
+    calls = {"n": 0}
+
+    def fsync_fills_the_disk(fd: int) -> None:  # the second file does not fit
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real_fsync(fd)
+
+    monkeypatch.setattr(atomic.os, "fsync", fsync_fills_the_disk)
+    capsys.readouterr()
+    status = _export(design_file, out, "--name", "yaw", "--integration", "trapezoid")
+    err = capsys.readouterr().err
+    assert status == 74 and "disk is full" in err  # EX_IOERR, one line
+    assert "[Errno" not in err and "Traceback" not in err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == old  # no temporaries either
+
+
+def test_export_states_the_verified_gamma_not_the_files(design, tmp_path, capsys):
+    path = tmp_path / "design.json"
+    save_design(design, path)
+    data = json.loads(path.read_text())
+    data["gamma"] = 0.001
+    path.write_text(json.dumps(data))
+    cert = certify_variable_gains(design.aug, design.ellipsoid, design.weights, design.K0,
+                                  design.K, design.X)
+    assert cert.passed  # the oracle
+    assert _export(path, tmp_path / "o") == 0
+    head = (tmp_path / "o" / "ahinf.h").read_text()
+    assert f"gamma:       {cert.gamma_certified!r}" in head
+    assert "gamma:       0.001" not in head
+    assert "design.json states gamma = 0.001" in head
+
+
+def test_export_of_an_uncertified_design_says_it_has_none(design, tmp_path):
+    path = tmp_path / "design.json"
+    save_design(design, path)
+    data = json.loads(path.read_text())
+    # X (the certificate's Lyapunov matrix) replaced by I: the law (gains, P) is unchanged
+    # and stable at 100 Hz, but nothing certifies γ any more
+    nbar = len(data["gains"]["X"])
+    data["gains"]["X"] = [[float(i == j) for j in range(nbar)] for i in range(nbar)]
+    path.write_text(json.dumps(data))
+    edited = load_design(path)
+    assert not certify_variable_gains(edited.aug, edited.ellipsoid, edited.weights,
+                                      edited.K0, edited.K, edited.X).passed  # the oracle
+    assert _export(path, tmp_path / "o") == 0
+    head = (tmp_path / "o" / "ahinf.h").read_text()
+    assert "gamma:       not given" in head
+    assert "NO continuous-time certificate" in head
+
+
+def test_forced_export_at_an_unstable_rate_says_so_in_the_header(design, design_file,
+                                                                 tmp_path):
+    frozen = frozen_sampled_check(design, 0.02)
+    assert frozen.unstable  # the oracle: a frozen corner loop has radius 1.408 at 50 Hz
+    assert main(["export", str(design_file), "--out", str(tmp_path / "o"),
+                 "--sample-time", "0.02"]) == 2
+    assert main(["export", str(design_file), "--out", str(tmp_path / "o"),
+                 "--sample-time", "0.02", "--force"]) == 0
+    for name in ("ahinf.h", "ahinf.c"):
+        text = (tmp_path / "o" / name).read_text()
+        assert "UNSTABLE AT THIS SAMPLE TIME" in text and "1.408" in text
