@@ -430,14 +430,22 @@ def estimate_campaign(spec: CampaignSpec) -> CampaignEstimate:
                             cpu_seconds=(run_steps + search) / RUN_STEPS_PER_SECOND)
 
 
+def _design_digest(path: Path) -> str:
+    """SHA-256 of a design file named by a campaign (a regular file of bounded size)."""
+    from .._input_files import read_input_bytes
+    from ..synthesis.design_file import MAX_DESIGN_BYTES
+
+    return hashlib.sha256(read_input_bytes(path, "design.json",
+                                           limit=MAX_DESIGN_BYTES)).hexdigest()
+
+
 def _read_design(top: TableReader, base_dir: Path) -> DesignSpec:
     if top.has("design") and isinstance(top.raw("design"), str):
         rel = top.string("design")
         path = (base_dir / rel).resolve()
         if not path.is_file():
             raise top.error("design", f"design file {str(path)!r} does not exist")
-        return DesignSpec(source="file", path=path,
-                          sha256=hashlib.sha256(path.read_bytes()).hexdigest())
+        return DesignSpec(source="file", path=path, sha256=_design_digest(path))
     d = top.table("design", {})
     assert d is not None
     source = d.string("source", "paper", choices=("paper", "file"))
@@ -447,8 +455,7 @@ def _read_design(top: TableReader, base_dir: Path) -> DesignSpec:
         if not path.is_file():
             raise d.error("path", f"design file {str(path)!r} does not exist")
         d.finish()
-        return DesignSpec(source="file", path=path,
-                          sha256=hashlib.sha256(path.read_bytes()).hexdigest())
+        return DesignSpec(source="file", path=path, sha256=_design_digest(path))
     spec = DesignSpec(source="paper",
                       k0=d.string("k0", "published", choices=("published", "lmi")),
                       gains=d.string("gains", "synthesize", choices=("synthesize", "published")),
@@ -487,7 +494,7 @@ def _read_controllers(top: TableReader, nbar: int, m: int) -> tuple[ControllerSp
     return tuple(out)
 
 
-def _read_sampling(c: TableReader, dt: float) -> dict[str, Any]:
+def _read_sampling(c: TableReader, dt: float, t_final: float) -> dict[str, Any]:
     """``controller_update``, ``sample_time``, ``integral_rule`` of ``[campaign]``, checked by
     :class:`~adaptive_hinf.simulation.SimulationOptions` (the one validation of ``simulate``)."""
     from ..simulation import SimulationOptions
@@ -502,6 +509,9 @@ def _read_sampling(c: TableReader, dt: float) -> dict[str, Any]:
         raise c.error("sample_time", "controller_update = \"sampled\" needs the controller "
                       "period sample_time (s), an integer multiple of dt")
     ts = c.number("sample_time", positive=True)
+    if ts > t_final:
+        raise c.error("sample_time", f"{ts:g} s is longer than t_final = {t_final:g} s: the "
+                      "controller would act once per run; give a period shorter than the run")
     rule = c.string("integral_rule", "forward_euler", choices=("forward_euler", "trapezoid"))
     try:
         SimulationOptions(dt=dt, controller_update="sampled", sample_time=ts,
@@ -597,7 +607,7 @@ def parse_campaign(data: dict[str, Any], *, source: str = "<campaign>",
     samples = c.integer("trajectory_samples", 201, minimum=2,
                         maximum=LIMITS.max_trajectory_samples)
     name = c.string("name", Path(source).stem or "campaign")
-    sampling = _read_sampling(c, dt)
+    sampling = _read_sampling(c, dt, t_final)
     c.finish()
     nbar = system.n_states + system.n_outputs
     controllers = _read_controllers(top, nbar, system.n_inputs)
@@ -619,6 +629,10 @@ def parse_campaign(data: dict[str, Any], *, source: str = "<campaign>",
                         **sampling)
 
 
+#: Largest campaign file read (bytes): a campaign is a few dozen lines of TOML.
+MAX_CAMPAIGN_BYTES = 2**20
+
+
 def load_campaign(path: str | Path) -> CampaignSpec:
     """Read and validate a campaign file.
 
@@ -627,8 +641,9 @@ def load_campaign(path: str | Path) -> CampaignSpec:
     OSError
         If the file cannot be read (missing, a directory, no permission).
     ParameterError
-        If the file is not UTF-8, the TOML is malformed (with its line and column) or a key
-        is bad (named).
+        If the file is not a regular file (a FIFO, ``/dev/zero``), is larger than
+        ``MAX_CAMPAIGN_BYTES``, is not UTF-8, the TOML is malformed (with its line and
+        column) or a key is bad (named).
 
     Examples
     --------
@@ -639,8 +654,10 @@ def load_campaign(path: str | Path) -> CampaignSpec:
     >>> spec.runs, [c.name for c in spec.controllers]
     (4, ['nominal', 'adaptive'])
     """
+    from .._input_files import read_input_bytes
+
     path = Path(path)
-    raw = path.read_bytes()
+    raw = read_input_bytes(path, "campaign", limit=MAX_CAMPAIGN_BYTES)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as err:

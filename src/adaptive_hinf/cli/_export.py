@@ -33,6 +33,10 @@ __all__ = ["add_parser", "run"]
 
 PROG = "adaptive-hinf export"
 
+#: Largest N exported: the checks visit 4^N corner pairs (issue 19: N = 12 ran for over
+#: 300 s at 3.2 GB before this limit).
+MAX_EXPORT_PARAMS = 8
+
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``export`` subcommand to an ``argparse`` subparsers object."""
@@ -125,6 +129,13 @@ def _controller_from_design_file(path: Path, args: argparse.Namespace) -> _Loade
     except AdaptiveHinfError as err:
         raise ParameterError(f"{path} is not a design file of the expected layout: {err}"
                              ) from err
+    big_n = design.aug.n_params
+    if big_n > MAX_EXPORT_PARAMS:
+        raise ParameterError(
+            f"{path}: N = {big_n} uncertain parameters; the export checks the certificate and "
+            f"the sampled loop at all 4^N = {4 ** big_n:,} corner pairs (N = "
+            f"{MAX_EXPORT_PARAMS} is {4 ** MAX_EXPORT_PARAMS:,}, about a minute): at most "
+            f"N = {MAX_EXPORT_PARAMS} is exported")
     dep = design.info.get("deployment") or DeploymentOptions()
     sample_time = args.sample_time if args.sample_time is not None else dep.sample_time
     if sample_time is None:
@@ -205,7 +216,12 @@ def _sampled_checks(loaded: _Loaded, args: argparse.Namespace) -> _Loaded:
 
     ts = loaded.controller.sample_time
     if loaded.law == "adaptive":
-        frozen = frozen_sampled_check(loaded.design, ts)
+        try:
+            frozen = frozen_sampled_check(loaded.design, ts)
+        except (ArithmeticError, ValueError) as err:  # LinAlgError is a ValueError
+            raise ParameterError(
+                f"the sampled loop at T_s = {ts:g} s cannot be computed (the ZOH "
+                f"discretisation breaks down: {err}); give a realistic sample time") from None
         if frozen.unstable:
             text = (f"at T_s = {ts:g} s ({1.0 / ts:.4g} Hz) a frozen corner loop of the "
                     f"sampled controller is unstable (spectral radius "

@@ -26,6 +26,7 @@ code   meaning
 from __future__ import annotations
 
 import argparse
+import contextlib
 import errno
 import importlib
 import logging
@@ -211,6 +212,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the process exit status."""
+    for stream in (sys.stdout, sys.stderr):  # a non-UTF-8 file name is printed escaped
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            with contextlib.suppress(ValueError, OSError, TypeError):
+                reconfigure(errors="backslashreplace")
     try:
         args = build_parser().parse_args(argv)
     except KeyboardInterrupt:

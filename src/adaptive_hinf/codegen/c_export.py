@@ -48,6 +48,14 @@ _STAMP_RE = re.compile(r"/\* adaptive-hinf export: sha256 ([0-9a-f]{64}) of the 
 _MAX_EXISTING = 64 * 2**20  # a larger file at a target name is not one export_c wrote
 
 
+def _comment_text(value: object) -> str:
+    """``value`` as text that is safe inside a C comment: one line of printable UTF-8
+    (a file name that is not UTF-8 is escaped) that cannot close the comment."""
+    text = str(value).encode("utf-8", "backslashreplace").decode("utf-8")
+    text = "".join(ch if ch.isprintable() else f"\\x{ord(ch):02x}" for ch in text)
+    return text.replace("*/", "* /").replace("/*", "/ *")
+
+
 def _stamped(text: str) -> str:
     body = text if text.endswith("\n") else text + "\n"
     digest = hashlib.sha256(body.encode("utf-8")).hexdigest()
@@ -279,8 +287,9 @@ def export_c(
         warnings.warn(f"the exported controller is {line} Choose a sample time at most the "
                       "limit, or a design certified for this rate.",
                       UncertifiedSampleTimeWarning, stacklevel=2)
-    facts = HeaderFacts(version=__version__, source=str(design_source), gamma=level,
-                        certificate_line=line, notes=tuple(str(n) for n in notes))
+    facts = HeaderFacts(version=__version__, source=_comment_text(design_source),
+                        gamma=level, certificate_line=line,
+                        notes=tuple(_comment_text(n) for n in notes))
     header_text = _stamped(render_header(spec, name, precision, facts))
     source_text = _stamped(render_source(spec, name, precision, facts))
     header, source = folder / f"{name}.h", folder / f"{name}.c"

@@ -28,7 +28,12 @@ def _state_space_parts(system: Any) -> tuple[FloatArray, FloatArray, FloatArray,
     if module == "control" and not hasattr(system, "A"):  # a TransferFunction, say
         from .._optional import require_control
 
-        system = require_control("UncertainAffineSystem.from_statespace").ss(system)
+        try:
+            system = require_control("UncertainAffineSystem.from_statespace").ss(system)
+        except (TypeError, ValueError) as err:  # a NonlinearIOSystem, say
+            raise ParameterError(
+                f"nominal must be a linear time-invariant system; got {type(system).__name__} "
+                f"({err}); linearise it first (control.linearize(sys, xeq, ueq))") from None
     elif module == "scipy" and not hasattr(system, "A") and hasattr(system, "to_ss"):
         system = system.to_ss()  # scipy.signal.lti / TransferFunction / ZerosPolesGain
     if not all(hasattr(system, k) for k in "ABCD"):

@@ -37,12 +37,22 @@ def load_yaw_csv(path: str | Path) -> YawData:
     FileNotFoundError
         If the file does not exist.
     ParameterError
-        Missing columns (named, with the columns found), a cell that is not a number
-        (row and column named), or time not strictly increasing.
+        Not a regular file (a FIFO, ``/dev/zero``), a line csv cannot read (a field
+        beyond its size limit), missing columns (named, with the columns found), a cell
+        that is not a number (row and column named), or time not strictly increasing.
     NonFiniteError
         NaN, inf or an empty cell (row and column named).
     """
-    p = Path(path)
+    from .._input_files import check_input_file
+
+    p = check_input_file(path, "CSV")
+    try:
+        return _read_yaw_csv(p)
+    except csv.Error as err:  # e.g. a field beyond csv's field size limit
+        raise ParameterError(f"{p}: not a readable CSV file ({err})") from None
+
+
+def _read_yaw_csv(p: Path) -> YawData:
     with p.open(newline="", encoding="utf-8") as fh:
         reader = csv.reader(fh)
         try:

@@ -449,6 +449,11 @@ def simulate(
 def _check_before_run(plant: PlantModel, law: StateFeedbackLaw, scenario: Scenario,
                       setup: _Setup, opts: SimulationOptions, *, check_step: bool) -> bool:
     """The size and step-size checks of :func:`simulate`; ``True`` if the step is unsafe."""
+    if opts.sample_time is not None and opts.sample_time > scenario.t_final:
+        raise ParameterError(
+            f"sample_time = {opts.sample_time:g} s is longer than t_final = "
+            f"{scenario.t_final:g} s: the controller would act once; give a period shorter "
+            "than the run")
     n_steps = step_count(scenario.t_final, opts.dt)
     stages = len(get_integrator(opts.method).nodes)
     width = (2 * setup.nbar + 3 * setup.m + 3 * setup.p + 2 * setup.l + 2 * setup.big_n

@@ -335,9 +335,52 @@ def save_design(design: DesignLike, path: str | os.PathLike[str], *,
 
 
 # ----------------------------------------------------------------------------- loading
+#: Largest design.json read (bytes); the paper's is 6 kB, N = 8 about 200 kB.
+MAX_DESIGN_BYTES = 16 * 2**20
+#: Longest number literal and deepest nesting a design.json may have.
+MAX_NUMBER_CHARS = 400
+MAX_DEPTH = 64
+
+
+def _number(kind: type) -> Any:
+    def parse(text: str) -> Any:
+        if len(text) > MAX_NUMBER_CHARS:
+            raise ParameterError(f"a number of {len(text):,} characters (at most "
+                                 f"{MAX_NUMBER_CHARS} are read)")
+        return kind(text)
+
+    return parse
+
+
+def _depth(text: str) -> int:
+    """The deepest bracket nesting of JSON ``text`` (strings skipped)."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+            if deepest > MAX_DEPTH:
+                return deepest
+        elif ch in "]}":
+            depth -= 1
+    return deepest
+
+
 def _read_json(path: Path) -> dict[str, Any]:
+    from .._input_files import read_input_bytes
+
     try:
-        raw = path.read_bytes()
+        raw = read_input_bytes(path, "design.json", limit=MAX_DESIGN_BYTES)
     except IsADirectoryError as err:
         raise ParameterError(f"{path}: is a directory, not a design.json") from err
     except FileNotFoundError as err:
@@ -349,12 +392,20 @@ def _read_json(path: Path) -> dict[str, Any]:
     except UnicodeDecodeError as err:
         raise ParameterError(f"{path}: not a UTF-8 text file (byte {err.start}); a "
                              f"design.json is JSON text; {_RERUN}") from err
+    if _depth(text) > MAX_DEPTH:
+        raise ParameterError(f"{path}: brackets nested deeper than {MAX_DEPTH}; not a "
+                             f"design.json; {_RERUN}")
     try:
-        data = json.loads(text)
+        data = json.loads(text, parse_int=_number(int), parse_float=_number(float))
     except json.JSONDecodeError as err:
         raise ParameterError(f"{path}: not valid JSON (truncated or damaged? line "
                              f"{err.lineno}, column {err.colno}: {err.msg}); {_RERUN}"
                              ) from err
+    except ParameterError as err:
+        raise ParameterError(f"{path}: {err}; {_RERUN}") from None
+    except (ValueError, RecursionError) as err:
+        raise ParameterError(f"{path}: not a readable design.json ({err}); {_RERUN}"
+                             ) from None
     if not isinstance(data, dict):
         raise ParameterError(f"{path}: expected a JSON object (a design.json); got "
                              f"{type(data).__name__}")
@@ -511,5 +562,5 @@ def load_design(path: str | os.PathLike[str]) -> VariableGainDesign:
         return _design_from(data, where)
     except AdaptiveHinfError:
         raise
-    except (TypeError, ValueError, KeyError) as err:
+    except (TypeError, ValueError, KeyError, ArithmeticError) as err:
         raise ParameterError(f"{where}: malformed design file ({err}); {_RERUN}") from err
