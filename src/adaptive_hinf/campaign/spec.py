@@ -443,7 +443,7 @@ def _read_design(top: TableReader, base_dir: Path) -> DesignSpec:
     if top.has("design") and isinstance(top.raw("design"), str):
         rel = top.string("design")
         path = (base_dir / rel).resolve()
-        if not path.is_file():
+        if not path.exists():
             raise top.error("design", f"design file {str(path)!r} does not exist")
         return DesignSpec(source="file", path=path, sha256=_design_digest(path))
     d = top.table("design", {})
@@ -452,7 +452,7 @@ def _read_design(top: TableReader, base_dir: Path) -> DesignSpec:
     if source == "file":
         rel = d.string("path")
         path = (base_dir / rel).resolve()
-        if not path.is_file():
+        if not path.exists():
             raise d.error("path", f"design file {str(path)!r} does not exist")
         d.finish()
         return DesignSpec(source="file", path=path, sha256=_design_digest(path))
