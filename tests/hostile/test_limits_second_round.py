@@ -68,7 +68,7 @@ def test_a_special_file_is_refused_without_hanging(tmp_path, kind):
         if not path.exists():
             pytest.skip("no /dev/zero here")
     one_line_error(_export(path, tmp_path), 2)
-    with pytest.raises(ParameterError, match="not a design.json file|no such"):
+    with pytest.raises(ParameterError, match=r"not a design\.json file|no such"):
         load_design(path)
     one_line_error(run_cli("campaign", path, "--out", tmp_path / "c", timeout=120), 2,
                    "not a campaign file")
