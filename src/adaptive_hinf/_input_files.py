@@ -9,6 +9,7 @@ than the caller's limit before reading it, each with a one-line
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 from pathlib import Path
@@ -32,13 +33,15 @@ def check_input_file(path: str | os.PathLike[str], what: str) -> Path:
 
     Raises
     ------
-    FileNotFoundError
-        If it does not exist (the caller words that).
+    FileNotFoundError, IsADirectoryError
+        If it does not exist, or is a directory (the caller words those).
     ParameterError
         If it is a FIFO, a device, a socket or a directory.
     """
     p = Path(path)
     mode = os.stat(p).st_mode
+    if stat.S_ISDIR(mode):
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(p))
     if not stat.S_ISREG(mode):
         raise ParameterError(f"{p}: is {_kind(mode)}, not a {what} file; give a regular file")
     return p
@@ -49,7 +52,7 @@ def read_input_bytes(path: str | os.PathLike[str], what: str, *, limit: int) -> 
 
     Raises
     ------
-    FileNotFoundError, PermissionError, OSError
+    FileNotFoundError, IsADirectoryError, PermissionError, OSError
         From opening it (the caller words those).
     ParameterError
         If it is not a regular file, or larger than ``limit``.
@@ -58,6 +61,8 @@ def read_input_bytes(path: str | os.PathLike[str], what: str, *, limit: int) -> 
     fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
     try:
         info = os.fstat(fd)
+        if stat.S_ISDIR(info.st_mode):  # as open() says it (the CLI's "no input", 66)
+            raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(p))
         if not stat.S_ISREG(info.st_mode):
             raise ParameterError(f"{p}: is {_kind(info.st_mode)}, not a {what} file; give a "
                                  "regular file")

@@ -25,6 +25,7 @@ import itertools
 import json
 import logging
 import os
+import threading
 import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
@@ -175,18 +176,60 @@ def connect_scheduler(address: str, *, timeout: float = CONNECT_TIMEOUT) -> Any:
     if not sep or scheme not in ("tcp", "tls", "inproc", "ucx", "ws", "wss") or not rest:
         raise ParameterError(f"--scheduler {address!r}: expected tls://HOST:PORT or "
                              "tcp://HOST:PORT")
+    if scheme == "inproc":
+        raise ParameterError(f"--scheduler {address!r}: an inproc:// address names a "
+                             "scheduler inside one process and cannot be reached from "
+                             "another; give tls://HOST:PORT or tcp://HOST:PORT")
     if scheme == "tcp":
         warnings.warn(f"--scheduler {address}: plain tcp:// is neither encrypted nor "
                       "authenticated, and the client unpickles what workers send (anyone "
                       "who can reach the cluster can run code here); prefer tls:// (see "
                       "docs/campaigns.md)", UserWarning, stacklevel=2)
-    try:
-        return Client(address, set_as_default=False, timeout=timeout)
-    except (OSError, TimeoutError, ValueError) as err:
+    # Client's own timeout does not bound every stage (a listener that accepts and never
+    # answers held it 94 s): connect in a daemon thread and stop waiting at the deadline.
+    # Whatever the connection raises (a listener that is not Dask, tls:// without TLS
+    # settings) is the one-line error, with distributed's own log of it kept quiet.
+    outcome: dict[str, Any] = {}
+    settled = threading.Event()
+
+    def connect() -> None:
+        try:
+            outcome["client"] = Client(address, set_as_default=False, timeout=timeout)
+        except BaseException as err:
+            outcome["error"] = (type(err), str(err).splitlines()[0] if str(err) else "")
+            settled.set()
+            # The traceback holds the half-built Client; freeing it would run its __del__,
+            # which waits 20 s to close and prints a traceback. This daemon thread keeps
+            # it until the process ends (a failed connection ends the command).
+            threading.Event().wait()
+        settled.set()
+
+    saved = {name: logging.getLogger(name).level for name in
+             ("distributed", "tornado", *logging.root.manager.loggerDict)
+             if name.split(".", 1)[0] in ("distributed", "tornado")}
+    if logging.getLogger().getEffectiveLevel() > logging.DEBUG:
+        raise_log_level(("distributed", "tornado"), logging.CRITICAL)
+    thread = threading.Thread(target=connect, name="adaptive-hinf-connect", daemon=True)
+    thread.start()
+    settled.wait(timeout + 1.0)
+    if "client" in outcome:
+        for name, level in saved.items():  # a working connection logs as before
+            logging.getLogger(name).setLevel(level)
+        return outcome["client"]
+    if "error" not in outcome:
         raise SchedulerUnavailableError(
-            f"--scheduler {address}: no Dask scheduler answered within {timeout:g} s "
-            f"({type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''})"
-        ) from err
+            f"--scheduler {address}: no Dask scheduler answered within {timeout:g} s (a "
+            "listener there accepted the connection but did not answer as a scheduler)")
+    kind, first = outcome["error"]
+    if issubclass(kind, KeyboardInterrupt):
+        raise KeyboardInterrupt
+    if issubclass(kind, OSError | TimeoutError):
+        what = f"no Dask scheduler answered within {timeout:g} s"
+    else:
+        what = ("the connection failed; is it a Dask scheduler, and are its TLS settings "
+                "(distributed.comm.tls.*) configured for tls://?")
+    raise SchedulerUnavailableError(
+        f"--scheduler {address}: {what} ({kind.__name__}: {first})") from None
 
 
 @contextlib.contextmanager
