@@ -290,8 +290,10 @@ def uncertainty_scale_margin(
                "raise alpha_max to look further")
     else:
         status = MarginStatus.FOUND
-        msg = (f"{what}: Theorem 1{cap} holds for α Σ with α <= {lo:.6g} and fails at "
-               f"α = {hi:.6g} (γ = {g_lo:.6g} at α = {lo:.6g})")
+        msg = (f"{what}: Theorem 1{cap} is certified for α Σ with α <= {lo:.6g} "
+               f"(γ = {g_lo:.6g} at α = {lo:.6g}); this search did not certify α = {hi:.6g}. "
+               f"α = {lo:.6g} is a lower bound on the margin, not the margin: another X or "
+               "solver may certify a larger α")
     box = design.ellipsoid.bounding_box().half_widths
     half = (lo if np.isfinite(lo) else 0.0) * np.asarray(box, dtype=np.float64)
     return UncertaintyMargin(
