@@ -77,6 +77,16 @@ def test_a_link_inside_chunks_is_refused(tmp_path: Path):
     assert target.read_bytes() == SECRET
 
 
+def test_a_foreign_report_in_a_fresh_out_is_not_overwritten(tmp_path: Path):
+    out = tmp_path / "O"
+    out.mkdir()
+    (out / "report.html").write_bytes(SECRET)
+    proc = run_cli("campaign", tiny_campaign(tmp_path), "--out", out, "--workers", "0",
+                   "--quiet")
+    one_line_error(proc, 2, "report.html", "not written by a campaign")
+    assert (out / "report.html").read_bytes() == SECRET
+
+
 # ---------------------------------------------------------------------- export
 @pytest.fixture(scope="module")
 def design():

@@ -412,7 +412,7 @@ class PreparedOutput:
 
 
 #: Top-level files a campaign writes (and trusts only with the digest it recorded).
-_OWN_FILES = ("design.json", "certificates.json")
+_OWN_FILES = ("design.json", "certificates.json", "report.html")
 
 
 def _write_manifest(out: Path, manifest: dict[str, Any]) -> None:
