@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 from ._exceptions import AdaptiveHinfError as AdaptiveHinfError
 from ._exceptions import DimensionError as DimensionError
+from ._exceptions import MeasurementError as MeasurementError
 from ._exceptions import NonFiniteError as NonFiniteError
 from ._exceptions import NotStabilizableError as NotStabilizableError
 from ._exceptions import NumericalError as NumericalError
@@ -150,6 +151,7 @@ __all__ = [
     "FixedGainLaw",
     "FogelHuangIdentifier",
     "LinearUncertainPlant",
+    "MeasurementError",
     "NominalDesign",
     "NominalHinfOptions",
     "NonFiniteError",

@@ -405,9 +405,10 @@ def simulate(
     -------
     SimulationResult
         With ``status`` ``DIVERGED`` (arrays truncated) if the state becomes non-finite
-        or exceeds ``DIVERGENCE_FACTOR = 1e8`` times the scale of the scenario
+        or exceeds ``DIVERGENCE_FACTOR = 1e5`` times the scale of the scenario
         (``max(1, |x0|, |x_trim|, |u_trim|)`` and the largest ``|r_d|``, ``|ω|`` so far),
-        ``NUMERICALLY_UNSTABLE`` instead when the step-size check had flagged ``dt``.
+        ``NUMERICALLY_UNSTABLE`` when the step-size check had flagged ``dt`` (also for a
+        run that reaches ``t_final``: its numbers are not evidence either way).
 
     Raises
     ------
@@ -453,6 +454,11 @@ def simulate(
 def _check_before_run(plant: PlantModel, law: StateFeedbackLaw, scenario: Scenario,
                       setup: _Setup, opts: SimulationOptions, *, check_step: bool) -> bool:
     """The size and step-size checks of :func:`simulate`; ``True`` if the step is unsafe."""
+    if opts.sample_time is not None and opts.sample_time > scenario.t_final:
+        raise ParameterError(
+            f"sample_time = {opts.sample_time:g} s is longer than t_final = "
+            f"{scenario.t_final:g} s: the controller would act once; give a period shorter "
+            "than the run")
     n_steps = step_count(scenario.t_final, opts.dt)
     stages = len(get_integrator(opts.method).nodes)
     width = (2 * setup.nbar + 3 * setup.m + 3 * setup.p + 2 * setup.l + 2 * setup.big_n
@@ -490,7 +496,9 @@ def _simulate_compiled(plant: PlantModel, law: StateFeedbackLaw, scenario: Scena
     keep = slice(0, last + 1)
     status = res.status[0]
     message = "reached t_final"
-    if status is not SimulationStatus.SUCCESS:
+    if status is SimulationStatus.NUMERICALLY_UNSTABLE and last == res.n_steps:
+        message = _UNSTABLE_TO_THE_END
+    elif status is not SimulationStatus.SUCCESS:
         message = _diverged_message(status, float(res.t[min(last + 1, res.n_steps)]),
                                     float(res.t[last]))
     grid = _Grid(t=res.t, h=float(res.t[1] - res.t[0]), reference=res.reference[0],
@@ -501,6 +509,13 @@ def _simulate_compiled(plant: PlantModel, law: StateFeedbackLaw, scenario: Scena
     if progress is not None:
         progress(float(res.t[last]), float(res.t[-1]))
     return _assemble(setup, grid, run, opts)
+
+
+#: The message of a run that reached ``t_final`` with a step the check found unsafe.
+_UNSTABLE_TO_THE_END = (
+    "reached t_final, but the integration is numerically unstable with this dt (see the "
+    "step-size warning): a mode the integrator amplifies spuriously makes the numbers say "
+    "nothing about the system, so the run is not a success")
 
 
 def _diverged_message(status: SimulationStatus, t_out: float, t_last: float) -> str:
@@ -783,6 +798,8 @@ def _integrate(plant: PlantModel, law: StateFeedbackLaw, setup: _Setup, grid: _G
             progress(float(t[k]), float(t[-1]))
     if progress is not None:
         progress(float(t[last]), float(t[-1]))
+    if unstable and status is SimulationStatus.SUCCESS:
+        status, message = SimulationStatus.NUMERICALLY_UNSTABLE, _UNSTABLE_TO_THE_END
     keep = slice(0, last + 1)
     return _Run(xbar=xs[keep], u_dev=us[keep], theta_hat=ths[keep], last=last,
                 status=status, message=message,
