@@ -5,6 +5,7 @@ from .augmentation import PerformanceWeights as PerformanceWeights
 from .augmentation import augment_with_integrator as augment_with_integrator
 from .parameter_sets import Box as Box
 from .parameter_sets import Ellipsoid as Ellipsoid
+from .parameter_sets import VertexSet as VertexSet
 from .uncertain_system import UncertainAffineSystem as UncertainAffineSystem
 
 __all__ = [
@@ -13,5 +14,6 @@ __all__ = [
     "Ellipsoid",
     "PerformanceWeights",
     "UncertainAffineSystem",
+    "VertexSet",
     "augment_with_integrator",
 ]

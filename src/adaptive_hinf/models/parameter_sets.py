@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -11,7 +13,20 @@ from numpy.typing import ArrayLike
 from .._exceptions import DimensionError, ParameterError
 from .._validation import FloatArray, as_finite_array, as_vector, check_symmetric
 
-__all__ = ["Box", "Ellipsoid"]
+__all__ = ["Box", "Ellipsoid", "VertexSet"]
+
+#: ``"box"``: the ``2^N`` corners of the bounding box (Remark 2, the paper's choice);
+#: ``"polytope"``: the vertices of the tighter circumscribing polytope of
+#: :meth:`Ellipsoid.circumscribing_vertices`.
+VertexSet = Literal["box", "polytope"]
+_VERTEX_SETS = ("box", "polytope")
+
+
+def _unit_directions(dim: int) -> FloatArray:
+    """The ``3^N - 1`` directions ``d ∈ {-1, 0, 1}^N, d ≠ 0``, normalised, shape (3^N-1, N)."""
+    dirs = np.array([d for d in itertools.product((-1.0, 0.0, 1.0), repeat=dim) if any(d)])
+    return np.asarray(dirs / np.linalg.norm(dirs, axis=1, keepdims=True), dtype=np.float64)
+
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,6 +153,92 @@ class Ellipsoid:
         Half widths are ``sqrt((Σ²)_ii)``, which equal ``σ_i`` for a diagonal ``Σ``.
         """
         return Box(np.sqrt(np.diag(self.sigma_squared)))
+
+    @classmethod
+    def from_box(cls, half_widths: ArrayLike) -> Ellipsoid:
+        r"""The smallest ellipsoid containing the box ``{θ : |θ_i| <= h_i}``.
+
+        Its semi-axes are ``Σ = sqrt(N) diag(h)`` and it passes through the ``2^N``
+        corners of the box (the Löwner-John ellipsoid of a box, by its symmetry).
+
+        Parameters
+        ----------
+        half_widths : array_like, shape (N,)
+            Positive half widths, e.g. the normalised ranges of a recentred model (1 each).
+
+        Notes
+        -----
+        *Conservatism.* Δ is larger than the box: its volume is
+        :meth:`box_volume_ratio` times the box's (1.57 for N = 2, 2.72 for N = 3), and it
+        reaches ``sqrt(N) h_i`` along each axis, where the box stops at ``h_i``. The
+        bounding box of Δ (Remark 2) is the box scaled by ``sqrt(N)``: its corners lie
+        outside Δ (``θᵀΣ⁻²θ = N``), which is why vertex conditions on it are conservative
+        (use ``vertices="polytope"``) and why the necessary checks of the sampled
+        controller look at Δ and ∂Δ, the set law (17) reaches, not at those corners.
+
+        Examples
+        --------
+        >>> E = Ellipsoid.from_box([1.0, 1.0])
+        >>> E.sigma.diagonal().round(4), round(E.box_volume_ratio([1.0, 1.0]), 4)
+        (array([1.4142, 1.4142]), 1.5708)
+        """
+        h = as_vector(half_widths, "half_widths")
+        if np.any(h <= 0):
+            raise ParameterError(f"half_widths must be positive; got {h}")
+        return cls(math.sqrt(h.size) * h)
+
+    def box_volume_ratio(self, half_widths: ArrayLike) -> float:
+        """``vol(Δ) / vol(box)`` for the box of ``half_widths`` (Δ's excess over it)."""
+        h = as_vector(half_widths, "half_widths", self.dim)
+        n = self.dim
+        ball = math.pi ** (n / 2) / math.gamma(n / 2 + 1)
+        return float(ball * abs(np.linalg.det(self.sigma)) / np.prod(2.0 * h))
+
+    def circumscribing_vertices(self, kind: VertexSet = "polytope") -> FloatArray:
+        r"""Vertices of a polytope containing Δ, shape ``(V, N)``.
+
+        ``"box"``: the ``2^N`` corners of :meth:`bounding_box` (Remark 2), at normalised
+        radius up to ``sqrt(N)``. ``"polytope"``: ``Σ`` times the vertices of the
+        intersection of the ``3^N - 1`` half-spaces tangent to the unit ball at the
+        directions ``d/‖d‖``, ``d ∈ {-1, 0, 1}^N \ {0}`` (for ``N = 2`` the regular
+        octagon, vertices at radius ``1/cos(π/8) = 1.082`` instead of ``sqrt 2``; for
+        ``N = 1`` the interval itself). Both contain Δ (every facet is tangent to or
+        outside ∂Δ; :func:`~adaptive_hinf.synthesis.certificate.check_vertices_contain`
+        verifies it in NumPy). For a full (non-diagonal) ``Σ`` the box uses the axis
+        widths of Δ; the polytope is built in Σ's whitened coordinates.
+
+        Notes
+        -----
+        LMI (16) and the sampled-data LMIs are bi-affine in ``(θ, θ̂)`` (affine in ``θ``
+        for fixed ``θ̂`` and conversely), so negativity at the pairs of vertices of any
+        polytope containing Δ implies it on Δ × Δ: the box of Remark 2 is one choice and a
+        tighter polytope is sound as well.
+        """
+        if kind not in _VERTEX_SETS:
+            raise ParameterError(f"vertices must be one of {_VERTEX_SETS}; got {kind!r}")
+        if kind == "box" or self.dim == 1:
+            return self.bounding_box().vertices()
+        from scipy.spatial import HalfspaceIntersection
+
+        dirs = _unit_directions(self.dim)
+        halfspaces = np.hstack([dirs, -np.ones((dirs.shape[0], 1))])  # d·u - 1 <= 0
+        hs = HalfspaceIntersection(halfspaces, np.zeros(self.dim))
+        u = np.asarray(hs.intersections, dtype=np.float64)
+        u = np.unique(np.round(u, 12), axis=0)
+        return np.asarray(u @ self.sigma.T, dtype=np.float64)
+
+    def boundary_samples(self, *, interior: bool = False) -> FloatArray:
+        """Points of ∂Δ (and, with ``interior``, of Δ) for the frozen necessary checks.
+
+        The ``3^N - 1`` points ``Σ d/‖d‖``, ``d ∈ {-1, 0, 1}^N, d ≠ 0`` (for ``N = 1``:
+        ``±σ``): the axis and diagonal directions of ∂Δ, where law (17) puts ``θ̂``. With
+        ``interior`` the centre ``0`` and the same directions at half radius are added.
+        Shape ``(S, N)``.
+        """
+        pts = _unit_directions(self.dim) @ self.sigma.T
+        if interior:
+            pts = np.vstack([pts, np.zeros((1, self.dim)), 0.5 * pts])
+        return np.asarray(pts, dtype=np.float64)
 
     def boundary_point(self, direction: ArrayLike | None = None) -> FloatArray:
         """A point ``Σ v / ||v||`` on the boundary (default ``v = (1, ..., 1)``)."""

@@ -6,6 +6,7 @@ from .certificate import certify_nominal as certify_nominal
 from .certificate import certify_variable_gains as certify_variable_gains
 from .certificate import corner_pairs as corner_pairs
 from .certificate import relevant_coordinates as relevant_coordinates
+from .certificate import vertex_pairs as vertex_pairs
 from .closed_loop import ClosedLoopForm as ClosedLoopForm
 from .closed_loop import closed_loop_matrices as closed_loop_matrices
 from .closed_loop import closed_loop_signal_names as closed_loop_signal_names
@@ -39,12 +40,14 @@ from .result import NominalDesign as NominalDesign
 from .result import VariableGainCertificate as VariableGainCertificate
 from .result import VariableGainDesign as VariableGainDesign
 from .sampled_data import FrozenSampledCheck as FrozenSampledCheck
+from .sampled_data import LawFrozenCheck as LawFrozenCheck
 from .sampled_data import SampledCertificate as SampledCertificate
 from .sampled_data import SampledDataOptions as SampledDataOptions
 from .sampled_data import SampledLoopData as SampledLoopData
 from .sampled_data import certify_sampled as certify_sampled
 from .sampled_data import continuous_limit_gamma as continuous_limit_gamma
 from .sampled_data import frozen_sampled_check as frozen_sampled_check
+from .sampled_data import law_frozen_check as law_frozen_check
 from .sampled_data import max_sample_interval as max_sample_interval
 from .sampled_data import min_unstable_sample_interval as min_unstable_sample_interval
 from .sampled_data import sampled_lmi_blocks as sampled_lmi_blocks
@@ -68,6 +71,7 @@ __all__ = [
     "DesignStatus",
     "Disk",
     "FrozenSampledCheck",
+    "LawFrozenCheck",
     "LoopMargins",
     "MarginStatus",
     "NominalCertificate",
@@ -102,6 +106,7 @@ __all__ = [
     "frozen_sampled_check",
     "hinf_norm",
     "hinf_riccati_solution",
+    "law_frozen_check",
     "load_design",
     "loop_margins",
     "max_sample_interval",
@@ -118,5 +123,6 @@ __all__ = [
     "save_design",
     "uncertainty_scale_margin",
     "variable_gain_synthesis",
+    "vertex_pairs",
     "worst_frozen_pair",
 ]

@@ -10,18 +10,21 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .._exceptions import ParameterError
 from .._validation import FloatArray
-from ..models import AugmentedSystem, Box, Ellipsoid, PerformanceWeights
+from ..models import AugmentedSystem, Box, Ellipsoid, PerformanceWeights, VertexSet
 from ._norms import hinf_norm, hinf_norm_batch
 from .regions import PoleRegion
 
 __all__ = [
     "certify_nominal",
     "certify_variable_gains",
+    "check_vertices_contain",
     "collinear_groups",
     "corner_pairs",
     "group_corners",
     "relevant_coordinates",
+    "vertex_pairs",
 ]
 
 
@@ -258,6 +261,45 @@ def corner_pairs(
     return th, thh
 
 
+def check_vertices_contain(ellipsoid: Ellipsoid, vertices: FloatArray, *,
+                           rtol: float = 1e-9) -> float:
+    """Smallest distance from the centre to a facet of ``hull(vertices)`` in Σ-whitened
+    coordinates; the hull contains Δ iff it is ``>= 1`` (checked, ``ParameterError`` if not).
+
+    NumPy/SciPy only (``scipy.spatial.ConvexHull``): the independent check that a vertex
+    set used in place of the box of Remark 2 covers the ellipsoid.
+    """
+    u = np.linalg.solve(ellipsoid.sigma, np.asarray(vertices, dtype=np.float64).T).T
+    if ellipsoid.dim == 1:
+        dist = float(min(u.max(), -u.min()))
+    else:
+        from scipy.spatial import ConvexHull
+
+        eq = ConvexHull(u).equations  # n·u + b <= 0 inside, ‖n‖ = 1
+        dist = float(np.min(-eq[:, -1]))
+    if dist < 1.0 - rtol:
+        raise ParameterError(
+            f"the vertex set does not contain the ellipsoid (a facet at normalised distance "
+            f"{dist:.6g} < 1 from the centre)")
+    return dist
+
+
+def vertex_pairs(ellipsoid: Ellipsoid, vertices: VertexSet = "box"
+                 ) -> tuple[FloatArray, FloatArray]:
+    """All pairs ``(θ, θ̂)`` of vertices of a polytope containing Δ, shape (V², N) each.
+
+    ``"box"`` gives :func:`corner_pairs` of the bounding box (the paper's ``4^N``);
+    ``"polytope"`` the pairs of :meth:`~adaptive_hinf.models.Ellipsoid.circumscribing_vertices`
+    (checked to contain Δ by :func:`check_vertices_contain`). Sound for LMI (16) and the
+    sampled-data LMIs, which are bi-affine in ``(θ, θ̂)``.
+    """
+    if vertices == "box":
+        return corner_pairs(ellipsoid.bounding_box())
+    v = ellipsoid.circumscribing_vertices(vertices)
+    check_vertices_contain(ellipsoid, v)
+    return np.repeat(v, v.shape[0], axis=0), np.tile(v, (v.shape[0], 1))
+
+
 def corner_closed_loops(
     aug: AugmentedSystem, weights: PerformanceWeights, K0: FloatArray, K: FloatArray,
     theta: FloatArray, theta_hat: FloatArray,
@@ -286,8 +328,12 @@ def certify_variable_gains(
     *,
     rtol: float = 1e-6,
     gamma_claimed: float | None = None,
+    vertices: VertexSet = "box",
 ):
     """Certificate of Theorem 1 for gains ``K0, K1..KN`` and a Lyapunov matrix ``X``.
+
+    ``vertices="polytope"`` checks at the vertex pairs of the tighter polytope of
+    :func:`vertex_pairs` instead of the box (sound: LMI (16) is bi-affine in ``(θ, θ̂)``).
 
     Checks, at every one of the ``4^N`` corner pairs of the bounding box of ``ellipsoid``:
     LMI (16) (its largest eigenvalue at ``γ = gamma_certified (1 + rtol)``), the closed-loop
@@ -300,8 +346,7 @@ def certify_variable_gains(
     from .result import VariableGainCertificate
 
     w = weights.checked_for(aug)
-    box = ellipsoid.bounding_box()
-    theta, theta_hat = corner_pairs(box)
+    theta, theta_hat = vertex_pairs(ellipsoid, vertices)
     A_M, Bwt, C_cl = corner_closed_loops(aug, w, K0, K, theta, theta_hat)
     xmin, xcond = _x_stats(X)
     msgs: list[str] = []

@@ -73,7 +73,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import cvxpy as cp
 import numpy as np
@@ -82,13 +82,15 @@ import scipy.linalg as sla
 from .._exceptions import ParameterError
 from .._validation import FloatArray, as_positive_scalar
 from ..control.adaptive_law import AdaptiveLaw
-from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights
+from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights, VertexSet
 from ._cvxpy_backend import solve_problem, value_of
-from .certificate import corner_pairs
+from .certificate import corner_pairs, vertex_pairs
 from .result import DesignStatus
 
 __all__ = [
+    "FrozenPairs",
     "FrozenSampledCheck",
+    "LawFrozenCheck",
     "SampledCertificate",
     "SampledDataOptions",
     "SampledLoopData",
@@ -96,6 +98,7 @@ __all__ = [
     "check_sample_time",
     "continuous_limit_gamma",
     "frozen_sampled_check",
+    "law_frozen_check",
     "max_sample_interval",
     "min_unstable_sample_interval",
     "sampled_lmi_blocks",
@@ -142,6 +145,11 @@ class SampledDataOptions:
         1e-3; 0 disables).
     solver_options : dict
         Passed to ``cvxpy.Problem.solve`` (default :data:`SAMPLED_SOLVER_DEFAULTS`).
+    vertices : {"box", "polytope"}
+        The polytope containing Δ at whose vertex pairs the LMIs are imposed and checked:
+        ``"box"`` (default, Remark 2) or the tighter ``"polytope"`` of
+        :meth:`~adaptive_hinf.models.Ellipsoid.circumscribing_vertices` (the LMIs are
+        bi-affine in ``(θ, θ̂)``, so any polytope containing Δ is sound).
     """
 
     boundary_layer: float = 0.0
@@ -153,8 +161,11 @@ class SampledDataOptions:
     eig_margin: float = 1e-13
     recenter: float = 1e-3
     solver_options: dict[str, Any] = field(default_factory=lambda: dict(SAMPLED_SOLVER_DEFAULTS))
+    vertices: VertexSet = "box"
 
     def __post_init__(self) -> None:
+        if self.vertices not in ("box", "polytope"):
+            raise ParameterError(f"vertices must be 'box' or 'polytope'; got {self.vertices!r}")
         as_positive_scalar(self.boundary_layer, "boundary_layer", allow_zero=True)
         if self.hold_tol is not None:
             as_positive_scalar(self.hold_tol, "hold_tol", allow_zero=True)
@@ -267,7 +278,7 @@ def sampled_loop_data(design: Any, *, options: SampledDataOptions | None = None
         law_kw["hold_tol"] = opts.hold_tol
     law = AdaptiveLaw(aug, ell, k0, k, p_law, **law_kw)
     a_int, cc, cs = sampled_split(aug, w)
-    theta, theta_hat = corner_pairs(ell.bounding_box())
+    theta, theta_hat = vertex_pairs(ell, opts.vertices)
     at = aug.A0 + np.einsum("pi,ijk->pjk", theta, aug.A)
     bt = aug.B0 + np.einsum("pi,ijk->pjk", theta, aug.B)
     bwt = aug.Bw0 + np.einsum("pi,ijk->pjk", theta, aug.Bw)
@@ -376,7 +387,11 @@ class SampledCertificate:
         The law the certificate is for.
     p_min_eig, u_min_eig : float
     frozen : FrozenSampledCheck
-        The necessary condition at the same ``h``.
+        The frozen loops at ``θ ∈ Δ`` and ``θ̂ ∈ ∂Δ`` (``pairs="reachable"``) at the same
+        ``h``: necessary for the gains used with ``θ̂`` any signal on ∂Δ.
+    law_frozen : LawFrozenCheck or None
+        Law (17) in the loop on plants frozen at ``θ ∈ Δ``: necessary for the deployed
+        controller (None when the solve did not get that far).
     info : dict
     """
 
@@ -397,6 +412,7 @@ class SampledCertificate:
     u_min_eig: float
     frozen: FrozenSampledCheck
     info: dict[str, Any] = field(default_factory=dict)
+    law_frozen: LawFrozenCheck | None = None
 
     @property
     def margin(self) -> float:
@@ -549,11 +565,22 @@ def certify_sampled(
     h = check_sample_time(sample_time)
     opts = options or SampledDataOptions()
     loop = sampled_loop_data(design, options=opts)
-    frozen = frozen_sampled_check(design, h)
+    frozen = frozen_sampled_check(design, h, pairs="reachable")
+    # Necessary for the LMIs themselves: θ = θ̂ at the vertices (adaptive or not), every
+    # vertex pair when robust (σ = 0). Not a statement on the deployed controller.
+    lmi_frozen = (frozen_sampled_check(design, h, pairs="vertices", vertices=opts.vertices)
+                  if opts.adaptive else _frozen_at(design, h, loop.theta, loop.theta_hat,
+                                                   opts.vertices))
     law_hold = (opts.hold_tol if opts.hold_tol is not None
                 else AdaptiveLaw.from_design(design).hold_tol)
     nb = loop.Ac.shape[1]
     dz = 3 * nb + loop.Bw.shape[2]
+    law_box: list[LawFrozenCheck] = []
+
+    def deployed() -> LawFrozenCheck:
+        if not law_box:
+            law_box.append(law_frozen_check(design, h, options=opts))
+        return law_box[0]
 
     def result(status: DesignStatus, message: str, gcert: float = float("nan"),
                gchk: float = float("nan"), lmax: FloatArray | None = None,
@@ -572,14 +599,26 @@ def certify_sampled(
             theta=loop.theta, theta_hat=loop.theta_hat, sigma=sig,
             switching_cost=loop.switching_cost, boundary_layer=opts.boundary_layer,
             hold_tol=float(law_hold), p_min_eig=pmin, u_min_eig=umin, frozen=frozen,
-            info=info or {})
+            info=info or {}, law_frozen=law_box[0] if law_box else None)
 
-    if frozen.unstable:
+    def deployed_text() -> str:
+        law = deployed()
+        if law.unstable:
+            return ("the deployed controller is unstable there: " + law.describe()
+                    + "; sample faster or design for this interval "
+                    "(design_for_sample_interval)")
+        more = ("" if opts.vertices != "box" else
+                "; try SampledDataOptions(vertices='polytope'), whose vertices are closer "
+                "to Δ")
+        return ("the deployed controller is not shown unstable (" + law.describe()
+                + "; " + ("θ̂ held on ∂Δ: " + frozen.describe() if frozen.unstable
+                          else "every frozen loop with θ̂ on ∂Δ is stable") + ")" + more)
+
+    if lmi_frozen.unstable:
         return result(DesignStatus.INFEASIBLE,
-                      f"not certifiable at h = {h:.6g} s ({1 / h:.4g} Hz): a frozen loop is "
-                      f"unstable (spectral radius {frozen.max_spectral_radius:.4g} > 1 at "
-                      f"θ = {frozen.worst_theta}, θ̂ = {frozen.worst_theta_hat}); sample "
-                      "faster or design for this interval (design_for_sample_interval)")
+                      f"the sampled-data LMIs on the {opts.vertices} vertices cannot hold at "
+                      f"h = {h:.6g} s ({1 / h:.4g} Hz): {lmi_frozen.describe()}. "
+                      + deployed_text())
     variables = _variables(nb, dz, opts.adaptive)
     eps = opts.strictness
     cons: list[cp.Constraint] = [variables["P"] >> eps * np.eye(nb),
@@ -591,9 +630,9 @@ def certify_sampled(
     status, message, info = solve_problem(problem, opts.solver, opts.solver_options)
     if status is not None:
         if status is DesignStatus.INFEASIBLE:
-            message = (f"the sampled-data LMIs are infeasible at h = {h:.6g} s "
-                       f"({1 / h:.4g} Hz) for these gains: sample faster (see "
-                       "max_sample_interval) or design for this interval")
+            message = (f"the sampled-data LMIs on the {opts.vertices} vertices are "
+                       f"infeasible at h = {h:.6g} s ({1 / h:.4g} Hz) for these gains; "
+                       + deployed_text())
         return result(status, message, info=info)
     try:
         values = _numeric(variables)
@@ -631,8 +670,9 @@ def certify_sampled(
                       "solver", gcert, gchk, lmax, values, info)
     return result(DesignStatus.OPTIMAL,
                   f"certified γ_h = {gcert:.6g} at h = {h:.6g} s ({1 / h:.4g} Hz) at all "
-                  f"{loop.n_pairs} corner pairs (σ = {values['sigma']:.3g}, switching cost "
-                  f"c = {loop.switching_cost:.3g})", gcert, gchk, lmax, values, info)
+                  f"{loop.n_pairs} {opts.vertices} vertex pairs (σ = "
+                  f"{values['sigma']:.3g}, switching cost c = {loop.switching_cost:.3g})",
+                  gcert, gchk, lmax, values, info)
 
 
 def continuous_limit_gamma(design: Any, *, options: SampledDataOptions | None = None
@@ -670,28 +710,58 @@ def continuous_limit_gamma(design: Any, *, options: SampledDataOptions | None = 
 
 
 # ---------------------------------------------------------------------------- necessary check
+#: Which frozen pairs :func:`frozen_sampled_check` examines (see there).
+FrozenPairs = Literal["box", "reachable", "vertices"]
+_PAIR_SETS = ("box", "reachable", "vertices")
+#: What a frozen instability proves, per pair set (the text the reports print).
+_PAIR_MEANING = {
+    "box": "θ̂ held at a corner of the bounding box (outside Δ when N > 1: law (17) never "
+           "produces it); necessary for the box LMIs with σ = 0 only",
+    "reachable": "the gains K(θ̂) with θ̂ held on ∂Δ, where law (17) puts it, and θ ∈ Δ; "
+                 "necessary for the robust certificate (adaptive=False)",
+    "vertices": "θ = θ̂ at a vertex of the polytope the LMIs use; necessary for those LMIs "
+                "(adaptive or not), not for the deployed controller",
+}
+
+
+def exceeds_one_text(value: float) -> str:
+    """``value`` with enough digits to show on which side of 1 it is ("1 + 4.1e-05")."""
+    if not math.isfinite(value) or abs(value - 1.0) >= 1e-3:
+        return f"{value:.4g}"
+    return f"1 {'+' if value >= 1 else '-'} {abs(value - 1.0):.2g}"
+
+
 @dataclass(frozen=True, eq=False)
 class FrozenSampledCheck:
-    """Exact ZOH discretisation of the frozen sampled loops at every corner pair.
+    """Exact ZOH discretisation of frozen sampled loops at a set of pairs ``(θ, θ̂)``.
 
     For constant ``(θ, θ̂)`` the sampled loop is the linear recursion
     ``x̄_{k+1} = (Φ_d + Γ_d K(θ̂)) x̄_k`` with ``Φ_d = [[I, -hC1], [0, e^{A(θ)h}]]`` and
     ``Γ_d = [0; ∫_0^h e^{A(θ)s}ds B(θ)]`` (``scipy.linalg.expm`` of the block matrix
-    ``[[A, B], [0, 0]] h``). A spectral radius above 1 at a corner pair means the sampled
-    controller with ``θ̂`` held at that corner diverges on the plant frozen at that ``θ``:
-    a *necessary* condition for any certificate (the converse does not hold).
+    ``[[A, B], [0, 0]] h``). A spectral radius above 1 at a pair means the sampled
+    controller with ``θ̂`` held at that value diverges on the plant frozen at that ``θ``;
+    what that proves depends on the pair set (``meaning``): a *necessary* condition, the
+    converse does not hold.
 
     Attributes
     ----------
     sample_time : float
     spectral_radius : ndarray, shape (n_pairs,)
     theta, theta_hat : ndarray, shape (n_pairs, N)
+    pairs : {"box", "reachable", "vertices"}
+        The pair set (:func:`frozen_sampled_check`).
     """
 
     sample_time: float
     spectral_radius: FloatArray
     theta: FloatArray
     theta_hat: FloatArray
+    pairs: str = "box"
+
+    @property
+    def meaning(self) -> str:
+        """Which controller an instability found here belongs to."""
+        return _PAIR_MEANING.get(self.pairs, self.pairs)
 
     @property
     def max_spectral_radius(self) -> float:
@@ -710,54 +780,216 @@ class FrozenSampledCheck:
     def worst_theta_hat(self) -> FloatArray:
         return self.theta_hat[int(np.argmax(self.spectral_radius))]
 
+    def describe(self) -> str:
+        """One line: the worst pair, its spectral radius with enough digits, the meaning."""
+        return (f"spectral radius {exceeds_one_text(self.max_spectral_radius)} at "
+                f"θ = {np.array2string(self.worst_theta, precision=4)}, θ̂ = "
+                f"{np.array2string(self.worst_theta_hat, precision=4)} ({self.meaning})")
 
-def frozen_sampled_check(design: Any, sample_time: float) -> FrozenSampledCheck:
-    """Spectral radii of the exactly discretised frozen loops at all ``4^N`` corner pairs.
+
+def _zoh_loop(aug: AugmentedSystem, theta: FloatArray, h: float
+              ) -> tuple[FloatArray, FloatArray]:
+    """``(Φ_d, Γ_d)`` of the augmented plant frozen at ``θ``, sampled with period ``h``."""
+    n_int, nb, m = aug.n_integrators, aug.n_states, aug.n_inputs
+    n = nb - n_int
+    c1 = -aug.A0[:n_int, n_int:]
+    a, b, _ = aug.plant.at(theta)
+    blk = np.zeros((n + m, n + m))
+    blk[:n, :n], blk[:n, n:] = a, b
+    e = sla.expm(blk * h)
+    phi_d = np.eye(nb)
+    phi_d[:n_int, n_int:] = -h * c1
+    phi_d[n_int:, n_int:] = e[:n, :n]
+    gam_d = np.zeros((nb, m))
+    gam_d[n_int:] = e[:n, n:]
+    return phi_d, gam_d
+
+
+def _frozen_at(design: Any, h: float, theta: FloatArray, theta_hat: FloatArray,
+               vertices: VertexSet) -> FrozenSampledCheck:
+    """Frozen check at given pairs (every vertex pair of the LMIs of a robust certificate)."""
+    aug, _, _, k0, k, _ = _design_parts(design)
+    rho = np.empty(theta.shape[0])
+    cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
+    for idx in range(theta.shape[0]):
+        key = theta[idx].tobytes()
+        if key not in cache:
+            cache[key] = _zoh_loop(aug, theta[idx], h)
+        phi_d, gam_d = cache[key]
+        kk = k0 + np.tensordot(theta_hat[idx], k, axes=1)
+        rho[idx] = float(np.max(np.abs(np.linalg.eigvals(phi_d + gam_d @ kk))))
+    return FrozenSampledCheck(sample_time=h, spectral_radius=rho, theta=theta,
+                              theta_hat=theta_hat, pairs="box" if vertices == "box"
+                              else "vertices")
+
+
+def frozen_pairs(ell: Ellipsoid, pairs: FrozenPairs, vertices: VertexSet = "box"
+                 ) -> tuple[FloatArray, FloatArray]:
+    """The pairs ``(θ, θ̂)`` of :func:`frozen_sampled_check`, shape (P, N) each."""
+    if pairs not in _PAIR_SETS:
+        raise ParameterError(f"pairs must be one of {_PAIR_SETS}; got {pairs!r}")
+    if pairs == "box":
+        return corner_pairs(ell.bounding_box())
+    if pairs == "vertices":
+        v = ell.circumscribing_vertices(vertices)
+        return v, v.copy()
+    th = ell.boundary_samples(interior=True)
+    thh = ell.boundary_samples()
+    return np.repeat(th, thh.shape[0], axis=0), np.tile(thh, (th.shape[0], 1))
+
+
+def frozen_sampled_check(design: Any, sample_time: float, *, pairs: FrozenPairs = "box",
+                         vertices: VertexSet = "box") -> FrozenSampledCheck:
+    """Spectral radii of the exactly discretised frozen loops at a set of pairs.
 
     Parameters
     ----------
     design : VariableGainDesign or SampledDesign
     sample_time : float
         ``h > 0``.
+    pairs : {"box", "reachable", "vertices"}
+        ``"box"`` (default, the figures of earlier versions): all ``4^N`` corner pairs of
+        the bounding box; for ``N > 1`` the corners lie outside Δ (``θᵀΣ⁻²θ`` up to N),
+        where law (17) never puts ``θ̂``, so an instability there says nothing about the
+        deployed controller. ``"reachable"``: ``θ`` on the samples of Δ and ``θ̂`` on the
+        samples of ∂Δ of :meth:`~adaptive_hinf.models.Ellipsoid.boundary_samples`; law (17)
+        outputs ``θ̂`` on ∂Δ (Remark 1; its hold rule keeps a value of ∂Δ), so an
+        instability here is one of the gains used with ``θ̂`` held on ∂Δ: necessary for the
+        robust certificate. ``"vertices"``: ``θ = θ̂`` at each vertex of the polytope
+        ``vertices``; necessary for the sampled LMIs on that polytope, adaptive or not
+        (there the law's inequality adds ``σc|x̄_k|² >= 0``). For the deployed law (17)
+        see :func:`law_frozen_check`.
+    vertices : {"box", "polytope"}
+        The polytope of ``pairs="vertices"``.
 
     Returns
     -------
     FrozenSampledCheck
     """
     h = check_sample_time(sample_time)
-    aug, ell, _, k0, k, _ = _design_parts(design)
-    theta, theta_hat = corner_pairs(ell.bounding_box())
-    plant = aug.plant
-    n_int, nb, m = aug.n_integrators, aug.n_states, aug.n_inputs
-    n = nb - n_int
-    c1 = -aug.A0[:n_int, n_int:]
-    rho = np.empty(theta.shape[0])
-    cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
-    for idx in range(theta.shape[0]):
-        key = theta[idx].tobytes()
-        if key not in cache:
-            a, b, _ = plant.at(theta[idx])
-            blk = np.zeros((n + m, n + m))
-            blk[:n, :n], blk[:n, n:] = a, b
-            e = sla.expm(blk * h)
-            phi_d = np.eye(nb)
-            phi_d[:n_int, n_int:] = -h * c1
-            phi_d[n_int:, n_int:] = e[:n, :n]
-            gam_d = np.zeros((nb, m))
-            gam_d[n_int:] = e[:n, n:]
-            cache[key] = (phi_d, gam_d)
-        phi_d, gam_d = cache[key]
-        kk = k0 + np.tensordot(theta_hat[idx], k, axes=1)
-        rho[idx] = float(np.max(np.abs(np.linalg.eigvals(phi_d + gam_d @ kk))))
-    return FrozenSampledCheck(sample_time=h, spectral_radius=rho, theta=theta,
-                              theta_hat=theta_hat)
+    _, ell, _, _, _, _ = _design_parts(design)
+    theta, theta_hat = frozen_pairs(ell, pairs, vertices)
+    chk = _frozen_at(design, h, theta, theta_hat, vertices)
+    return FrozenSampledCheck(sample_time=h, spectral_radius=chk.spectral_radius,
+                              theta=theta, theta_hat=theta_hat, pairs=pairs)
+
+
+@dataclass(frozen=True, eq=False)
+class LawFrozenCheck:
+    """Law (17) in the loop, sampled with period ``h``, on plants frozen at ``θ ∈ Δ``.
+
+    The deployed controller on a frozen plant is the homogeneous (degree one) map
+    ``x̄_{k+1} = (Φ_d + Γ_d K(θ̂(x̄_k))) x̄_k``; ``growth`` is the per-step factor
+    ``(‖x̄_K‖/‖x̄_{K/2}‖)^{2/K}`` over the second half of ``K`` steps, the worst over the
+    initial directions. A value above 1 is a diverging trajectory of the controller that
+    flies: a counterexample, so a *necessary* condition for every sound certificate of
+    it. A value below 1 is evidence only (other directions, other θ(t)).
+
+    Attributes
+    ----------
+    sample_time : float
+    theta : ndarray, shape (S, N)
+    growth : ndarray, shape (S,)
+    n_steps : int
+    """
+
+    sample_time: float
+    theta: FloatArray
+    growth: FloatArray
+    n_steps: int
+
+    @property
+    def max_growth(self) -> float:
+        return float(np.max(self.growth))
+
+    @property
+    def unstable(self) -> bool:
+        """Whether a trajectory grew over the second half of the run (diverging)."""
+        return bool(self.max_growth > 1.0)
+
+    @property
+    def worst_theta(self) -> FloatArray:
+        return self.theta[int(np.argmax(self.growth))]
+
+    def describe(self) -> str:
+        return (f"law (17) in the loop: per-step growth {exceeds_one_text(self.max_growth)} "
+                f"at θ = {np.array2string(self.worst_theta, precision=4)} (the deployed "
+                "controller on the plant frozen there)")
+
+
+def law_frozen_check(design: Any, sample_time: float, *, n_steps: int = 3000,
+                     n_random: int = 4, seed: int = 0,
+                     options: SampledDataOptions | None = None) -> LawFrozenCheck:
+    """Run the sampled law (17) on the plants frozen at the samples of Δ.
+
+    Parameters
+    ----------
+    design : VariableGainDesign or SampledDesign
+    sample_time : float
+        ``h > 0``.
+    n_steps : int
+        Samples per run (the growth is measured over the second half).
+    n_random : int
+        Random initial directions besides the unit vectors.
+    seed : int
+    options : SampledDataOptions, optional
+        The law's ``boundary_layer`` and ``hold_tol``.
+
+    Returns
+    -------
+    LawFrozenCheck
+        ``θ`` on :meth:`~adaptive_hinf.models.Ellipsoid.boundary_samples` with the interior.
+    """
+    h = check_sample_time(sample_time)
+    opts = options or SampledDataOptions()
+    aug, ell, _, _, _, _ = _design_parts(design)
+    law_kw: dict[str, float] = {"boundary_layer": opts.boundary_layer}
+    if opts.hold_tol is not None:
+        law_kw["hold_tol"] = opts.hold_tol
+    law = AdaptiveLaw.from_design(design, **law_kw)
+    nb = aug.n_states
+    rng = np.random.default_rng(seed)
+    x0s = np.vstack([np.eye(nb), rng.standard_normal((int(n_random), nb))])
+    thetas = ell.boundary_samples(interior=True)
+    half = int(n_steps) // 2
+    growth = np.empty(thetas.shape[0])
+    for i, th in enumerate(thetas):
+        phi_d, gam_d = _zoh_loop(aug, th, h)
+        worst = 0.0
+        for x0 in x0s:
+            x = x0 / np.linalg.norm(x0)
+            mem = law.initial_memory()
+            log_norm = 0.0
+            log_half = 0.0
+            for step in range(int(n_steps)):
+                mem = law.update(x, mem)
+                x = phi_d @ x + gam_d @ (law.gain(mem) @ x)
+                nx = float(np.linalg.norm(x))
+                if nx == 0.0 or not math.isfinite(nx):
+                    log_norm = -math.inf if nx == 0.0 else math.inf
+                    break
+                log_norm += math.log(nx)
+                x = x / nx  # homogeneous of degree one: normalising changes nothing
+                if step + 1 == half:
+                    log_half = log_norm
+            rate = (log_norm - log_half) / max(int(n_steps) - half, 1)
+            worst = max(worst, math.exp(rate) if math.isfinite(rate) else
+                        (math.inf if rate > 0 else 0.0))
+        growth[i] = worst
+    return LawFrozenCheck(sample_time=h, theta=thetas, growth=growth, n_steps=int(n_steps))
 
 
 def min_unstable_sample_interval(
     design: Any, *, h_min: float = 1e-4, h_max: float = 0.1, n_grid: int = 200,
-    rtol: float = 1e-4,
+    rtol: float = 1e-4, pairs: FrozenPairs | Literal["law"] = "box",
 ) -> float:
-    """Shortest ``h`` (h₂) at which a frozen corner loop is unstable (spectral radius >= 1).
+    """Shortest ``h`` (h₂) at which a frozen loop is unstable (spectral radius >= 1).
+
+    ``pairs`` names the controller the limit belongs to (:func:`frozen_sampled_check`):
+    ``"box"`` (default; the figure of earlier versions) holds ``θ̂`` at the corners of the
+    bounding box, outside Δ for ``N > 1``; ``"reachable"`` holds ``θ̂`` on ∂Δ, where law
+    (17) puts it; ``"law"`` runs law (17) in the loop (:func:`law_frozen_check`; slower,
+    ``rtol`` 1e-2 is plenty), the limit of the deployed controller.
 
     Scans a geometric grid of ``n_grid`` intervals on ``[h_min, h_max]`` for the first
     unstable one, then bisects between it and its stable predecessor to ``rtol``. Returns
@@ -768,15 +1000,21 @@ def min_unstable_sample_interval(
     lo_h = check_sample_time(h_min, "h_min")
     hi_h = check_sample_time(h_max, "h_max")
     grid = np.geomspace(lo_h, hi_h, n_grid)
+
+    def unstable(h: float) -> bool:
+        if pairs == "law":
+            return law_frozen_check(design, h).unstable
+        return frozen_sampled_check(design, h, pairs=pairs).unstable
+
     prev = None
     for h in grid:
-        if frozen_sampled_check(design, float(h)).unstable:
+        if unstable(float(h)):
             if prev is None:
                 return float(h)
             lo, hi = prev, float(h)
             while hi - lo > rtol * hi:
                 mid = 0.5 * (lo + hi)
-                if frozen_sampled_check(design, mid).unstable:
+                if unstable(mid):
                     hi = mid
                 else:
                     lo = mid

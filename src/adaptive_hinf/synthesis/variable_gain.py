@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike
 
 from .._exceptions import DimensionError, ParameterError
 from .._validation import FloatArray, as_matrix, as_matrix_stack, as_positive_scalar
-from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights
+from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights, VertexSet
 from ._clarabel_backend import LMIFamily, build_lmi_family, solve_conic, with_gain_bound
 from ._cvxpy_backend import CvxpyLMIProblem, phase1_margin, solve_problem, theorem1_problem
 from ._norms import is_hurwitz
@@ -24,6 +24,7 @@ from .certificate import (
     corner_pairs,
     group_corners,
     relevant_coordinates,
+    vertex_pairs,
 )
 from .result import DesignStatus, VariableGainDesign
 
@@ -85,6 +86,14 @@ class VariableGainOptions:
         (as ``NominalHinfOptions.gain_bound``; conservative). Without it the minimum-γ
         co-design of a plant whose output does not weigh ``u`` alone approaches its
         infimum with unbounded gains (on the paper's problem ``||K0|| ≈ 1e8``).
+    vertices : {"box", "polytope"}
+        The polytope containing Δ whose vertex pairs carry LMI (16): ``"box"`` (default,
+        Remark 2, the paper's 4^N corner pairs) or ``"polytope"``, the tighter
+        circumscribing polytope of :meth:`~adaptive_hinf.models.Ellipsoid.circumscribing_vertices`
+        (for N = 2 an octagon through radius 1.08 instead of the box corners at sqrt 2):
+        less conservative where Σ makes the box much larger than Δ, more pairs. Sound
+        either way (LMI (16) is bi-affine in ``(θ, θ̂)``); the certificate checks the same
+        set.
     """
 
     prune: bool = True
@@ -95,8 +104,11 @@ class VariableGainOptions:
     solver: str = "CLARABEL"
     solver_options: dict[str, Any] = field(default_factory=dict)
     gain_bound: float | None = None
+    vertices: VertexSet = "box"
 
     def __post_init__(self) -> None:
+        if self.vertices not in ("box", "polytope"):
+            raise ParameterError(f"vertices must be 'box' or 'polytope'; got {self.vertices!r}")
         as_positive_scalar(self.strictness, "strictness", allow_zero=True)
         as_positive_scalar(self.certificate_rtol, "certificate_rtol")
         if self.gain_bound is not None:
@@ -253,12 +265,35 @@ class VariableGainProblem:
         (:func:`~adaptive_hinf.synthesis.certificate.collinear_groups`); both are exact.
         """
         box = ellipsoid.bounding_box()
+        if self._opts.vertices != "box":
+            return self._polytope_pairs(ellipsoid, K_fixed)
         if not self._opts.prune:
             return corner_pairs(box)
         t_coords, h_coords = self._coords if K_fixed is None else relevant_coordinates(
             self._aug, False, K_fixed)
         vt = group_corners(box, collinear_groups(self._aug, t_coords))
         vh = box.vertices(h_coords)
+        return np.repeat(vt, vh.shape[0], axis=0), np.tile(vh, (vt.shape[0], 1))
+
+    def _polytope_pairs(self, ellipsoid: Ellipsoid, K_fixed: FloatArray | None
+                        ) -> tuple[FloatArray, FloatArray]:
+        """Vertex pairs of the circumscribing polytope, pruned exactly: LMI (16) depends on
+        ``θ`` (``θ̂``) only through its relevant coordinates, so the vertices are projected
+        on them (others set to 0) and duplicates dropped; the projection of the polytope is
+        the hull of the projected vertices."""
+        theta, theta_hat = vertex_pairs(ellipsoid, self._opts.vertices)
+        if not self._opts.prune:
+            return theta, theta_hat
+        t_coords, h_coords = self._coords if K_fixed is None else relevant_coordinates(
+            self._aug, False, K_fixed)
+        v = ellipsoid.circumscribing_vertices(self._opts.vertices)
+
+        def project(coords: tuple[int, ...]) -> FloatArray:
+            out = np.zeros_like(v)
+            out[:, list(coords)] = v[:, list(coords)]
+            return np.unique(out, axis=0)
+
+        vt, vh = project(t_coords), project(h_coords)
         return np.repeat(vt, vh.shape[0], axis=0), np.tile(vh, (vt.shape[0], 1))
 
     def solve(self, ellipsoid: Ellipsoid, weights: PerformanceWeights,
@@ -472,7 +507,8 @@ class VariableGainProblem:
                         "not certified)", **common)
         t_cert = time.perf_counter()
         cert = certify_variable_gains(aug, ellipsoid, w, k0v, kv, raw.X,
-                                      rtol=opts.certificate_rtol, gamma_claimed=g_solver)
+                                      rtol=opts.certificate_rtol, gamma_claimed=g_solver,
+                                      vertices=opts.vertices)
         info["time_certificate"] = time.perf_counter() - t_cert
         if self._method == "scaled":
             info["gamma_relaxation"] = g_solver
@@ -493,8 +529,9 @@ class VariableGainProblem:
                 if self._method == "scaled" else "LMIs solved")
         return VariableGainDesign(
             status=DesignStatus.OPTIMAL, gamma=cert.gamma_certified, certificate=cert,
-            message=(f"certified γ = {cert.gamma_certified:.6g} at all {cert.n_pairs} corner "
-                     f"pairs ({n_lmis} {what})"), **common)
+            message=(f"certified γ = {cert.gamma_certified:.6g} at all {cert.n_pairs} "
+                     + ("corner" if opts.vertices == "box" else "polytope vertex")
+                     + f" pairs ({n_lmis} {what})"), **common)
 
     def _failed(self, ellipsoid: Ellipsoid, w: PerformanceWeights, k0: FloatArray | None,
                 kk: FloatArray | None, status: DesignStatus, message: str,
