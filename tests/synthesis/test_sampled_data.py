@@ -31,6 +31,7 @@ from adaptive_hinf.synthesis import (
     continuous_limit_gamma,
     evaluate_variable_gains,
     frozen_sampled_check,
+    law_frozen_check,
     min_unstable_sample_interval,
     nominal_hinf_lmi,
     variable_gain_synthesis,
@@ -128,12 +129,49 @@ def test_min_unstable_interval_brackets_the_crossing(published):
 # ---------------------------------------------------------------- consistency
 @pytest.mark.parametrize("which,rate", [("ours", 70.0), ("ours", 50.0), ("published", 50.0)])
 def test_no_certificate_where_a_frozen_loop_is_unstable(ours, published, which, rate):
+    """Where a box-corner frozen loop is unstable nothing is certified; INFEASIBLE ("not
+    certifiable", "unstable") only where the deployed law (17) diverges in the loop."""
     design = ours if which == "ours" else published
     cert = certify_sampled(design, 1.0 / rate)
     assert frozen_sampled_check(design, 1.0 / rate).unstable
     assert not cert.passed
-    assert cert.status is DesignStatus.INFEASIBLE
-    assert "unstable" in cert.message
+    assert cert.law_frozen is not None
+    if cert.law_frozen.unstable:
+        assert cert.status is DesignStatus.INFEASIBLE
+        assert "the deployed controller is unstable" in cert.message
+    else:
+        assert "not shown unstable" in cert.message
+
+
+def test_law_in_the_loop_limit_of_the_paper_design(ours):
+    """Issue 17: the box-corner h₂ (13.8 ms) is not the deployed controller's limit; with
+    law (17) in the loop the frozen runs still decay at 16 ms and diverge by 17 ms
+    (oracle: the exactly discretised loop run with the package's law (17); per-step growth
+    below/above 1)."""
+    h2_box = min_unstable_sample_interval(ours)
+    assert h2_box == pytest.approx(0.0138, abs=1e-4)
+    assert not law_frozen_check(ours, 0.016).unstable
+    assert law_frozen_check(ours, 0.017).unstable
+    assert law_frozen_check(ours, 0.02).max_growth > 1.1
+
+
+def test_reachable_pairs_lie_in_the_set_the_law_reaches(ours):
+    """θ̂ on ∂Δ (radius 1 within 1e-12), θ in Δ; box corners at radius sqrt(N)."""
+    ell = ours.ellipsoid
+    chk = frozen_sampled_check(ours, 0.01, pairs="reachable")
+    r_hat = [ell.normalized_radius(t) for t in chk.theta_hat]
+    r = [ell.normalized_radius(t) for t in chk.theta]
+    assert max(abs(x - 1.0) for x in r_hat) < 1e-12 and max(r) <= 1 + 1e-12
+    box = frozen_sampled_check(ours, 0.01)
+    assert max(ell.normalized_radius(t) for t in box.theta_hat) == pytest.approx(3 ** 0.5)
+
+
+def test_messages_print_enough_digits():
+    from adaptive_hinf.synthesis.sampled_data import exceeds_one_text
+
+    assert exceeds_one_text(1.0004) == "1 + 0.0004"
+    assert exceeds_one_text(0.99996) == "1 - 4e-05"
+    assert exceeds_one_text(1.5) == "1.5"
 
 
 # ---------------------------------------------------------------- the certificate

@@ -80,8 +80,9 @@ import numpy as np
 import scipy.linalg as sla
 
 from .._exceptions import ParameterError
+from .._jit import compile_once, njit
 from .._validation import FloatArray, as_positive_scalar
-from ..control.adaptive_law import AdaptiveLaw
+from ..control.adaptive_law import AdaptiveLaw, evaluate_variable_gain_law
 from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights, VertexSet
 from ._cvxpy_backend import solve_problem, value_of
 from .certificate import corner_pairs, vertex_pairs
@@ -628,7 +629,13 @@ def certify_sampled(
             cons.append(F << -eps * np.eye(F.shape[0]))
     problem = cp.Problem(cp.Minimize(variables["delta"]), cons)
     status, message, info = solve_problem(problem, opts.solver, opts.solver_options)
+    if status is not None and deployed().unstable:
+        return result(DesignStatus.INFEASIBLE,
+                      f"not certifiable at h = {h:.6g} s ({1 / h:.4g} Hz): "
+                      + deployed_text(), info=info)
     if status is not None:
+        if status is DesignStatus.SOLVER_FAILED:
+            message += "; " + deployed_text()
         if status is DesignStatus.INFEASIBLE:
             message = (f"the sampled-data LMIs on the {opts.vertices} vertices are "
                        f"infeasible at h = {h:.6g} s ({1 / h:.4g} Hz) for these gains; "
@@ -917,8 +924,59 @@ class LawFrozenCheck:
                 "controller on the plant frozen there)")
 
 
-def law_frozen_check(design: Any, sample_time: float, *, n_steps: int = 3000,
-                     n_random: int = 4, seed: int = 0,
+def _law_run_py(phi: FloatArray, gam: FloatArray, x: FloatArray, mem: FloatArray,
+                adaptive: bool, G: FloatArray, Kall: FloatArray, sigma: FloatArray,
+                hold: float, layer: float, n_steps: int, half: int, th: FloatArray,
+                u: FloatArray, g: FloatArray, sg: FloatArray) -> float:
+    """``log(‖x̄_K‖/‖x̄_{K/2}‖)`` of the sampled loop with law (17), normalising each step."""
+    nb, m = x.shape[0], u.shape[0]
+    xn = np.empty(nb)
+    log_norm = 0.0
+    log_half = 0.0
+    for step in range(n_steps):
+        _frozen_law(x, mem, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg)
+        for i in range(mem.shape[0]):
+            mem[i] = th[i]
+        ss = 0.0
+        for r in range(nb):
+            acc = 0.0
+            for c in range(nb):
+                acc += phi[r, c] * x[c]
+            for c in range(m):
+                acc += gam[r, c] * u[c]
+            xn[r] = acc
+            ss += acc * acc
+        nx = math.sqrt(ss)
+        if nx == 0.0:
+            return -math.inf
+        if not nx < math.inf:
+            return math.inf
+        log_norm += math.log(nx)
+        for r in range(nb):
+            x[r] = xn[r] / nx  # homogeneous of degree one: normalising changes nothing
+        if step + 1 == half:
+            log_half = log_norm
+    return log_norm - log_half
+
+
+_frozen_law: Callable[..., None] = evaluate_variable_gain_law
+
+
+def _build_law_run(cache: bool) -> Callable[..., float]:
+    global _frozen_law
+    _frozen_law = njit(evaluate_variable_gain_law, cache=cache, inline="always")
+    compiled: Callable[..., float] = njit(_law_run_py, cache=cache)
+    return compiled
+
+
+def _law_run() -> Callable[..., float]:
+    built = compile_once("frozen law run", _build_law_run, "the law-in-the-loop check")
+    return built if built is not None else _law_run_py
+
+
+def law_frozen_check(design: Any, sample_time: float, *, n_steps: int = 2000,
+                     horizon: float | None = None, max_steps: int = 2_000_000,
+                     n_random: int = 2, seed: int = 0,
                      options: SampledDataOptions | None = None) -> LawFrozenCheck:
     """Run the sampled law (17) on the plants frozen at the samples of Δ.
 
@@ -928,7 +986,12 @@ def law_frozen_check(design: Any, sample_time: float, *, n_steps: int = 3000,
     sample_time : float
         ``h > 0``.
     n_steps : int
-        Samples per run (the growth is measured over the second half).
+        Least number of samples per run (the growth is measured over the second half).
+    horizon : float, optional
+        Length of a run in seconds (default: 20 time constants of the slowest mode of the
+        nominal continuous loop ``Ā0 + B̄0K0``, so that the second half starts after the
+        transient); the run has ``max(n_steps, horizon/h)`` samples, at most ``max_steps``.
+    max_steps : int
     n_random : int
         Random initial directions besides the unit vectors.
     seed : int
@@ -938,7 +1001,7 @@ def law_frozen_check(design: Any, sample_time: float, *, n_steps: int = 3000,
     Returns
     -------
     LawFrozenCheck
-        ``θ`` on :meth:`~adaptive_hinf.models.Ellipsoid.boundary_samples` with the interior.
+        ``θ`` on :meth:`~adaptive_hinf.models.Ellipsoid.boundary_samples` and the centre.
     """
     h = check_sample_time(sample_time)
     opts = options or SampledDataOptions()
@@ -946,37 +1009,38 @@ def law_frozen_check(design: Any, sample_time: float, *, n_steps: int = 3000,
     law_kw: dict[str, float] = {"boundary_layer": opts.boundary_layer}
     if opts.hold_tol is not None:
         law_kw["hold_tol"] = opts.hold_tol
-    law = AdaptiveLaw.from_design(design, **law_kw)
-    nb = aug.n_states
+    arrays = AdaptiveLaw.from_design(design, **law_kw).law_arrays()
+    run = _law_run()
+    nb, m, big_n = aug.n_states, aug.n_inputs, aug.n_params
+    if horizon is None:
+        # 20 time constants of the slowest nominal closed-loop mode (continuous time)
+        slow = float(-np.max(np.linalg.eigvals(aug.A0 + aug.B0 @ design.K0).real))
+        horizon = 20.0 / slow if slow > 0 else 20.0
+    steps = int(min(max(int(n_steps), math.ceil(as_positive_scalar(horizon, "horizon") / h)),
+                    max_steps))
     rng = np.random.default_rng(seed)
     x0s = np.vstack([np.eye(nb), rng.standard_normal((int(n_random), nb))])
-    thetas = ell.boundary_samples(interior=True)
-    half = int(n_steps) // 2
+    thetas = np.vstack([ell.boundary_samples(), np.zeros((1, ell.dim))])
+    half = steps // 2
     growth = np.empty(thetas.shape[0])
+    th_out, u_out = np.empty(big_n), np.empty(m)
+    g_work, sg_work = np.empty(big_n), np.empty(big_n)
+    G, Kall, sig = (np.ascontiguousarray(a, dtype=np.float64)
+                    for a in (arrays.G, arrays.Kall, arrays.sigma))
     for i, th in enumerate(thetas):
-        phi_d, gam_d = _zoh_loop(aug, th, h)
+        phi_d, gam_d = (np.ascontiguousarray(a) for a in _zoh_loop(aug, th, h))
         worst = 0.0
         for x0 in x0s:
-            x = x0 / np.linalg.norm(x0)
-            mem = law.initial_memory()
-            log_norm = 0.0
-            log_half = 0.0
-            for step in range(int(n_steps)):
-                mem = law.update(x, mem)
-                x = phi_d @ x + gam_d @ (law.gain(mem) @ x)
-                nx = float(np.linalg.norm(x))
-                if nx == 0.0 or not math.isfinite(nx):
-                    log_norm = -math.inf if nx == 0.0 else math.inf
-                    break
-                log_norm += math.log(nx)
-                x = x / nx  # homogeneous of degree one: normalising changes nothing
-                if step + 1 == half:
-                    log_half = log_norm
-            rate = (log_norm - log_half) / max(int(n_steps) - half, 1)
+            x = np.ascontiguousarray(x0 / np.linalg.norm(x0), dtype=np.float64)
+            mem = np.array(arrays.theta_hat0, dtype=np.float64)
+            lg = run(phi_d, gam_d, x, mem, bool(arrays.adaptive), G, Kall, sig,
+                     float(arrays.hold_factor), float(arrays.layer_factor), steps, half,
+                     th_out, u_out, g_work, sg_work)
+            rate = lg / max(steps - half, 1)
             worst = max(worst, math.exp(rate) if math.isfinite(rate) else
                         (math.inf if rate > 0 else 0.0))
         growth[i] = worst
-    return LawFrozenCheck(sample_time=h, theta=thetas, growth=growth, n_steps=int(n_steps))
+    return LawFrozenCheck(sample_time=h, theta=thetas, growth=growth, n_steps=steps)
 
 
 def min_unstable_sample_interval(
