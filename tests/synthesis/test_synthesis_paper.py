@@ -116,7 +116,7 @@ def test_pruning_does_not_change_the_answer(paper_problem, published_gains, step
 
 def test_lmi_and_riccati_gamma_min_agree(paper_problem):
     aug, _, w = paper_problem
-    lmi = nominal_hinf_lmi(aug, w)
+    lmi = nominal_hinf_lmi(aug, w, options=NominalHinfOptions(suboptimality=0))
     ric = nominal_hinf_riccati(aug, w)
     assert lmi.success and ric.success
     assert lmi.gamma_min == pytest.approx(ric.gamma_min, rel=1e-3)

@@ -3,6 +3,7 @@ regions (the options of MATLAB's ``msfsyn``)."""
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,7 +19,13 @@ from .certificate import certify_nominal
 from .regions import PoleRegion
 from .result import DesignStatus, NominalDesign
 
-__all__ = ["NominalHinfOptions", "nominal_hinf_lmi"]
+logger = logging.getLogger(__name__)
+
+__all__ = ["DEFAULT_SUBOPTIMALITY", "NominalHinfOptions", "nominal_hinf_lmi"]
+
+#: Step 1's default distance above ``γ_min`` (issue 17: the minimum-γ gain is
+#: near-singular, ``||K|| ~ 1e5..1e10`` on the paper's plant and on a quadrotor yaw loop).
+DEFAULT_SUBOPTIMALITY = 0.05
 
 
 @dataclass(frozen=True)
@@ -32,7 +39,9 @@ class NominalHinfOptions:
     suboptimality : float, optional
         Design for ``γ = (1 + suboptimality) γ_min``. The minimum-γ gain of a plant like the
         paper's is enormous (entries of order 1e5); a few per cent to tens of per cent above
-        the infimum gives usable gains. Exclusive with ``gamma``.
+        the infimum gives usable gains. Exclusive with ``gamma``. Default (None, no
+        ``gamma``): :data:`DEFAULT_SUBOPTIMALITY` (5 %); ``0`` asks for the minimum-γ
+        gain itself (near-singular, high gain: what earlier versions returned by default).
     gain_bound : float, optional
         Enforce ``||K||₂ <= gain_bound`` through the sufficient condition ``X ≽ μI``,
         ``||Y||₂ <= κμ`` (so ``||K|| <= ||Y|| ||X⁻¹|| <= κ``), with ``μ`` searched on a log
@@ -43,6 +52,10 @@ class NominalHinfOptions:
     solver : str
     strictness : float
     solver_options : dict
+    sample_time : float, optional
+        The period the controller will run at (seconds): the result warns when the
+        closed loop is too fast for it (``ω_max h > 1``, ``ω_max`` the largest closed-loop
+        pole modulus, :attr:`NominalDesign.bandwidth`).
     """
 
     gamma: float | None = None
@@ -52,8 +65,11 @@ class NominalHinfOptions:
     solver: str = "CLARABEL"
     strictness: float = 1e-9
     solver_options: dict[str, Any] = field(default_factory=dict)
+    sample_time: float | None = None
 
     def __post_init__(self) -> None:
+        if self.sample_time is not None:
+            as_positive_scalar(self.sample_time, "sample_time")
         if self.gamma is not None and self.suboptimality is not None:
             raise ParameterError("give either gamma or suboptimality, not both")
         if self.gamma is not None:
@@ -219,8 +235,10 @@ def nominal_hinf_lmi(
     gmin = float(np.sqrt(max(best[0], 0.0)))
     mu_best = best[1]
     info: dict[str, Any] = {"stage1": best[2], "mu": mu_best}
+    sub = DEFAULT_SUBOPTIMALITY if opts.suboptimality is None else opts.suboptimality
     level = opts.gamma if opts.gamma is not None else (
-        None if opts.suboptimality is None else (1 + opts.suboptimality) * gmin)
+        None if sub == 0 else (1 + sub) * gmin)
+    info["level"] = level
     if level is None:
         # re-solve at the best μ to recover its X, Y
         prob = cp.Problem(cp.Minimize(delta), [
@@ -237,6 +255,23 @@ def nominal_hinf_lmi(
             *_constraints(aug, w, opts, X, Y, mu_best),
             _brl(aug, w, X, Y, level**2) << -eps * np.eye(size)])
         status, message, info["stage2"] = solve_problem(prob, opts.solver, opts.solver_options)
+    if (status is not None and level is not None and not opts.regions
+            and opts.gain_bound is None and not np.any(w.Gamma)
+            and np.linalg.matrix_rank(w.D) == aug.n_inputs):
+        # max trace X is unbounded when the stabilising Riccati solution is singular (a
+        # state z does not see, e.g. an unweighted actuator state), and the solver fails.
+        # Its supremum is the central controller at that level: take it (certified below).
+        from .nominal_riccati import hinf_riccati_solution
+
+        p_ric = hinf_riccati_solution(aug.A0, aug.B0, aug.Bw0, w.C, w.D, level)
+        if p_ric is not None:
+            r_inv = np.linalg.inv(w.D.T @ w.D)
+            K = -r_inv @ (aug.B0.T @ p_ric + w.D.T @ w.C)
+            info["stage2_fallback"] = ("the LMI's max trace X failed (" + message + "); "
+                                       "the central Riccati controller at the same level")
+            return finish_nominal(aug, w, K, X=None, gamma_min=gmin, level=level,
+                                  regions=opts.regions, gain_bound=None, info=info,
+                                  method="lmi", sample_time=opts.sample_time)
     if status is not None:
         return fail(status if status is not DesignStatus.INFEASIBLE
                     else DesignStatus.SOLVER_FAILED,
@@ -246,20 +281,53 @@ def nominal_hinf_lmi(
     xv = 0.5 * (xv + xv.T)
     K = np.linalg.solve(xv.T, np.asarray(Y.value).T).T
     return finish_nominal(aug, w, K, X=xv, gamma_min=gmin, level=level, regions=opts.regions,
-                          gain_bound=opts.gain_bound, info=info, method="lmi")
+                          gain_bound=opts.gain_bound, info=info, method="lmi",
+                          sample_time=opts.sample_time)
+
+
+def gain_report(A_cl: FloatArray, K: FloatArray, sample_time: float | None = None
+                ) -> tuple[float, float, list[str]]:
+    """``(||K||₂, ω_max, warnings)`` of a closed loop ``A_cl`` with gain ``K``.
+
+    ``ω_max`` is the largest closed-loop pole modulus (rad/s): a sampled implementation
+    needs ``ω_max h`` well below 1 and a fixed-step simulation ``dt`` below ``~2/ω_max``.
+    A warning is given when ``ω_max h > 1`` for the given ``sample_time``.
+    """
+    knorm = float(np.linalg.norm(K, 2))
+    poles = np.linalg.eigvals(A_cl)
+    wmax = float(np.max(np.abs(poles))) if poles.size else 0.0
+    warns: list[str] = []
+    if sample_time is not None and wmax * sample_time > 1.0:
+        warns.append(
+            f"the closed loop has a pole at {wmax:.4g} rad/s, too fast for h = "
+            f"{sample_time:.4g} s (ω_max h = {wmax * sample_time:.3g} > 1; a sampled "
+            f"controller needs about {wmax / 0.2 / (2 * np.pi):.4g} Hz and a simulation "
+            f"dt below {2 / wmax:.3g} s): raise the suboptimality, bound the gain "
+            "(gain_bound) or add a pole region (Disk)")
+    return knorm, wmax, warns
 
 
 def finish_nominal(aug: AugmentedSystem, w: PerformanceWeights, K: FloatArray, *,
                    X: FloatArray | None, gamma_min: float, level: float | None,
                    regions: tuple[PoleRegion, ...], gain_bound: float | None,
-                   info: dict[str, Any], method: str) -> NominalDesign:
+                   info: dict[str, Any], method: str,
+                   sample_time: float | None = None) -> NominalDesign:
     """Certify a nominal gain and wrap it as a :class:`NominalDesign`."""
     cert = certify_nominal(aug, w, K, X=X, regions=regions, gamma=level,
                            gain_bound=gain_bound)
+    knorm, wmax, warns = gain_report(aug.A0 + aug.B0 @ K, K, sample_time)
+    info = {**info, "gain_norm": knorm, "bandwidth": wmax, "warnings": warns}
+    if warns:
+        logger.warning("Step 1: %s", warns[0])
     if cert.passed:
         status, msg = DesignStatus.OPTIMAL, (
             f"γ = {cert.hinf_norm:.6g} (γ_min = {gamma_min:.6g}), ||K||₂ = "
-            f"{np.linalg.norm(K, 2):.4g}")
+            f"{knorm:.4g}, fastest closed-loop pole {wmax:.4g} rad/s"
+            + ("" if level is None or "level" not in info or gamma_min <= 0 else
+               f" ({100 * (level / gamma_min - 1):.3g} % above γ_min)")
+            + ("" if "stage2_fallback" not in info else "; central Riccati gain (the LMI's "
+               "max-trace stage failed)")
+            + "".join("; WARNING: " + x for x in warns))
     else:
         status, msg = DesignStatus.CERTIFICATE_FAILED, (
             "the gain failed the independent certificate: " + "; ".join(cert.messages)

@@ -110,6 +110,22 @@ class NominalDesign:
     info: dict[str, Any] = field(default_factory=dict)
 
     @property
+    def gain_norm(self) -> float:
+        """``||K||₂`` (``nan`` if not recorded)."""
+        return float(self.info.get("gain_norm", float("nan")))
+
+    @property
+    def bandwidth(self) -> float:
+        """Largest closed-loop pole modulus of the nominal loop, rad/s (``nan`` if not
+        recorded): a sampled controller needs ``bandwidth · h`` well below 1."""
+        return float(self.info.get("bandwidth", float("nan")))
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """Warnings of the design (a loop too fast for the given ``sample_time``)."""
+        return tuple(self.info.get("warnings", ()))
+
+    @property
     def success(self) -> bool:
         """Whether the design is usable (status OPTIMAL, certificate passed)."""
         return self.status is DesignStatus.OPTIMAL
