@@ -151,6 +151,11 @@ class SampledDataOptions:
         ``"box"`` (default, Remark 2) or the tighter ``"polytope"`` of
         :meth:`~adaptive_hinf.models.Ellipsoid.circumscribing_vertices` (the LMIs are
         bi-affine in ``(θ, θ̂)``, so any polytope containing Δ is sound).
+    scaling : {"auto", "none"}
+        ``"auto"`` (default): when the solver fails, retry in the coordinates
+        ``x̄ = T x̃`` with ``T`` the diagonal balancing of ``|Ā0 + B̄0K0|`` (powers of 2),
+        a similarity under which the LMIs are congruent; the answer is mapped back and
+        checked in the user's coordinates (:func:`check_sampled_variables`).
     """
 
     boundary_layer: float = 0.0
@@ -163,10 +168,13 @@ class SampledDataOptions:
     recenter: float = 1e-3
     solver_options: dict[str, Any] = field(default_factory=lambda: dict(SAMPLED_SOLVER_DEFAULTS))
     vertices: VertexSet = "box"
+    scaling: Literal["auto", "none"] = "auto"
 
     def __post_init__(self) -> None:
         if self.vertices not in ("box", "polytope"):
             raise ParameterError(f"vertices must be 'box' or 'polytope'; got {self.vertices!r}")
+        if self.scaling not in ("auto", "none"):
+            raise ParameterError(f"scaling must be 'auto' or 'none'; got {self.scaling!r}")
         as_positive_scalar(self.boundary_layer, "boundary_layer", allow_zero=True)
         if self.hold_tol is not None:
             as_positive_scalar(self.hold_tol, "hold_tol", allow_zero=True)
@@ -574,8 +582,6 @@ def certify_sampled(
                                                    opts.vertices))
     law_hold = (opts.hold_tol if opts.hold_tol is not None
                 else AdaptiveLaw.from_design(design).hold_tol)
-    nb = loop.Ac.shape[1]
-    dz = 3 * nb + loop.Bw.shape[2]
     law_box: list[LawFrozenCheck] = []
 
     def deployed() -> LawFrozenCheck:
@@ -620,6 +626,92 @@ def certify_sampled(
                       f"the sampled-data LMIs on the {opts.vertices} vertices cannot hold at "
                       f"h = {h:.6g} s ({1 / h:.4g} Hz): {lmi_frozen.describe()}. "
                       + deployed_text())
+    status, message, info, values, checked = _sampled_sdp(loop, loop, h, opts, None)
+    if status is not None and opts.scaling != "none":
+        t = _sampled_scaling(design)
+        scaled = _scaled_loop(loop, t)
+        status_s, message_s, info_s, values_s, checked_s = _sampled_sdp(
+            scaled, loop, h, opts, t)
+        info_s = {**info_s, "scaling_T": t.tolist(), "unscaled": message}
+        if status_s is None or status_s is DesignStatus.CERTIFICATE_FAILED:
+            status, message, info, values, checked = (status_s, message_s, info_s,
+                                                      values_s, checked_s)
+        else:
+            info["scaled_retry"] = message_s
+            message += f"; the retry with state scaling T = {t.tolist()} also failed"
+    if status is not None and status is not DesignStatus.CERTIFICATE_FAILED:
+        if deployed().unstable:
+            return result(DesignStatus.INFEASIBLE,
+                          f"not certifiable at h = {h:.6g} s ({1 / h:.4g} Hz): "
+                          + deployed_text(), info=info)
+        if status is DesignStatus.SOLVER_FAILED:
+            message += "; " + deployed_text()
+        if status is DesignStatus.INFEASIBLE:
+            message = (f"the sampled-data LMIs on the {opts.vertices} vertices are "
+                       f"infeasible at h = {h:.6g} s ({1 / h:.4g} Hz) for these gains; "
+                       + deployed_text())
+        return result(status, message, info=info)
+    assert values is not None and checked is not None
+    gcert, gchk, lmax, msgs = checked
+    if msgs:
+        return result(DesignStatus.CERTIFICATE_FAILED,
+                      "the solver's answer failed the NumPy check: " + "; ".join(msgs)
+                      + ". Try a shorter interval, tighter solver tolerances or another "
+                      "solver", gcert, gchk, lmax, values, info)
+    return result(DesignStatus.OPTIMAL,
+                  f"certified γ_h = {gcert:.6g} at h = {h:.6g} s ({1 / h:.4g} Hz) at all "
+                  f"{loop.n_pairs} {opts.vertices} vertex pairs (σ = "
+                  f"{values['sigma']:.3g}, switching cost c = {loop.switching_cost:.3g})"
+                  + ("" if "scaling_T" not in info else
+                     f"; solved with state scaling T = {info['scaling_T']}"),
+                  gcert, gchk, lmax, values, info)
+
+
+def _sampled_scaling(design: Any) -> FloatArray:
+    """Diagonal state scaling (powers of 2) balancing the nominal loop ``|Ā0 + B̄0K0|``."""
+    aug, _, _, k0, _, _ = _design_parts(design)
+    _, (t, _perm) = sla.matrix_balance(np.abs(aug.A0 + aug.B0 @ k0), permute=False,
+                                       separate=True)
+    return np.asarray(t, dtype=np.float64)
+
+
+def _scaled_loop(loop: SampledLoopData, t: FloatArray) -> SampledLoopData:
+    """The loop in ``x̄ = diag(t) x̃``: ``T⁻¹(·)T`` for A_c, A_d, ``T⁻¹B̄ω``, ``C T``,
+    ``T Q T`` (a similarity, so the LMIs are the same up to a congruence)."""
+    ti = 1.0 / t
+    return SampledLoopData(
+        theta=loop.theta, theta_hat=loop.theta_hat, Ac=ti[None, :, None] * loop.Ac * t,
+        Ad=ti[None, :, None] * loop.Ad * t, Bw=ti[None, :, None] * loop.Bw,
+        Cc=loop.Cc * t, Dk=loop.Dk * t, Gamma=loop.Gamma,
+        Q=t[None, :, None] * loop.Q * t, switching_cost=loop.switching_cost)
+
+
+def _unscale_values(values: dict[str, Any], t: FloatArray, la: int) -> dict[str, Any]:
+    """Variables of the scaled SDP in the user's coordinates: ``P = T⁻¹P̃T⁻¹`` (and U, P2,
+    P3), ``N = blockdiag(T⁻¹, T⁻¹, T⁻¹, I) Ñ T⁻¹``."""
+    ti = 1.0 / t
+    out = dict(values)
+    for key in ("P", "U", "P2", "P3"):
+        out[key] = ti[:, None] * values[key] * ti[None, :]
+    d = np.concatenate([ti, ti, ti, np.ones(la)])
+    out["N"] = d[:, None] * values["N"] * ti[None, :]
+    return out
+
+
+def _sampled_sdp(loop: SampledLoopData, user: SampledLoopData, h: float,
+                 opts: SampledDataOptions, t: FloatArray | None
+                 ) -> tuple[DesignStatus | None, str, dict[str, Any], dict[str, Any] | None,
+                            tuple[float, float, FloatArray, list[str]] | None]:
+    """Solve the sampled-data SDP on ``loop`` (scaled by ``t`` when given) and check the
+    answer, mapped back, on the user's ``user`` loop. Returns ``(status, message, info,
+    values, (γ_cert, γ_checked, λ_max, messages))``; ``status`` None: solved."""
+    nb = loop.Ac.shape[1]
+    la = loop.Bw.shape[2]
+    dz = 3 * nb + la
+
+    def back(vals: dict[str, Any]) -> dict[str, Any]:
+        return vals if t is None else _unscale_values(vals, t, la)
+
     variables = _variables(nb, dz, opts.adaptive)
     eps = opts.strictness
     cons: list[cp.Constraint] = [variables["P"] >> eps * np.eye(nb),
@@ -629,57 +721,40 @@ def certify_sampled(
             cons.append(F << -eps * np.eye(F.shape[0]))
     problem = cp.Problem(cp.Minimize(variables["delta"]), cons)
     status, message, info = solve_problem(problem, opts.solver, opts.solver_options)
-    if status is not None and deployed().unstable:
-        return result(DesignStatus.INFEASIBLE,
-                      f"not certifiable at h = {h:.6g} s ({1 / h:.4g} Hz): "
-                      + deployed_text(), info=info)
     if status is not None:
-        if status is DesignStatus.SOLVER_FAILED:
-            message += "; " + deployed_text()
-        if status is DesignStatus.INFEASIBLE:
-            message = (f"the sampled-data LMIs on the {opts.vertices} vertices are "
-                       f"infeasible at h = {h:.6g} s ({1 / h:.4g} Hz) for these gains; "
-                       + deployed_text())
-        return result(status, message, info=info)
+        return status, message, info, None, None
     try:
-        values = _numeric(variables)
+        values = back(_numeric(variables))
     except ValueError:
-        return result(DesignStatus.SOLVER_FAILED, "the solver returned no values; try "
-                      "another solver", info=info)
+        return (DesignStatus.SOLVER_FAILED, "the solver returned no values; try another "
+                "solver", info, None, None)
     gcert, gchk, lmax, msgs = check_sampled_variables(
-        loop, h, values, rtol=opts.certificate_rtol, eig_margin=opts.eig_margin)
+        user, h, values, rtol=opts.certificate_rtol, eig_margin=opts.eig_margin)
     info["gamma_solver"] = math.sqrt(max(value_of(variables["delta"]), 0.0))
     if msgs and opts.recenter > 0:
         # The minimum-γ point sits on the boundary of the LMIs: back γ off by a relative
         # ``recenter`` and maximise the margin t (F ≼ -tI) instead.
         info["recentered"] = True
-        t = cp.Variable(name="t")
+        tm = cp.Variable(name="t")
         fixed = dict(variables, delta=(info["gamma_solver"] * (1 + opts.recenter)) ** 2)
-        cons2: list[cp.Constraint] = [variables["P"] >> t * np.eye(nb),
-                                      variables["U"] >> t * np.eye(nb), t <= 1.0]
+        cons2: list[cp.Constraint] = [variables["P"] >> tm * np.eye(nb),
+                                      variables["U"] >> tm * np.eye(nb), tm <= 1.0]
         for p in range(loop.n_pairs):
             for F in sampled_lmi_blocks(loop, p, h, fixed, bmat=cp.bmat):
-                cons2.append(F << -t * np.eye(F.shape[0]))
-        status2, _, _ = solve_problem(cp.Problem(cp.Maximize(t), cons2), opts.solver,
+                cons2.append(F << -tm * np.eye(F.shape[0]))
+        status2, _, _ = solve_problem(cp.Problem(cp.Maximize(tm), cons2), opts.solver,
                                       opts.solver_options)
         if status2 is None:
             try:
-                values = _numeric({k: v for k, v in variables.items() if k != "delta"})
+                values = back(_numeric({k: v for k, v in variables.items()
+                                        if k != "delta"}))
                 values["delta"] = fixed["delta"]
                 gcert, gchk, lmax, msgs = check_sampled_variables(
-                    loop, h, values, rtol=opts.certificate_rtol, eig_margin=opts.eig_margin)
+                    user, h, values, rtol=opts.certificate_rtol, eig_margin=opts.eig_margin)
             except ValueError:
                 pass
-    if msgs:
-        return result(DesignStatus.CERTIFICATE_FAILED,
-                      "the solver's answer failed the NumPy check: " + "; ".join(msgs)
-                      + ". Try a shorter interval, tighter solver tolerances or another "
-                      "solver", gcert, gchk, lmax, values, info)
-    return result(DesignStatus.OPTIMAL,
-                  f"certified γ_h = {gcert:.6g} at h = {h:.6g} s ({1 / h:.4g} Hz) at all "
-                  f"{loop.n_pairs} {opts.vertices} vertex pairs (σ = "
-                  f"{values['sigma']:.3g}, switching cost c = {loop.switching_cost:.3g})",
-                  gcert, gchk, lmax, values, info)
+    status_out = DesignStatus.CERTIFICATE_FAILED if msgs else None
+    return status_out, "", info, values, (gcert, gchk, lmax, msgs)
 
 
 def continuous_limit_gamma(design: Any, *, options: SampledDataOptions | None = None

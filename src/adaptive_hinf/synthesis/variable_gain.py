@@ -86,6 +86,16 @@ class VariableGainOptions:
         (as ``NominalHinfOptions.gain_bound``; conservative). Without it the minimum-γ
         co-design of a plant whose output does not weigh ``u`` alone approaches its
         infimum with unbounded gains (on the paper's problem ``||K0|| ≈ 1e8``).
+    scaling : {"auto", "balance", "none"}
+        Diagonal state and input scaling inside the solver, ``x̄ = T x̃``, ``u = S ũ``
+        (powers of 2): ``T`` balances the closed loop ``|Ā0 + B̄0K0|`` (``|Ā0| + |B̄0|``
+        when co-designing; ``scipy.linalg.matrix_balance``), ``S`` normalises the
+        columns of ``T⁻¹B̄0``. LMI (16) is invariant under the congruence (``X = T X̃ T``,
+        ``K_i = S K̃_i T⁻¹``), and the certificate is computed in the user's coordinates.
+        ``"auto"`` (default) solves unscaled and retries scaled when the solver fails
+        (the paper's figures are unchanged); ``"balance"`` always scales; ``"none"``
+        never. Plants whose time scales differ by 10³ (a 5 ms actuator beside a 1 s mode)
+        or whose inputs are in small units need it. Not applied with ``gain_bound``.
     vertices : {"box", "polytope"}
         The polytope containing Δ whose vertex pairs carry LMI (16): ``"box"`` (default,
         Remark 2, the paper's 4^N corner pairs) or ``"polytope"``, the tighter
@@ -105,8 +115,12 @@ class VariableGainOptions:
     solver_options: dict[str, Any] = field(default_factory=dict)
     gain_bound: float | None = None
     vertices: VertexSet = "box"
+    scaling: Literal["auto", "balance", "none"] = "auto"
 
     def __post_init__(self) -> None:
+        if self.scaling not in ("auto", "balance", "none"):
+            raise ParameterError(
+                f"scaling must be 'auto', 'balance' or 'none'; got {self.scaling!r}")
         if self.vertices not in ("box", "polytope"):
             raise ParameterError(f"vertices must be 'box' or 'polytope'; got {self.vertices!r}")
         as_positive_scalar(self.strictness, "strictness", allow_zero=True)
@@ -345,14 +359,58 @@ class VariableGainProblem:
                     f"no K0 with ||K0||₂ ≤ {self._opts.gain_bound:g} satisfies the LMIs for "
                     "any μ of the grid (X ≽ μI, ||Y0|| ≤ κμ is sufficient only); raise the "
                     "gain bound or shrink Σ", {"method": self._method}, 0)
-        if self._backend == "cvxpy":
+        scale = self._opts.scaling if mu is None else "none"
+        if scale == "balance":
+            d = self._solve_scaled(ellipsoid, w, k0, kk)
+        elif self._backend == "cvxpy":
             d = self._solve_cvxpy(ellipsoid, w, k0, kk, {}, mu)
         else:
             d = self._solve_clarabel(ellipsoid, w, k0, kk, mu)
+        if scale == "auto" and d.status in (DesignStatus.SOLVER_FAILED,
+                                            DesignStatus.CERTIFICATE_FAILED):
+            scaled = self._solve_scaled(ellipsoid, w, k0, kk)
+            scaled.info["unscaled"] = {"status": d.status.name, "message": d.message}
+            if scaled.success:
+                d = scaled
+            else:
+                d.info["scaled_retry"] = {"status": scaled.status.name,
+                                          "message": scaled.message}
+                d = replace(d, message=d.message + "; the retry with state/input scaling "
+                            f"(T = {scaled.info.get('scaling_T')}) also failed: "
+                            + scaled.message)
         if mu is not None:
             d.info["mu"] = mu
         d.info["time_total"] = time.perf_counter() - t_start
         return d
+
+    def _solve_scaled(self, ellipsoid: Ellipsoid, w: PerformanceWeights,
+                      k0: FloatArray | None, kk: FloatArray | None) -> VariableGainDesign:
+        """Solve in the scaled coordinates of :func:`theorem1_scaling`, certify in the
+        user's (the same LMI under a congruence)."""
+        aug = self._aug
+        t, sc = theorem1_scaling(aug, k0)
+        ti, si = 1.0 / t, 1.0 / sc
+        aug_s = replace(aug, A0=ti[:, None] * aug.A0 * t, A=ti[None, :, None] * aug.A * t,
+                        B0=ti[:, None] * aug.B0 * sc, B=ti[None, :, None] * aug.B * sc,
+                        Bw0=ti[:, None] * aug.Bw0, Bw=ti[None, :, None] * aug.Bw)
+        w_s = PerformanceWeights(w.C * t, w.D * sc, w.Gamma)
+        k0_s = None if k0 is None else si[:, None] * k0 * t
+        kk_s = None if kk is None else si[None, :, None] * kk * t
+        inner = VariableGainProblem(aug_s, method=self._method, backend=self._backend,
+                                    options=replace(self._opts, scaling="none",
+                                                    certify=False))
+        d_s = inner.solve(ellipsoid, w_s, k0_s, K=kk_s)
+        info = {**d_s.info, "scaling_T": t.tolist(), "scaling_S": sc.tolist()}
+        if not d_s.success:
+            return self._failed(ellipsoid, w, k0, kk, d_s.status,
+                                d_s.message + f" (in scaled coordinates, T = {t.tolist()}, "
+                                f"S = {sc.tolist()})", info, d_s.n_lmis)
+        X = t[:, None] * d_s.X * t[None, :]
+        k0v = sc[:, None] * d_s.K0 * ti
+        kv = sc[None, :, None] * d_s.K * ti
+        raw = _Raw(X, None if k0 is not None else k0v @ X,
+                   None if kk is not None else kv @ X, d_s.gamma_solver ** 2)
+        return self._finish(ellipsoid, w, k0, kk, raw, info)
 
     def _best_mu(self, ellipsoid: Ellipsoid, w: PerformanceWeights, kk: FloatArray | None
                  ) -> float | None:
@@ -544,6 +602,25 @@ class VariableGainProblem:
             K=np.full((aug.n_params, aug.n_inputs, aug.n_states), np.nan) if kk is None
             else kk, X=nan_x, P=nan_x, gamma=float("nan"), gamma_solver=float("nan"),
             n_lmis=n_lmis, n_pairs_total=4**aug.n_params, certificate=None, info=info)
+
+
+def theorem1_scaling(aug: AugmentedSystem, K0: FloatArray | None
+                     ) -> tuple[FloatArray, FloatArray]:
+    """Diagonal scalings ``t`` (states, ``x̄ = diag(t) x̃``) and ``s`` (inputs), powers of 2.
+
+    ``t`` balances ``|Ā0 + B̄0K0|`` (``|Ā0| + diag(Σ_j |B̄0|_{:,j}|)`` for a co-designed
+    ``K0``) with ``scipy.linalg.matrix_balance``; ``s`` normalises the columns of
+    ``diag(t)⁻¹B̄0``.
+    """
+    import scipy.linalg as sla
+
+    a = (np.abs(aug.A0) + np.diag(np.sum(np.abs(aug.B0), axis=1)) if K0 is None
+         else np.abs(aug.A0 + aug.B0 @ K0))
+    _, (t, _perm) = sla.matrix_balance(a, permute=False, separate=True)
+    t = np.asarray(t, dtype=np.float64)
+    cols = np.linalg.norm(aug.B0 / t[:, None], axis=0)
+    s = np.where(cols > 0, 2.0 ** -np.round(np.log2(np.where(cols > 0, cols, 1.0))), 1.0)
+    return t, np.asarray(s, dtype=np.float64)
 
 
 def variable_gain_synthesis(
