@@ -72,7 +72,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import cvxpy as cp
@@ -152,10 +152,12 @@ class SampledDataOptions:
         :meth:`~adaptive_hinf.models.Ellipsoid.circumscribing_vertices` (the LMIs are
         bi-affine in ``(θ, θ̂)``, so any polytope containing Δ is sound).
     scaling : {"auto", "none"}
-        ``"auto"`` (default): when the solver fails, retry in the coordinates
-        ``x̄ = T x̃`` with ``T`` the diagonal balancing of ``|Ā0 + B̄0K0|`` (powers of 2),
-        a similarity under which the LMIs are congruent; the answer is mapped back and
-        checked in the user's coordinates (:func:`check_sampled_variables`).
+        ``"auto"`` (default): when the solver fails, retry with Clarabel's static
+        regularisation at 1e-7 (its KKT factorisation is what fails on plants with fast
+        actuators or high gains), then also in the coordinates ``x̄ = T x̃`` with ``T`` the
+        diagonal balancing of ``|Ā0 + B̄0K0|`` (powers of 2), a similarity under which the
+        LMIs are congruent; the answer is mapped back and checked in the user's
+        coordinates (:func:`check_sampled_variables`). ``info["retry"]`` says which.
     """
 
     boundary_layer: float = 0.0
@@ -627,18 +629,32 @@ def certify_sampled(
                       f"h = {h:.6g} s ({1 / h:.4g} Hz): {lmi_frozen.describe()}. "
                       + deployed_text())
     status, message, info, values, checked = _sampled_sdp(loop, loop, h, opts, None)
-    if status is not None and opts.scaling != "none":
-        t = _sampled_scaling(design)
-        scaled = _scaled_loop(loop, t)
-        status_s, message_s, info_s, values_s, checked_s = _sampled_sdp(
-            scaled, loop, h, opts, t)
-        info_s = {**info_s, "scaling_T": t.tolist(), "unscaled": message}
-        if status_s is None or status_s is DesignStatus.CERTIFICATE_FAILED:
-            status, message, info, values, checked = (status_s, message_s, info_s,
-                                                      values_s, checked_s)
-        else:
-            info["scaled_retry"] = message_s
-            message += f"; the retry with state scaling T = {t.tolist()} also failed"
+    # Retries when the solver fails: Clarabel's static regularisation raised (its KKT
+    # factorisation is what breaks on these SDPs), then the balanced coordinates.
+    retries: list[tuple[str, SampledDataOptions, FloatArray | None]] = []
+    if opts.scaling != "none":
+        regularised = opts
+        if opts.solver.upper() == "CLARABEL" and "static_regularization_constant" not in (
+                opts.solver_options):
+            regularised = replace(opts, solver_options={
+                **opts.solver_options, "static_regularization_constant": 1e-7})
+            retries.append(("Clarabel static regularisation 1e-7", regularised, None))
+        retries.append(("balanced state scaling", regularised, _sampled_scaling(design)))
+    tried: list[str] = []
+    for what, o2, t in retries:
+        if status is None:
+            break
+        src = loop if t is None else _scaled_loop(loop, t)
+        status_r, message_r, info_r, values_r, checked_r = _sampled_sdp(src, loop, h, o2, t)
+        tried.append(what + ("" if t is None else f" T = {t.tolist()}"))
+        if status_r is None or status_r is DesignStatus.CERTIFICATE_FAILED:
+            info_r = {**info_r, "retry": what, "first_attempt": message}
+            if t is not None:
+                info_r["scaling_T"] = t.tolist()
+            status, message, info, values, checked = (status_r, message_r, info_r,
+                                                      values_r, checked_r)
+    if status is not None and tried:
+        message += "; the retries (" + ", ".join(tried) + ") also failed"
     if status is not None and status is not DesignStatus.CERTIFICATE_FAILED:
         if deployed().unstable:
             return result(DesignStatus.INFEASIBLE,
@@ -662,8 +678,7 @@ def certify_sampled(
                   f"certified γ_h = {gcert:.6g} at h = {h:.6g} s ({1 / h:.4g} Hz) at all "
                   f"{loop.n_pairs} {opts.vertices} vertex pairs (σ = "
                   f"{values['sigma']:.3g}, switching cost c = {loop.switching_cost:.3g})"
-                  + ("" if "scaling_T" not in info else
-                     f"; solved with state scaling T = {info['scaling_T']}"),
+                  + ("" if "retry" not in info else f"; solved after a retry: {info['retry']}"),
                   gcert, gchk, lmax, values, info)
 
 
