@@ -4,6 +4,7 @@ certificates checked independently of the solver."""
 from ._norms import hinf_norm as hinf_norm
 from .certificate import certify_nominal as certify_nominal
 from .certificate import certify_variable_gains as certify_variable_gains
+from .certificate import check_vertices_contain as check_vertices_contain
 from .certificate import corner_pairs as corner_pairs
 from .certificate import relevant_coordinates as relevant_coordinates
 from .certificate import vertex_pairs as vertex_pairs
@@ -96,6 +97,7 @@ __all__ = [
     "certify_nominal",
     "certify_sampled",
     "certify_variable_gains",
+    "check_vertices_contain",
     "closed_loop_matrices",
     "closed_loop_signal_names",
     "closed_loop_statespace",

@@ -1,0 +1,193 @@
+"""Issue 17: real airframes from their raw data to a certified sampled controller.
+
+Oracles: the NumPy certificates of Theorem 1 (``certify_variable_gains``) and of the
+sampled-data LMIs (``check_sampled_variables``), both in the user's coordinates; the exact
+ZOH discretisation for the frozen checks; ``||K||₂`` and the closed-loop poles from
+``numpy.linalg``. Figures quoted in docs/airframes.md were measured with these functions.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from adaptive_hinf.models import Ellipsoid, augment_with_integrator
+from adaptive_hinf.synthesis import (
+    NominalHinfOptions,
+    SampledDataOptions,
+    VariableGainOptions,
+    certify_sampled,
+    check_vertices_contain,
+    frozen_sampled_check,
+    law_frozen_check,
+    nominal_hinf_lmi,
+    robust_state_feedback,
+    variable_gain_synthesis,
+)
+
+from .conftest import quadrotor_yaw, servo
+
+
+# ---------------------------------------------------------------- uncertainty set
+def test_from_box_passes_through_the_corners_and_states_its_volume():
+    """Oracle: θᵀΣ⁻²θ = 1 at the corners; vol ratio π/2 (N=2), 4π/3·3^{3/2}/8 (N=3)."""
+    e2 = Ellipsoid.from_box([1.0, 2.0])
+    assert e2.normalized_radius([1.0, 2.0]) == pytest.approx(1.0, abs=1e-12)
+    assert e2.box_volume_ratio([1.0, 2.0]) == pytest.approx(math.pi / 2, rel=1e-12)
+    e3 = Ellipsoid.from_box([1.0, 1.0, 1.0])
+    assert e3.box_volume_ratio([1, 1, 1]) == pytest.approx(
+        4 * math.pi / 3 * 3 ** 1.5 / 8, rel=1e-12)
+
+
+@pytest.mark.parametrize("sigma", [[0.5], [1.0, 2.0], [0.5, 0.3, 0.2]])
+def test_polytope_contains_the_ellipsoid_and_is_tighter_than_the_box(sigma):
+    """Facets at normalised distance >= 1 (ConvexHull); vertices closer than the box's."""
+    ell = Ellipsoid(sigma)
+    v = ell.circumscribing_vertices("polytope")
+    assert check_vertices_contain(ell, v) >= 1.0 - 1e-9
+    r_poly = max(ell.normalized_radius(x) for x in v)
+    r_box = max(ell.normalized_radius(x) for x in ell.circumscribing_vertices("box"))
+    assert r_box == pytest.approx(math.sqrt(len(sigma)))
+    if len(sigma) == 2:
+        assert r_poly == pytest.approx(1 / math.cos(math.pi / 8), rel=1e-9)
+    assert r_poly <= r_box + 1e-12
+
+
+def test_quadrotor_ranges_give_the_two_parameter_model():
+    """Oracle: a = -d/I, b = 1e-3 k_m/I at the extreme corners of the physical box."""
+    rm, _ = quadrotor_yaw(motor_lag=False)
+    assert rm.system.n_params == 2 and rm.max_error < 1e-12 and rm.extremes_at_corners
+    inertia = 7.03e-3 * np.array([0.8, 1.25 * 1.2])
+    a_range = rm.entry_ranges["A[1,1]"]
+    assert a_range == pytest.approx((-0.918 * 7.03e-3 / inertia[0], -0.918 * 7.03e-3
+                                     / inertia[1]), rel=1e-12)
+    assert rm.entry_ranges["B[1,0]"] == pytest.approx((1e-3 * 0.7 / inertia[1],
+                                                       1e-3 * 1.3 / inertia[0]), rel=1e-12)
+    np.testing.assert_allclose(rm.ellipsoid.sigma, math.sqrt(2) * np.eye(2))
+
+
+# ---------------------------------------------------------------- quadrotor, two states
+@pytest.fixture(scope="module")
+def quad2():
+    rm, w = quadrotor_yaw(motor_lag=False)
+    aug = augment_with_integrator(rm.system)
+    step1 = nominal_hinf_lmi(aug, w)
+    box = variable_gain_synthesis(aug, rm.ellipsoid, w, step1.K)
+    poly = variable_gain_synthesis(aug, rm.ellipsoid, w, step1.K,
+                                   options=VariableGainOptions(vertices="polytope"))
+    return aug, rm, w, step1, box, poly
+
+
+def test_quadrotor_step1_default_is_moderate(quad2):
+    _, _, _, step1, _, _ = quad2
+    assert step1.success
+    assert step1.gain_norm == pytest.approx(np.linalg.norm(step1.K, 2), rel=1e-12)
+    assert step1.gain_norm < 1e4 and step1.bandwidth < 1e3
+    assert step1.gamma <= 1.05 * step1.gamma_min * (1 + 1e-6)
+
+
+def test_quadrotor_polytope_is_sound_and_no_worse(quad2):
+    """Both certified in NumPy; the polytope lies inside the box, so its γ is no larger
+    (solver tolerance 1e-4 relative)."""
+    _, _, _, _, box, poly = quad2
+    assert box.success and poly.success
+    assert poly.certificate.n_pairs == 64 and box.certificate.n_pairs == 16
+    assert poly.gamma <= box.gamma * (1 + 1e-4)
+
+
+def test_quadrotor_box_corner_instability_is_not_the_deployed_controllers(quad2):
+    """Issue 17: at 200 Hz the frozen loop with θ̂ at a box corner (outside Δ) is unstable;
+    with θ̂ on ∂Δ and with law (17) in the loop every frozen loop is stable, and the
+    certificate passes (checked in NumPy at all corner pairs)."""
+    _, rm, _, _, box, _ = quad2
+    h = 1 / 200
+    corner = frozen_sampled_check(box, h)
+    assert corner.unstable
+    assert rm.ellipsoid.normalized_radius(corner.worst_theta_hat) == pytest.approx(
+        math.sqrt(2))
+    assert not frozen_sampled_check(box, h, pairs="reachable").unstable
+    assert not law_frozen_check(box, h).unstable
+    cert = certify_sampled(box, h)
+    assert cert.passed, cert.message
+    assert np.all(cert.lmi_max_eig < 0)
+
+
+# ---------------------------------------------------------------- quadrotor with motor lag
+@pytest.fixture(scope="module")
+def quad3():
+    rm, w = quadrotor_yaw(motor_lag=True)
+    aug = augment_with_integrator(rm.system)
+    step1 = nominal_hinf_lmi(aug, w)
+    step2 = variable_gain_synthesis(aug, rm.ellipsoid, w, step1.K)
+    return aug, rm, w, step1, step2
+
+
+def test_motor_lag_steps_1_and_2_certify(quad3):
+    """Step 1 (the central gain where the max-trace stage is unbounded) and Step 2 (solved
+    in balanced coordinates, certified in the user's) on the plant with a 5 ms actuator."""
+    _, _, _, step1, step2 = quad3
+    assert step1.success, step1.message
+    assert step1.bandwidth == pytest.approx(200, rel=0.05)  # the motor pole
+    assert step2.success, step2.message
+    assert step2.certificate.passed and step2.certificate.n_pairs == 16
+
+
+@pytest.mark.xfail(strict=True, reason="issue 17, open: Clarabel fails on the sampled-data "
+                   "SDP of the motor-lag airframe (plain, regularised and balanced); "
+                   "no unstable pair that law (17) reaches exists at 500 Hz")
+def test_motor_lag_sampled_at_500hz(quad3):
+    cert = certify_sampled(quad3[4], 1 / 500)
+    assert cert.passed
+
+
+def test_motor_lag_at_500hz_names_no_unstable_reachable_pair(quad3):
+    design = quad3[4]
+    assert not frozen_sampled_check(design, 1 / 500, pairs="reachable").unstable
+    assert not law_frozen_check(design, 1 / 500).unstable
+
+
+# ---------------------------------------------------------------- servo
+@pytest.fixture(scope="module")
+def servo_designs():
+    plant, ell, w = servo()
+    aug = augment_with_integrator(plant)
+    return aug, ell, w
+
+
+def test_servo_default_step1_runs_at_1khz(servo_designs):
+    """Default Step 1: ||K|| < 100 and ω_max h < 0.2 at 1 kHz; the minimum-γ gain
+    (suboptimality=0) has ||K|| > 1e6 and warns for h = 1 ms."""
+    aug, _, w = servo_designs
+    d = nominal_hinf_lmi(aug, w)
+    assert d.success and d.gain_norm < 100 and d.bandwidth * 1e-3 < 0.2
+    assert "% above γ_min" in d.message and not d.warnings
+    hi = nominal_hinf_lmi(aug, w, options=NominalHinfOptions(suboptimality=0,
+                                                             sample_time=1e-3))
+    assert hi.success and hi.gain_norm > 1e6
+    assert hi.warnings and "too fast for h = 0.001" in hi.warnings[0]
+
+
+def test_servo_certified_at_1khz(servo_designs):
+    aug, ell, w = servo_designs
+    d = variable_gain_synthesis(aug, ell, w, nominal_hinf_lmi(aug, w).K)
+    assert d.success
+    cert = certify_sampled(d, 1e-3)
+    assert cert.passed, cert.message
+    assert cert.gamma_certified == pytest.approx(d.gamma, rel=1e-2)
+
+
+def test_robust_state_feedback_gain_is_reported(servo_designs):
+    aug, ell, w = servo_designs
+    r = robust_state_feedback(aug, ell, w)
+    assert r.success and np.linalg.norm(r.K0, 2) > 0
+
+
+def test_sampled_options_reject_unknown_vertex_sets():
+    from adaptive_hinf import ParameterError
+
+    with pytest.raises(ParameterError, match="vertices"):
+        SampledDataOptions(vertices="sphere")  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="vertices"):
+        VariableGainOptions(vertices="sphere")  # type: ignore[arg-type]
