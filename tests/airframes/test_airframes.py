@@ -191,3 +191,19 @@ def test_sampled_options_reject_unknown_vertex_sets():
         SampledDataOptions(vertices="sphere")  # type: ignore[arg-type]
     with pytest.raises(ParameterError, match="vertices"):
         VariableGainOptions(vertices="sphere")  # type: ignore[arg-type]
+
+
+def test_compare_designs_says_when_the_given_k0_is_worse(quad2):
+    """Issue 17 item 4: Theorem 1 on the Step-1 K0 (8.70) against the co-design and the
+    best fixed gain, both bounded (||K0|| <= 1e4); every design certified in NumPy."""
+    from adaptive_hinf.synthesis import compare_designs
+
+    aug, rm, w, step1, box, _ = quad2
+    c = compare_designs(aug, rm.ellipsoid, w, step1.K,
+                        options=VariableGainOptions(gain_bound=1e4))
+    assert all(d.success for d in c.designs.values())
+    given = c.designs["given K0"].gamma
+    assert given == pytest.approx(box.gamma, rel=1e-4)
+    assert c.best != "given K0" and c.design.gamma < given
+    assert np.linalg.norm(c.design.K0, 2) <= 1e4 * (1 + 1e-6)
+    assert f"{given:.6g}" in c.message and f"{c.design.gamma:.6g}" in c.message

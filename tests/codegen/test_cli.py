@@ -161,11 +161,11 @@ def test_deployment_block_fills_the_options(tmp_path, capsys):
 
 
 def test_frozen_unstable_sample_time_is_refused_unless_forced(design_file, tmp_path, capsys):
-    """At 50 Hz a frozen corner loop of the published gains is unstable (oracle: the exact
-    ZOH check itself, spectral radius >= 1, computed here independently of the CLI)."""
-    from adaptive_hinf.synthesis import frozen_sampled_check
+    """At 50 Hz the published gains with law (17) diverge on a frozen plant (oracle: the
+    exact ZOH loop run with the law, growth > 1, computed here independently of the CLI)."""
+    from adaptive_hinf.synthesis import law_frozen_check
 
-    assert frozen_sampled_check(load_design(design_file), 0.02).unstable
+    assert law_frozen_check(load_design(design_file), 0.02).unstable
     err = _refused(["export", str(design_file), "--out", str(tmp_path / "o"),
                     "--sample-time", "0.02"], capsys)
     assert "refused" in err and "50 Hz" in err and "--force" in err

@@ -206,28 +206,31 @@ def _verified_gamma(design: Any, law: str, beta: float) -> tuple[float | None, t
 
 
 def _sampled_checks(loaded: _Loaded, args: argparse.Namespace) -> _Loaded:
-    """The frozen ZOH check at ``T_s`` (refuse unless ``--force``) and ``--certify``.
+    """Law (17) in the sampled loop on frozen plants at ``T_s`` (refuse unless ``--force``)
+    and ``--certify``.
 
-    The frozen check (exact ZOH discretisation of every corner loop, a necessary condition)
-    covers the adaptive law's gains at the corners of ``θ̂``; the fixed law is ``θ̂ = 0``,
-    not a corner, so it is not checked here.
+    The check (:func:`~adaptive_hinf.synthesis.law_frozen_check`: the exact ZOH loop with the
+    adaptive law itself, on plants frozen at samples of Δ) is necessary for the controller
+    being exported: a diverging run is a counterexample. The box-corner frozen loops are
+    not used (their θ̂ lies outside Δ, where law (17) never goes). The fixed law is
+    ``θ̂ = 0`` and is not checked here.
     """
-    from ..synthesis import frozen_sampled_check, max_sample_interval
+    from ..synthesis import law_frozen_check, max_sample_interval
+    from ..synthesis.sampled_data import exceeds_one_text
 
     ts = loaded.controller.sample_time
     if loaded.law == "adaptive":
         try:
-            frozen = frozen_sampled_check(loaded.design, ts)
+            frozen = law_frozen_check(loaded.design, ts)
         except (ArithmeticError, ValueError) as err:  # LinAlgError is a ValueError
             raise ParameterError(
                 f"the sampled loop at T_s = {ts:g} s cannot be computed (the ZOH "
                 f"discretisation breaks down: {err}); give a realistic sample time") from None
         if frozen.unstable:
-            text = (f"at T_s = {ts:g} s ({1.0 / ts:.4g} Hz) a frozen corner loop of the "
-                    f"sampled controller is unstable (spectral radius "
-                    f"{frozen.max_spectral_radius:.4g} >= 1 at θ = "
-                    f"{frozen.worst_theta.round(4).tolist()}, θ̂ = "
-                    f"{frozen.worst_theta_hat.round(4).tolist()}): sample faster")
+            text = (f"at T_s = {ts:g} s ({1.0 / ts:.4g} Hz) the sampled adaptive controller "
+                    "diverges on a frozen plant (law (17) in the loop, per-step growth "
+                    f"{exceeds_one_text(frozen.max_growth)} > 1 at θ = "
+                    f"{frozen.worst_theta.round(4).tolist()}): sample faster")
             if not args.force:
                 raise ParameterError(f"refused: {text}, or pass --force to export anyway")
             print(f"{PROG}: warning: {text} (exported because of --force)", file=sys.stderr)

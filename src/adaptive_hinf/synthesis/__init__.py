@@ -58,8 +58,10 @@ from .sampled_design import SampledDesignOptions as SampledDesignOptions
 from .sampled_design import design_for_sample_interval as design_for_sample_interval
 from .sampled_study import SampleRateLimits as SampleRateLimits
 from .sampled_study import sample_rate_limits as sample_rate_limits
+from .variable_gain import DesignComparison as DesignComparison
 from .variable_gain import VariableGainOptions as VariableGainOptions
 from .variable_gain import VariableGainProblem as VariableGainProblem
+from .variable_gain import compare_designs as compare_designs
 from .variable_gain import evaluate_variable_gains as evaluate_variable_gains
 from .variable_gain import robust_state_feedback as robust_state_feedback
 from .variable_gain import variable_gain_synthesis as variable_gain_synthesis
@@ -69,6 +71,7 @@ __all__ = [
     "DampingCone",
     "DecayRate",
     "DeploymentOptions",
+    "DesignComparison",
     "DesignStatus",
     "Disk",
     "FrozenSampledCheck",
@@ -101,6 +104,7 @@ __all__ = [
     "closed_loop_matrices",
     "closed_loop_signal_names",
     "closed_loop_statespace",
+    "compare_designs",
     "continuous_limit_gamma",
     "corner_pairs",
     "design_for_sample_interval",

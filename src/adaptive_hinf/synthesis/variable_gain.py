@@ -30,9 +30,11 @@ from .result import DesignStatus, VariableGainDesign
 
 __all__ = [
     "Backend",
+    "DesignComparison",
     "Method",
     "VariableGainOptions",
     "VariableGainProblem",
+    "compare_designs",
     "evaluate_variable_gains",
     "lmi16_family",
     "robust_state_feedback",
@@ -772,3 +774,79 @@ def robust_state_feedback(
     zeros = np.zeros((aug.n_params, aug.n_inputs, aug.n_states))
     return VariableGainProblem(aug, backend=backend, options=options).solve(
         ellipsoid, weights, None, K=zeros)
+
+
+@dataclass(frozen=True, eq=False)
+class DesignComparison:
+    """Theorem 1 on a given ``K0`` against the alternatives (:func:`compare_designs`).
+
+    Attributes
+    ----------
+    designs : dict
+        ``"given K0"`` (Step 2 on the given ``K0``), ``"co-designed K0"``
+        (``variable_gain_synthesis(..., K0=None)``) and ``"best fixed gain"``
+        (:func:`robust_state_feedback`), each a certified or failed VariableGainDesign.
+    best : str
+        The key of the chosen design: least certified γ among the successful designs whose
+        ``||K0||₂`` is at most ``gain_limit``.
+    gain_limit : float
+    message : str
+        Every γ and ``||K0||₂`` side by side, and which design was chosen and why.
+    """
+
+    designs: dict[str, VariableGainDesign]
+    best: str
+    gain_limit: float
+    message: str
+
+    @property
+    def design(self) -> VariableGainDesign:
+        """The chosen design."""
+        return self.designs[self.best]
+
+
+def compare_designs(
+    aug: AugmentedSystem, ellipsoid: Ellipsoid, weights: PerformanceWeights, K0: ArrayLike,
+    *, gain_limit: float | None = None, options: VariableGainOptions | None = None,
+) -> DesignComparison:
+    """Step 2 on ``K0``, co-designed ``K0`` and the best fixed gain, side by side.
+
+    Theorem 1 with ``K0`` fixed can be much worse than the best fixed robust gain or than
+    co-designing ``K0`` (issue 17: on a quadrotor yaw loop 8.70 against 2.79). This solves
+    the three and picks the least certified γ among those whose ``||K0||₂`` stays below
+    ``gain_limit`` (default ``100·max(1, ||K0||₂)`` of the given ``K0``: the minimum-γ
+    co-design and robust gain are often near-singular, ``||K0|| ~ 1e8..1e10``, which no
+    sampled controller runs; bound them with ``VariableGainOptions(gain_bound=...)``, which
+    applies to the two co-designed ones).
+
+    Returns
+    -------
+    DesignComparison
+    """
+    k0 = np.asarray(K0, dtype=np.float64)
+    limit = (100.0 * max(1.0, float(np.linalg.norm(k0, 2))) if gain_limit is None
+             else as_positive_scalar(gain_limit, "gain_limit"))
+    fixed_opts = None if options is None else replace(options, gain_bound=None)
+    designs = {
+        "given K0": variable_gain_synthesis(aug, ellipsoid, weights, k0, options=fixed_opts),
+        "co-designed K0": variable_gain_synthesis(aug, ellipsoid, weights, None,
+                                                  options=options),
+        "best fixed gain": robust_state_feedback(aug, ellipsoid, weights, options=options),
+    }
+    parts, best, best_g = [], "given K0", float("inf")
+    for name, d in designs.items():
+        if not d.success:
+            parts.append(f"{name}: {d.status.name}")
+            continue
+        knorm = float(np.linalg.norm(d.K0, 2))
+        ok = knorm <= limit * (1 + 1e-9)
+        parts.append(f"{name}: γ = {d.gamma:.6g}, ||K0||₂ = {knorm:.3g}"
+                     + ("" if ok else f" (above the gain limit {limit:.3g})"))
+        if ok and d.gamma < best_g:
+            best, best_g = name, d.gamma
+    message = "; ".join(parts) + f". Chosen: {best}"
+    given = designs["given K0"]
+    if best != "given K0" and given.success:
+        message += (f" (Theorem 1 on the given K0 certifies {given.gamma:.6g}, "
+                    f"{best} {best_g:.6g})")
+    return DesignComparison(designs=designs, best=best, gain_limit=limit, message=message)
