@@ -203,8 +203,11 @@ def _certify_sampled_controller(design: CampaignDesign, spec: ControllerSpec, h:
     limit = (f"certified up to h₁ = {best.sample_time:.4g} s ({1 / best.sample_time:.4g} Hz, "
              f"γ_h = {best.gamma_certified:.5g})" if best.passed else
              f"not certified even at {best.sample_time:.4g} s")
-    unstable = (f"; the frozen corner loops are unstable from h₂ = {h2:.4g} s "
-                f"({1 / h2:.4g} Hz) on" if np.isfinite(h2) else "")
+    # h₂ of the box corners: θ (and θ̂) held at corners of the bounding box, outside Δ
+    # when N > 1, so a limit of the box LMIs, not of the deployed controller (issue 17).
+    unstable = (f"; the frozen loops at the box corners (outside Δ when N > 1) are "
+                f"unstable from h₂ = {h2:.4g} s ({1 / h2:.4g} Hz) on" if np.isfinite(h2)
+                else "")
     return ControllerCertificate(
         spec.name, float("nan"), method,
         f"no guarantee at this rate ({rate}): {limit}{unstable}. {cert.message}", h)
