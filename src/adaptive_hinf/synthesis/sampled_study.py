@@ -36,7 +36,10 @@ class SampleRateLimits:
         h₁: the longest interval :func:`certify_sampled` certifies (``nan`` if none).
     gamma_at_h_certified : float
     h_unstable : float
-        h₂: the shortest interval at which a frozen ZOH loop is unstable.
+        h₂: the shortest interval at which a frozen ZOH loop at the box corners is
+        unstable (θ̂ held at a corner, outside Δ when N > 1): a limit of the box LMIs,
+        not of the deployed law (17); ``min_unstable_sample_interval(design,
+        pairs="law")`` gives the deployed controller's.
     rates_hz : ndarray, shape (R,)
     gamma : ndarray, shape (R,)
         Certified ``γ_h`` at each rate (``nan`` where not certified).
