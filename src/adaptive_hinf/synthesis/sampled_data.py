@@ -158,6 +158,10 @@ class SampledDataOptions:
         diagonal balancing of ``|Ā0 + B̄0K0|`` (powers of 2), a similarity under which the
         LMIs are congruent; the answer is mapped back and checked in the user's
         coordinates (:func:`check_sampled_variables`). ``info["retry"]`` says which.
+    diagnose : bool
+        When the certificate fails, run law (17) in the loop on frozen plants
+        (:func:`law_frozen_check`) to say whether the deployed controller is unstable
+        (default True; :func:`max_sample_interval` turns it off inside its bisection).
     """
 
     boundary_layer: float = 0.0
@@ -171,6 +175,7 @@ class SampledDataOptions:
     solver_options: dict[str, Any] = field(default_factory=lambda: dict(SAMPLED_SOLVER_DEFAULTS))
     vertices: VertexSet = "box"
     scaling: Literal["auto", "none"] = "auto"
+    diagnose: bool = True
 
     def __post_init__(self) -> None:
         if self.vertices not in ("box", "polytope"):
@@ -611,6 +616,9 @@ def certify_sampled(
             info=info or {}, law_frozen=law_box[0] if law_box else None)
 
     def deployed_text() -> str:
+        if not opts.diagnose:
+            return ("θ̂ held on ∂Δ: " + frozen.describe() if frozen.unstable
+                    else "every frozen loop with θ̂ on ∂Δ is stable")
         law = deployed()
         if law.unstable:
             return ("the deployed controller is unstable there: " + law.describe()
@@ -642,8 +650,8 @@ def certify_sampled(
         retries.append(("balanced state scaling", regularised, _sampled_scaling(design)))
     tried: list[str] = []
     for what, o2, t in retries:
-        if status is None:
-            break
+        if status is None or status is DesignStatus.INFEASIBLE:
+            break  # solved, or infeasibility proved by the solver: nothing to retry
         src = loop if t is None else _scaled_loop(loop, t)
         status_r, message_r, info_r, values_r, checked_r = _sampled_sdp(src, loop, h, o2, t)
         tried.append(what + ("" if t is None else f" T = {t.tolist()}"))
@@ -656,7 +664,7 @@ def certify_sampled(
     if status is not None and tried:
         message += "; the retries (" + ", ".join(tried) + ") also failed"
     if status is not None and status is not DesignStatus.CERTIFICATE_FAILED:
-        if deployed().unstable:
+        if opts.diagnose and deployed().unstable:
             return result(DesignStatus.INFEASIBLE,
                           f"not certifiable at h = {h:.6g} s ({1 / h:.4g} Hz): "
                           + deployed_text(), info=info)
@@ -1207,13 +1215,19 @@ def max_sample_interval(
     best = certify_sampled(design, h_lo, options=options)
     if not best.passed:
         return best
-    top = certify_sampled(design, h_hi, options=options)
+    # Inside the bracket: no diagnosis of failures, and the solver retries only if the
+    # certificate at h_min needed one (near h₁ the SDP is at the edge of feasibility and
+    # fails often; retrying there would triple the cost for nothing).
+    base = options or SampledDataOptions()
+    quiet = replace(base, diagnose=False,
+                    scaling=base.scaling if "retry" in best.info else "none")
+    top = certify_sampled(design, h_hi, options=quiet)
     if top.passed:
         return top
     lo, hi = h_lo, h_hi
     while hi - lo > rtol * hi:
         mid = math.sqrt(lo * hi) if hi / lo > 4 else 0.5 * (lo + hi)
-        cert = certify_sampled(design, mid, options=options)
+        cert = certify_sampled(design, mid, options=quiet)
         if cert.passed:
             lo, best = mid, cert
         else:
