@@ -678,10 +678,14 @@ def certify_sampled(
     assert values is not None and checked is not None
     gcert, gchk, lmax, msgs = checked
     if msgs:
+        if opts.diagnose and deployed().unstable:
+            return result(DesignStatus.INFEASIBLE,
+                          f"not certifiable at h = {h:.6g} s ({1 / h:.4g} Hz): "
+                          + deployed_text(), info=info)
         return result(DesignStatus.CERTIFICATE_FAILED,
                       "the solver's answer failed the NumPy check: " + "; ".join(msgs)
                       + ". Try a shorter interval, tighter solver tolerances or another "
-                      "solver", gcert, gchk, lmax, values, info)
+                      "solver; " + deployed_text(), gcert, gchk, lmax, values, info)
     return result(DesignStatus.OPTIMAL,
                   f"certified γ_h = {gcert:.6g} at h = {h:.6g} s ({1 / h:.4g} Hz) at all "
                   f"{loop.n_pairs} {opts.vertices} vertex pairs (σ = "
