@@ -196,12 +196,20 @@ def test_export_of_an_uncertified_design_says_it_has_none(design, tmp_path):
 
 def test_forced_export_at_an_unstable_rate_says_so_in_the_header(design, design_file,
                                                                  tmp_path):
-    frozen = frozen_sampled_check(design, 0.02)
-    assert frozen.unstable  # the oracle: a frozen corner loop has radius 1.408 at 50 Hz
+    # the oracle: law (17) in the sampled loop diverges on a frozen plant at 50 Hz (issue
+    # 17: the export checks the controller it writes, not the box-corner loops, whose
+    # radius is 1.408 there)
+    assert frozen_sampled_check(design, 0.02).unstable
+    from adaptive_hinf.synthesis import law_frozen_check
+    from adaptive_hinf.synthesis.sampled_data import exceeds_one_text
+
+    law = law_frozen_check(design, 0.02)
+    assert law.unstable
     assert main(["export", str(design_file), "--out", str(tmp_path / "o"),
                  "--sample-time", "0.02"]) == 2
     assert main(["export", str(design_file), "--out", str(tmp_path / "o"),
                  "--sample-time", "0.02", "--force"]) == 0
     for name in ("ahinf.h", "ahinf.c"):
         text = (tmp_path / "o" / name).read_text()
-        assert "UNSTABLE AT THIS SAMPLE TIME" in text and "1.408" in text
+        assert ("UNSTABLE AT THIS SAMPLE TIME" in text
+                and exceeds_one_text(law.max_growth) in text)
