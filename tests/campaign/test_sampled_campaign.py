@@ -103,6 +103,7 @@ def design():
     return CampaignDesign.from_design(paper_design(), source="paper")
 
 
+@pytest.mark.slow  # a sampled campaign end to end, with its sampled-data SDP
 def test_sampled_campaign_at_a_certified_rate_stays_within_gamma_h(tmp_path: Path,
                                                                    design) -> None:
     # The rate of examples/campaigns/paper_sampled.toml (100 Hz), 40 runs per controller.
@@ -142,6 +143,7 @@ def test_sampled_campaign_at_a_certified_rate_stays_within_gamma_h(tmp_path: Pat
     assert "Every empirical L2 gain, of all runs and of the worst-case search, is within" in html
 
 
+@pytest.mark.slow  # a sampled campaign end to end, with its sampled-data SDP
 def test_sampled_campaign_at_an_unstable_rate_has_no_guarantee(tmp_path: Path,
                                                                design) -> None:
     # 50 Hz: the necessary check says the frozen corner loops of K0 are unstable, so no

@@ -87,6 +87,22 @@ CASES = [(plant, kind, rule, act)
          for rule in ("forward_euler", "trapezoid")
          for act in ACTUATORS]
 
+#: The fast tier's cases: together they use every feature (both plants, both laws, both
+#: rules, each actuator setting) in each precision. The other cases are the slow tier: each
+#: compiles the C and runs 5000 samples through the Python reference.
+FAST = {"double": {("paper", "adaptive", "trapezoid", "position+rate, back-calculation"),
+                   ("mimo", "adaptive", "forward_euler", "position, conditional"),
+                   ("mimo", "fixed", "trapezoid", "free")},
+        "float": {("paper", "adaptive", "forward_euler", "free"),
+                  ("mimo", "adaptive", "trapezoid", "position+rate, back-calculation"),
+                  ("mimo", "fixed", "forward_euler", "position, conditional")}}
+
+
+def _cases(precision: str) -> list:
+    return [pytest.param(c, id="-".join(c),
+                         marks=() if c in FAST[precision] else pytest.mark.slow)
+            for c in CASES]
+
 
 def _run_both(laws, build_c, python_trace, case, precision):
     plant, kind, rule, act = case
@@ -98,7 +114,7 @@ def _run_both(laws, build_c, python_trace, case, precision):
     return ctrl, c_trace, python_trace(ctrl, xs, rs)
 
 
-@pytest.mark.parametrize("case", CASES, ids=["-".join(c) for c in CASES])
+@pytest.mark.parametrize("case", _cases("double"))
 def test_double_agrees_with_python_step(laws, build_c, python_trace, agreement_log, case):
     ctrl, c, py = _run_both(laws, build_c, python_trace, case, "double")
     agreement_log("double", c, py)
@@ -113,7 +129,7 @@ def test_double_agrees_with_python_step(laws, build_c, python_trace, agreement_l
         assert np.mean(np.any(py.applied[ok] != py.u[ok], axis=1)) > 0.05
 
 
-@pytest.mark.parametrize("case", CASES, ids=["-".join(c) for c in CASES])
+@pytest.mark.parametrize("case", _cases("float"))
 def test_float_agrees_with_python_step(laws, build_c, python_trace, agreement_log, case):
     _, c, py = _run_both(laws, build_c, python_trace, case, "float")
     agreement_log("float", c, py)
