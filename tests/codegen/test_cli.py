@@ -176,6 +176,7 @@ def test_frozen_unstable_sample_time_is_refused_unless_forced(design_file, tmp_p
     assert (tmp_path / "o" / "ahinf.h").exists()
 
 
+@pytest.mark.slow  # max_sample_interval: a bisection of sampled-data SDPs
 def test_certify_writes_the_computed_interval(design_file, tmp_path, capsys):
     """``--certify``: the header holds the h1 that max_sample_interval found (oracle: the
     sampled-data certificate, run again here, passes at that h, and h >= T_s = 10 ms,
