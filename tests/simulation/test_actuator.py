@@ -82,6 +82,15 @@ LIBRARY_DIGESTS = {
 DIGEST_NUMPY = "2.4.6"
 
 
+#: The paper run costs seconds (NumPy core): the fast tier flies two of the four
+#: (mode, law) settings, between them both modes and both laws; the other two are the
+#: slow tier.
+FAST_RUNS = {("continuous", "adaptive"), ("sampled", "fixed")}
+RUNS = [pytest.param(mode, kind, id=f"{mode}-{kind}",
+                     marks=() if (mode, kind) in FAST_RUNS else pytest.mark.slow)
+        for mode in ("continuous", "sampled") for kind in ("fixed", "adaptive")]
+
+
 def oracle_law(kind):
     """The NumPy form of the law (the oracle) with the settings of make_law(kind)."""
     from tests.oracles.adaptive_law import NumpyAdaptiveLaw, NumpyFixedGainLaw
@@ -111,18 +120,16 @@ needs_digest_numpy = pytest.mark.skipif(
 
 
 @needs_digest_numpy
-@pytest.mark.parametrize("kind", ["fixed", "adaptive"])
-@pytest.mark.parametrize("mode", ["continuous", "sampled"])
-def test_oracle_paper_run_is_bitwise_as_before(kind, mode):
+@pytest.mark.parametrize(("mode", "kind"), RUNS)
+def test_oracle_paper_run_is_bitwise_as_before(mode, kind):
     # Oracle: the trajectories of the simulator before the actuator hook (digest of the raw
     # bytes; exact equality), with the back-end and the law that recorded them (the NumPy
     # core and the NumPy form of the law, now tests/oracles/adaptive_law.py).
     assert digest(paper_run(oracle_law(kind), mode)) == DIGESTS[(kind, mode)]
 
 
-@pytest.mark.parametrize("kind", ["fixed", "adaptive"])
-@pytest.mark.parametrize("mode", ["continuous", "sampled"])
-def test_library_runs_equal_the_oracle_runs(kind, mode):
+@pytest.mark.parametrize(("mode", "kind"), RUNS)
+def test_library_runs_equal_the_oracle_runs(mode, kind):
     # Oracle: the runs with the NumPy form of the law (whose digests are pinned above).
     # Tolerance: 1e-12 of each field's largest magnitude (measured 5e-14 at most, on θ̂).
     lib, ref = paper_run(make_law(kind), mode), paper_run(oracle_law(kind), mode)
@@ -133,9 +140,8 @@ def test_library_runs_equal_the_oracle_runs(kind, mode):
 
 
 @needs_digest_numpy
-@pytest.mark.parametrize("kind", ["fixed", "adaptive"])
-@pytest.mark.parametrize("mode", ["continuous", "sampled"])
-def test_paper_run_without_actuator_is_bitwise_as_before(kind, mode):
+@pytest.mark.parametrize(("mode", "kind"), RUNS)
+def test_paper_run_without_actuator_is_bitwise_as_before(mode, kind):
     # Oracle: the library's runs recorded when the law was written once (LIBRARY_DIGESTS,
     # within 1e-12 of the oracle's runs); exact equality, NumPy core.
     res = paper_run(make_law(kind), mode)
@@ -145,15 +151,22 @@ def test_paper_run_without_actuator_is_bitwise_as_before(kind, mode):
     assert res.options.actuator is None and res.options.anti_windup is None
 
 
-@pytest.mark.parametrize("kind", ["fixed", "adaptive"])
-@pytest.mark.parametrize("mode", ["continuous", "sampled"])
-@pytest.mark.parametrize(("limits", "aw"), [
+NEVER_BIND = [
     (ActuatorLimits(), None),  # unlimited, through the hook
     (ActuatorLimits(lower=-50.0, upper=50.0), AntiWindup("back_calculation")),
     (ActuatorLimits(lower=-50.0, upper=50.0, rate=1e6), None),  # |u̇| stays below 1e4/s
     (ActuatorLimits(lower=-50.0, upper=50.0, rate=1e6), AntiWindup("conditional")),
-])
-def test_limits_that_never_bind_change_nothing(kind, mode, limits, aw):
+]
+MODE_KIND = [(m, k) for m in ("continuous", "sampled") for k in ("fixed", "adaptive")]
+
+
+# Every limit setting in every (mode, law); the fast tier takes each limit setting once,
+# with the four (mode, law) settings in turn (two runs of 2 s each per case).
+@pytest.mark.parametrize(("limits", "aw", "mode", "kind"), [
+    pytest.param(lim, aw, mode, kind, id=f"limits{i}-aw{i}-{mode}-{kind}",
+                 marks=() if j == i else pytest.mark.slow)
+    for i, (lim, aw) in enumerate(NEVER_BIND) for j, (mode, kind) in enumerate(MODE_KIND)])
+def test_limits_that_never_bind_change_nothing(limits, aw, mode, kind):
     # Oracle: the run without an actuator; exact equality (a limit that does not bind
     # returns its input bit for bit, and so does the anti-windup correction).
     plant = LinearUncertainPlant(paper_yaw_system())
