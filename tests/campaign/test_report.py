@@ -142,7 +142,8 @@ def _with_unstable_runs(results, runs: tuple[int, ...], gain: float):
     return dataclasses.replace(results, metrics=metrics)
 
 
-@pytest.mark.parametrize("gain", [float("nan"), 2e40])
+# Each case renders the report (seconds); the huge-gain case is the slow tier.
+@pytest.mark.parametrize("gain", [float("nan"), pytest.param(2e40, marks=pytest.mark.slow)])
 def test_numerically_unstable_runs_are_counted_apart(small_local_results, gain) -> None:
     from adaptive_hinf.campaign import controller_verdict
     from adaptive_hinf.cli._campaign import _summary

@@ -66,8 +66,13 @@ def _oracle(design, law, sc, rule, ts=TS):
                     controller_update="sampled", sample_time=ts, integral_rule=rule)
 
 
-@pytest.mark.parametrize("rule", ["forward_euler", "trapezoid"])
-@pytest.mark.parametrize("kind", ["nominal", "adaptive"])
+# Each case simulates the whole batch run by run through simulate (NumPy core): the fast
+# tier takes two of the four, between them both laws and both rules.
+@pytest.mark.parametrize(("kind", "rule"), [
+    pytest.param(kind, rule, id=f"{kind}-{rule}",
+                 marks=() if (kind, rule) in {("nominal", "forward_euler"),
+                                              ("adaptive", "trapezoid")} else pytest.mark.slow)
+    for kind in ("nominal", "adaptive") for rule in ("forward_euler", "trapezoid")])
 def test_numpy_batch_is_simulate(design, runs, kind: str, rule: str) -> None:
     # Oracle: simulate(backend="numpy"); the NumPy back-end runs the same core: equal.
     law = build_law(design, ControllerSpec(kind, kind))  # type: ignore[arg-type]
