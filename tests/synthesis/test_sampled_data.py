@@ -118,6 +118,7 @@ def test_frozen_check_figures_of_issue_11(ours, published):
     assert frozen_sampled_check(published, 1 / 50).unstable
 
 
+@pytest.mark.slow  # a bisection of frozen discrete loops over h
 def test_min_unstable_interval_brackets_the_crossing(published):
     """h₂: stable just below, unstable at it (bisection tolerance 1e-4 relative)."""
     h2 = min_unstable_sample_interval(published)
@@ -185,6 +186,7 @@ def test_published_gains_certified_at_100hz(published_at_100hz):
     assert not c.frozen.unstable
 
 
+@pytest.mark.slow  # two sampled-data SDPs (1 kHz, h → 0)
 def test_sampled_gamma_converges_to_the_continuous_one(published):
     """As h → 0: γ_h at 1 kHz within 1e-3 relative of the h → 0 limit of the same LMI
     family, which is at most the Theorem-1 γ of the design (1e-4 relative, solver
@@ -228,6 +230,7 @@ def test_soundness_sampled_runs_stay_below_gamma_h(published, published_at_100hz
     assert res.metrics.l2_gain <= gamma_h * (1 + 1e-3)
 
 
+@pytest.mark.slow  # a bisection of sampled-data SDPs
 def test_max_sample_interval_is_certified_and_below_h2(published):
     """h₁ from a coarse bisection: certified at h₁, and h₁ < h₂ (soundness)."""
     h2 = min_unstable_sample_interval(published)
