@@ -11,9 +11,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from .conftest import TINY, run_cli, tiny_campaign
 
 
+@pytest.mark.slow  # a campaign with its report through the CLI, in a subprocess
 def test_coarse_dt_runs_are_numerically_unstable_not_violations(tmp_path: Path) -> None:
     text = TINY.format(seed=1).replace("dt = 1e-2", "dt = 0.1").replace("t_final = 0.5",
                                                                          "t_final = 2.0")
