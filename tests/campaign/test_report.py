@@ -163,6 +163,7 @@ def test_numerically_unstable_runs_are_counted_apart(small_local_results, gain) 
     assert sum("2 runs numerically unstable" in ln for ln in lines) == n_ctrl
 
 
+@pytest.mark.slow  # renders the report (seconds); [nan] above stays in the fast tier
 def test_all_runs_numerically_unstable_is_no_evidence(small_local_results) -> None:
     import dataclasses
 

@@ -22,6 +22,7 @@ def test_missing_campaign_file(tmp_path: Path) -> None:
     assert not (tmp_path / "out").exists()  # nothing created before the input is read
 
 
+@pytest.mark.slow  # the CLI in a subprocess (a fresh import each); the fast tier keeps one per kind
 def test_campaign_file_is_a_directory(tmp_path: Path) -> None:
     proc = run_cli(*campaign_args(tmp_path, tmp_path / "out"))
     one_line_error(proc, 66, "directory")
@@ -35,6 +36,7 @@ def test_unreadable_campaign_file(tmp_path: Path) -> None:
     one_line_error(proc, 77, "Permission denied")
 
 
+@pytest.mark.slow  # the CLI in a subprocess (a fresh import each); the fast tier keeps one per kind
 def test_non_utf8_campaign_file(tmp_path: Path) -> None:
     path = tmp_path / "bad.toml"
     path.write_bytes(b'[campaign]\nname = "caf\xe9"\nruns = 2\nseed = 1\n')
@@ -42,6 +44,7 @@ def test_non_utf8_campaign_file(tmp_path: Path) -> None:
     one_line_error(proc, 2, "not UTF-8", "0xe9")
 
 
+@pytest.mark.slow  # the CLI in a subprocess (a fresh import each); the fast tier keeps one per kind
 def test_malformed_toml(tmp_path: Path) -> None:
     path = tmp_path / "bad.toml"
     path.write_text("[campaign\nruns = 2\n", encoding="utf-8")
@@ -57,6 +60,7 @@ def test_out_is_a_file(tmp_path: Path) -> None:
     assert target.read_text() == "x"
 
 
+@pytest.mark.slow  # the CLI in a subprocess (a fresh import each); the fast tier keeps one per kind
 def test_out_cannot_be_created(tmp_path: Path) -> None:
     if IS_ROOT:  # root writes anywhere but in /proc
         target = Path("/proc/adaptive-hinf-test/out")
@@ -84,6 +88,7 @@ def test_bad_counts_are_rejected_by_argparse(tmp_path: Path, option: list[str]) 
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow  # the CLI in a subprocess (a fresh import each); the fast tier keeps one per kind
 def test_bad_scheduler_address(tmp_path: Path) -> None:
     proc = run_cli(*campaign_args(tiny_campaign(tmp_path), tmp_path / "out"),
                    "--scheduler", "not-an-address")

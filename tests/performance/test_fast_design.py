@@ -120,7 +120,9 @@ def test_pruning_does_not_change_gamma(paper_problem, published_gains):
     assert full.gamma == pytest.approx(pruned.gamma, rel=GAMMA_RTOL)
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+# Each seed solves Theorem 1 twice (cvxpy, fast path); seeds 1 and 2 are the slow tier.
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow),
+                                  pytest.param(2, marks=pytest.mark.slow)])
 def test_random_plants_same_gamma_as_cvxpy(seed, make_random_plant, make_weights):
     # Oracle: the cvxpy formulation on seeded random plants (no pruning possible: every
     # coordinate enters B̄(θ)), K0 from the Riccati γ-iteration.
@@ -144,6 +146,7 @@ def test_random_plants_same_gamma_as_cvxpy(seed, make_random_plant, make_weights
         assert fast2.gamma == pytest.approx(ref2.gamma, rel=GAMMA_RTOL)
 
 
+@pytest.mark.slow  # the cvxpy back-end's phase-1 diagnosis of an infeasible problem
 def test_infeasible_problem_falls_back_to_the_diagnosis(paper_problem, published_gains):
     # Oracle: the cvxpy back-end's status (phase-1 diagnosis) for a Σ far too large.
     aug, _, w = paper_problem

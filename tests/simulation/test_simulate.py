@@ -73,7 +73,9 @@ def test_linear_plant_agrees_with_solve_ivp(paper_design):
     np.testing.assert_allclose(res.xbar, sol.y.T, rtol=0, atol=1e-9 * scale)
 
 
-@pytest.mark.parametrize("kind", ["fixed", "adaptive"])
+# A tight solve_ivp run each; the fixed-gain case is the slow tier.
+@pytest.mark.parametrize("kind", [pytest.param("fixed", marks=pytest.mark.slow),
+                                  "adaptive"])
 def test_nonlinear_plant_agrees_with_solve_ivp(paper_design, kind):
     # Oracle: solve_ivp DOP853 (rtol 1e-10) on the closed loop in absolute coordinates,
     # [ξ, φ, r]' = [r_d - φ, f(x, u_trim + K(θ̂)[ξ; x - x_trim], ω, θ)]. Measured 2.6e-10

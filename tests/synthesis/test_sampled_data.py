@@ -176,6 +176,7 @@ def test_messages_print_enough_digits():
 
 
 # ---------------------------------------------------------------- the certificate
+@pytest.mark.slow  # the sampled-data SDP at 100 Hz (64 corner pairs)
 def test_published_gains_certified_at_100hz(published_at_100hz):
     """Certificate checked by NumPy at all 64 corner pairs, both LMIs, with a margin."""
     c = published_at_100hz
@@ -207,6 +208,7 @@ def _boundary_switching(ell, rng, t_final, period):
     return Signal.from_samples(times, pts, interpolation="zoh")
 
 
+@pytest.mark.slow  # needs the 100 Hz sampled-data SDP (fixture published_at_100hz)
 @pytest.mark.parametrize("seed", [0, 1])
 def test_soundness_sampled_runs_stay_below_gamma_h(published, published_at_100hz,
                                                    paper_problem, seed):
