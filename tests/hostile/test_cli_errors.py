@@ -96,6 +96,7 @@ def test_bad_scheduler_address(tmp_path: Path) -> None:
     assert not (tmp_path / "out" / "design.json").exists()  # refused before any work
 
 
+@pytest.mark.slow  # waits out the 10 s connect timeout
 def test_unreachable_scheduler_fails_fast(tmp_path: Path) -> None:
     """A closed port: the connect times out (10 s) into exit 69 with the tcp:// warning,
     before the design is built."""

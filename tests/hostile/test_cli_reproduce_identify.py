@@ -36,6 +36,7 @@ def test_reproduce_out_is_a_file(tmp_path: Path) -> None:
     assert proc.stdout == ""  # refused before any work: no design was printed
 
 
+@pytest.mark.slow  # the CLI in a subprocess; the fast tier keeps one per command
 def test_reproduce_out_cannot_be_created(tmp_path: Path) -> None:
     if IS_ROOT:  # root writes anywhere but in /proc
         target = Path("/proc/adaptive-hinf-test/out")
@@ -69,6 +70,7 @@ def test_identify_output_in_a_missing_directory(tmp_path: Path) -> None:
     assert not out.parent.exists()
 
 
+@pytest.mark.slow  # the CLI in a subprocess; the fast tier keeps one per command
 def test_identify_output_is_a_directory(tmp_path: Path) -> None:
     data = tmp_path / "d.csv"
     data.write_text(CSV, encoding="utf-8")
@@ -86,6 +88,7 @@ def test_identify_output_not_writable(tmp_path: Path) -> None:
     one_line_error(proc, 73, "not writable")
 
 
+@pytest.mark.slow  # the CLI in a subprocess; the fast tier keeps one per command
 def test_identify_non_utf8_csv(tmp_path: Path) -> None:
     data = tmp_path / "d.csv"
     data.write_bytes(b"t,phi,r,theta_tr\n0,0,0,5\n# caf\xe9\n")
@@ -93,11 +96,13 @@ def test_identify_non_utf8_csv(tmp_path: Path) -> None:
     one_line_error(proc, 2, "not UTF-8", "0xe9")
 
 
+@pytest.mark.slow  # the CLI in a subprocess; the fast tier keeps one per command
 def test_identify_data_is_a_directory(tmp_path: Path) -> None:
     proc = _identify(tmp_path)
     one_line_error(proc, 66, str(tmp_path))
 
 
+@pytest.mark.slow  # the CLI in a subprocess; the fast tier keeps one per command
 def test_identify_missing_data(tmp_path: Path) -> None:
     proc = _identify(tmp_path / "nope.csv")
     one_line_error(proc, 66, "nope.csv", "No such file")

@@ -40,8 +40,10 @@ def _rerun_and_check(path: Path, out: Path, ref: dict, *words: str) -> str:
     return proc.stderr
 
 
-@pytest.mark.parametrize("damage", ["flip-metrics", "flip-traj", "truncate-metrics",
-                                    "delete-traj", "delete-record", "garbage-record"])
+# Each case runs the tiny campaign twice through the CLI: flip-metrics is the fast tier.
+@pytest.mark.parametrize("damage", ["flip-metrics", *(
+    pytest.param(d, marks=pytest.mark.slow) for d in
+    ("flip-traj", "truncate-metrics", "delete-traj", "delete-record", "garbage-record"))])
 def test_damaged_chunk_is_recomputed_and_said(tmp_path: Path, damage: str,
                                               reference_metrics) -> None:
     from adaptive_hinf.campaign.store import chunk_paths
@@ -64,6 +66,7 @@ def test_damaged_chunk_is_recomputed_and_said(tmp_path: Path, damage: str,
     assert "1 chunks computed now" in run_cli(*campaign_args(path, out)).stdout or err
 
 
+@pytest.mark.slow  # two tiny campaigns through the CLI, in subprocesses
 def test_chunk_of_another_seed_is_recomputed(tmp_path: Path, reference_metrics) -> None:
     from adaptive_hinf.campaign.store import chunk_paths
 
@@ -74,6 +77,7 @@ def test_chunk_of_another_seed_is_recomputed(tmp_path: Path, reference_metrics) 
     _rerun_and_check(path, out, reference_metrics[1], "chunk 1", "another campaign")
 
 
+@pytest.mark.slow  # two tiny campaigns through the CLI, in subprocesses
 def test_planted_chunk_without_record_is_ignored(tmp_path: Path, reference_metrics) -> None:
     from adaptive_hinf.campaign.store import chunk_paths
 
@@ -86,6 +90,7 @@ def test_planted_chunk_without_record_is_ignored(tmp_path: Path, reference_metri
     _rerun_and_check(path, out, reference_metrics[1], "chunk 0", "chunk 3", "no record")
 
 
+@pytest.mark.slow  # two tiny campaigns through the CLI, in subprocesses
 def test_chunk_beyond_the_campaign_is_removed(tmp_path: Path, reference_metrics) -> None:
     from adaptive_hinf.campaign.store import chunk_paths
 
@@ -108,6 +113,7 @@ def test_design_left_by_reproduce_is_not_flown(tmp_path: Path) -> None:
     assert json.loads((out / "design.json").read_text()) == planted  # left untouched
 
 
+@pytest.mark.slow  # two tiny campaigns through the CLI, in subprocesses
 def test_replaced_design_is_rebuilt_and_said(tmp_path: Path, reference_metrics) -> None:
     from adaptive_hinf import load_design
 
@@ -120,6 +126,7 @@ def test_replaced_design_is_rebuilt_and_said(tmp_path: Path, reference_metrics) 
     assert load_design(out / "design.json").K0[0, 0] != gains["K0"][0][0]
 
 
+@pytest.mark.slow  # two tiny campaigns through the CLI, in subprocesses
 def test_replaced_certificates_are_recertified(tmp_path: Path, reference_metrics) -> None:
     path, out = _fresh(tmp_path)
     certs = json.loads((out / "certificates.json").read_text())
@@ -131,6 +138,7 @@ def test_replaced_certificates_are_recertified(tmp_path: Path, reference_metrics
                json.loads((out / "certificates.json").read_text()).values())
 
 
+@pytest.mark.slow  # two tiny campaigns through the CLI, in subprocesses
 def test_damaged_manifest_is_one_line(tmp_path: Path) -> None:
     path, out = _fresh(tmp_path)
     (out / "campaign.json").write_text("{", encoding="utf-8")
@@ -138,6 +146,7 @@ def test_damaged_manifest_is_one_line(tmp_path: Path) -> None:
     assert proc.returncode == 2 and "campaign.json is damaged" in proc.stderr, proc.stderr
 
 
+@pytest.mark.slow  # two tiny campaigns through the CLI, in subprocesses
 def test_stale_temporaries_and_lock_of_a_dead_run(tmp_path: Path, reference_metrics) -> None:
     """A killed run leaves its lock file and temporaries: the next run is not blocked (the
     kernel dropped the flock) and removes them."""
