@@ -43,6 +43,7 @@ def test_bad_sample_time(paper_problem, h, exc):
         design_for_sample_interval(aug, ell, w, h)
 
 
+@pytest.mark.slow  # design_for_sample_interval: a search of sampled-data SDPs
 def test_yaw_loop_design_at_50hz_is_certified(design_50hz):
     """A certified 50 Hz design exists: its sampled certificate passed at h = 0.02 s, every
     frozen ZOH corner loop is stable there, and its continuous-time Theorem 1 certificate
@@ -56,6 +57,7 @@ def test_yaw_loop_design_at_50hz_is_certified(design_50hz):
     assert d.design.certificate is not None and d.design.certificate.passed
 
 
+@pytest.mark.slow  # needs the 50 Hz sampled-data design (fixture design_50hz)
 def test_50hz_design_simulation_stays_below_gamma_h(design_50hz, paper_problem):
     """Sampled run at 50 Hz with θ(t) switching on ∂Δ every 0.41 s, the step command and two
     disturbance pulses: empirical L2 gain <= γ_h (1e-3 slack for the trapezoid quadrature;
@@ -76,6 +78,7 @@ def test_50hz_design_simulation_stays_below_gamma_h(design_50hz, paper_problem):
     assert res.metrics.l2_gain <= design_50hz.gamma * (1 + 1e-3)
 
 
+@pytest.mark.slow  # design_for_sample_interval: sampled-data SDPs until infeasible
 def test_infeasible_interval_reports_why(paper_problem):
     """At 4 Hz (h = 0.25 s, far beyond the frozen-instability interval of every design found)
     the status is INFEASIBLE with a message that says what to try."""
