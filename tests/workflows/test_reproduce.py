@@ -9,6 +9,11 @@ import pytest
 
 from adaptive_hinf.cli import main
 
+# The whole reproduction (designs, paper runs, identification, outputs) once for the module:
+# the slow tier. CI also runs README.md's reproduce command itself; the fast tier keeps a
+# shortened reproduction (tests/workflows/test_reproduce_options.py).
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def reproduced(tmp_path_factory):
