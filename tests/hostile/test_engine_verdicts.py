@@ -89,6 +89,7 @@ def test_an_absurd_horizon_is_refused_with_the_numbers_and_can_be_forced():
     assert simulate(paper_yaw_system(), law, Scenario(0.01, [20.0]), memory_limit=None).success
 
 
+@pytest.mark.slow  # numba compiles the kernels uncached, in a subprocess
 def test_import_and_simulate_on_a_read_only_install(tmp_path: Path):
     """The whole package on a read-only install (see _read_only_run)."""
     _read_only_run(tmp_path)
