@@ -52,6 +52,13 @@ def test_the_two_commands_are_the_marked_ones() -> None:
     assert sorted(b.strip() for b in _bash_blocks(text)) == sorted(commands.values())
 
 
+def test_the_docs_landing_page_gives_the_same_two_commands() -> None:
+    text = (ROOT / "docs" / "index.md").read_text(encoding="utf-8")
+    commands = extractor.readme_commands()
+    two = _bash_blocks(_section(text, "Two commands"))
+    assert [b.strip() for b in two] == [commands["reproduce"], commands["test"]]
+
+
 def test_the_test_command_installs_the_test_extra_and_runs_the_default_tier() -> None:
     command = extractor.readme_commands()["test"]
     install, run = command.split(" && ")
