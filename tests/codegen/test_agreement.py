@@ -140,6 +140,7 @@ def test_float_agrees_with_python_step(laws, build_c, python_trace, agreement_lo
     assert err <= FLOAT_PEAK_RTOL * peak, f"max |Δu| = {err:.3g}, peak |u| = {peak:.3g}"
 
 
+@pytest.mark.slow  # 50 000 samples through the Python reference
 def test_float_over_a_long_run(laws, build_c, python_trace, agreement_log):
     # The float integral accumulates rounding with the number of samples (about linearly
     # here); after 50 000 samples (8 min at 100 Hz) u is still within 1e-5 of its peak.

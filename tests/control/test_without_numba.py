@@ -59,6 +59,7 @@ def _run(hide_numba: bool) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow  # a subprocess with numba hidden, on the NumPy path
 def test_laws_run_without_numba_and_match_the_compiled_law():
     plain = _run(hide_numba=True)
     assert plain["python_form"] is True and plain["numba_imported"] is False

@@ -80,8 +80,9 @@ def test_out_not_writable(tmp_path: Path) -> None:
     one_line_error(proc, 73, "not writable")
 
 
-@pytest.mark.parametrize("option", [["--workers", "-1"], ["--max-chunks", "-1"],
-                                    ["--max-chunks", "0"], ["--workers", "two"]])
+@pytest.mark.parametrize("option", [["--workers", "-1"], *(  # one fast, a subprocess each
+    pytest.param(o, marks=pytest.mark.slow)
+    for o in (["--max-chunks", "-1"], ["--max-chunks", "0"], ["--workers", "two"]))])
 def test_bad_counts_are_rejected_by_argparse(tmp_path: Path, option: list[str]) -> None:
     proc = run_cli("campaign", tiny_campaign(tmp_path), "--out", tmp_path / "out", *option)
     assert proc.returncode == 2 and option[0] in proc.stderr, proc.stderr

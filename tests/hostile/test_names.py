@@ -26,6 +26,7 @@ def test_names_that_would_name_files_badly_are_refused(tmp_path: Path, name: str
         load_campaign(path)
 
 
+@pytest.mark.slow  # a campaign and its report through the CLI, in a subprocess
 def test_a_printable_payload_name_is_escaped_end_to_end(tmp_path: Path) -> None:
     """A name the parser allows (no whitespace or slash) but that is markup: the CLI writes a
     report in which it is text (plain-text oracle: no raw payload, the escaped one present)."""

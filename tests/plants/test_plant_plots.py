@@ -46,6 +46,7 @@ def test_linearization_error_plot_writes_file(tmp_path):
     assert path.stat().st_size > 500
 
 
+@pytest.mark.slow  # draws and saves every figure of the plant chain
 def test_plant_chain_figures_are_saved(tmp_path):
     from adaptive_hinf.plants import build_plant_chain
     from adaptive_hinf.report.plant_plots import save_plant_figures

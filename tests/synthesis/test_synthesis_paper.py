@@ -161,6 +161,7 @@ def test_requested_gamma_below_minimum_is_a_status(paper_problem):
     assert r.status is DesignStatus.INFEASIBLE and not r.success
 
 
+@pytest.mark.slow  # infeasible SDPs to their diagnosis
 def test_integrator_row_in_every_direction_breaks_the_design(paper_problem, published_gains):
     # docs/paper-errata.md item 3: with -C1 in every Ā_i (a literal reading of eq 10) the
     # published gains fail LMI (16) and Step 2 is infeasible; with it only in Ā_0 both work.

@@ -86,6 +86,7 @@ def test_default_report_has_no_optional_sections(short_reproduction, tmp_path):
     assert not (tmp_path / "sampled_gamma.png").exists()
 
 
+@pytest.mark.slow  # writes the reproduction's report with every figure
 def test_sampled_table_and_plot(short_reproduction, tmp_path):
     pytest.importorskip("matplotlib")
     limits = (_limits("published gains", 0.0125, 0.0171), _limits("our Step 2", 0.0096, 0.0138))
