@@ -75,6 +75,6 @@ law = ah.AdaptiveLaw.from_design(design)
 controller = ah.SampledController(law, 0.01, C1=aug.plant.C1)
 out = Path(tempfile.mkdtemp(prefix="ahinf-c-"))
 res = ah.export_c(controller, out, name="yaw", gamma=design.gamma,
-                  certified_sample_interval=0.01 if cert.passed else None)
+                  certified_sample_time=0.01 if cert.success else None)
 print(res.header.name, res.source.name, "- build:", res.build_command)
 print("\n".join(res.header.read_text().splitlines()[:12]))

@@ -58,15 +58,15 @@ if TYPE_CHECKING:
     from .synthesis import SampledDesign as SampledDesign
     from .synthesis import VariableGainDesign as VariableGainDesign
     from .synthesis import VariableGainOptions as VariableGainOptions
+    from .synthesis import certify_max_sample_time as certify_max_sample_time
     from .synthesis import certify_nominal as certify_nominal
     from .synthesis import certify_sampled as certify_sampled
     from .synthesis import certify_variable_gains as certify_variable_gains
-    from .synthesis import design_for_sample_interval as design_for_sample_interval
+    from .synthesis import design_for_sample_time as design_for_sample_time
     from .synthesis import evaluate_variable_gains as evaluate_variable_gains
     from .synthesis import hinf_norm as hinf_norm
     from .synthesis import load_design as load_design
     from .synthesis import loop_margins as loop_margins
-    from .synthesis import max_sample_interval as max_sample_interval
     from .synthesis import nominal_hinf_lmi as nominal_hinf_lmi
     from .synthesis import nominal_hinf_riccati as nominal_hinf_riccati
     from .synthesis import robust_state_feedback as robust_state_feedback
@@ -117,12 +117,12 @@ _LAZY: dict[str, str] = {
     "certify_nominal": ".synthesis",
     "certify_sampled": ".synthesis",
     "certify_variable_gains": ".synthesis",
-    "design_for_sample_interval": ".synthesis",
+    "design_for_sample_time": ".synthesis",
     "evaluate_variable_gains": ".synthesis",
     "hinf_norm": ".synthesis",
     "load_design": ".synthesis",
     "loop_margins": ".synthesis",
-    "max_sample_interval": ".synthesis",
+    "certify_max_sample_time": ".synthesis",
     "nominal_hinf_lmi": ".synthesis",
     "nominal_hinf_riccati": ".synthesis",
     "robust_state_feedback": ".synthesis",
@@ -132,6 +132,9 @@ _LAZY: dict[str, str] = {
     "variable_gain_synthesis": ".synthesis",
     "worst_frozen_pair": ".synthesis",
     "paper_scenario": ".workflows",
+    # deprecated names (issue 16; not in __all__, removed in 0.3): they warn when called
+    "design_for_sample_interval": ".synthesis",
+    "max_sample_interval": ".synthesis",
 }
 
 __all__ = [
@@ -175,16 +178,16 @@ __all__ = [
     "VariableGainOptions",
     "__version__",
     "augment_with_integrator",
+    "certify_max_sample_time",
     "certify_nominal",
     "certify_sampled",
     "certify_variable_gains",
-    "design_for_sample_interval",
+    "design_for_sample_time",
     "evaluate_variable_gains",
     "export_c",
     "hinf_norm",
     "load_design",
     "loop_margins",
-    "max_sample_interval",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "paper_scenario",

@@ -116,7 +116,7 @@ def test_sampled_campaign_at_a_certified_rate_stays_within_gamma_h(tmp_path: Pat
     results = load_results(tmp_path / "out")
     assert results.complete
     oracle = certify_sampled(design, h)  # the adaptive law's certificate, computed apart
-    assert oracle.passed
+    assert oracle.success
     for name in ("nominal", "adaptive"):
         cert = results.certificates[name]
         assert cert.certified and cert.sample_time == h and cert.method.startswith("sampled")

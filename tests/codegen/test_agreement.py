@@ -50,7 +50,7 @@ def make_controller(laws, plant: str, kind: str, rule: str, actuator: str
     limits, aw = ACTUATORS[actuator]
     m = law.n_inputs
     return SampledController(
-        law, 0.01, C1=c1, integration=rule,
+        law, 0.01, C1=c1, integral_rule=rule,
         actuator=None if limits is None else limits[plant], anti_windup=aw,
         u_trim=None if limits is None else np.linspace(0.2, 0.5, m),
         x_trim=np.linspace(-0.1, 0.1, c1.shape[1]))

@@ -90,8 +90,8 @@ def test_out_dir_that_is_a_file(laws, tmp_path):
 @pytest.mark.parametrize(("value", "error"), [(0.0, ParameterError), (-1.0, ParameterError),
                                               (np.nan, NonFiniteError)])
 def test_bad_certified_interval(laws, tmp_path, value, error):
-    with pytest.raises(error, match="certified_sample_interval"):
-        export_c(_ctrl(laws), tmp_path, certified_sample_interval=value)
+    with pytest.raises(error, match="certified_sample_time"):
+        export_c(_ctrl(laws), tmp_path, certified_sample_time=value)
 
 
 def test_a_constant_that_overflows_float(tmp_path):

@@ -46,7 +46,7 @@ def test_export_writes_code_that_matches_the_design(design_file, tmp_path, capsy
     assert "Design:      design.json" in head
     # the same controller, built in Python from the same file
     ctrl = SampledController(AdaptiveLaw.from_design(design), 0.01, C1=design.aug.plant.C1,
-                             integration="trapezoid", u_trim=[0.25],
+                             integral_rule="trapezoid", u_trim=[0.25],
                              actuator=ActuatorLimits(-3.0, 4.0, rate=150.0),
                              anti_windup=AntiWindup("back_calculation"))
     c = build_c(ctrl, name="yaw")  # rebuilt in its own folder, compared with the CLI text
@@ -144,7 +144,7 @@ def test_deployment_block_fills_the_options(tmp_path, capsys):
     from adaptive_hinf.synthesis import DeploymentOptions
 
     path = tmp_path / "design.json"
-    dep = DeploymentOptions(sample_time=0.01, integration="trapezoid", u_trim=(0.25,),
+    dep = DeploymentOptions(sample_time=0.01, integral_rule="trapezoid", u_trim=(0.25,),
                             actuator=ActuatorLimits(-3.0, 4.0, rate=150.0),
                             anti_windup=AntiWindup("back_calculation"))
     # 10 ms: the published gains' frozen ZOH loops are stable there (unstable from 17 ms)
@@ -177,7 +177,7 @@ def test_frozen_unstable_sample_time_is_refused_unless_forced(design_file, tmp_p
 
 
 def test_certify_writes_the_computed_interval(design_file, tmp_path, capsys):
-    """``--certify``: the header holds the h1 that max_sample_interval found (oracle: the
+    """``--certify``: the header holds the h1 that certify_max_sample_time found (oracle: the
     sampled-data certificate, run again here, passes at that h, and h >= T_s = 10 ms,
     which the published gains are certified for; docs/results.md: h1 = 12.6 ms)."""
     import re
@@ -192,4 +192,4 @@ def test_certify_writes_the_computed_interval(design_file, tmp_path, capsys):
     head = (tmp_path / "ahinf.h").read_text()
     limit = float(re.search(r"CERTIFIED for sample intervals up to h = (\S+) s", head).group(1))
     assert limit == pytest.approx(h1, rel=1e-5)  # printed with 6 digits
-    assert certify_sampled(load_design(design_file), limit).passed
+    assert certify_sampled(load_design(design_file), limit).success

@@ -105,7 +105,7 @@ def test_float_uses_sqrtf(laws, tmp_path):
 
 def test_header_comment_names_gamma_equations_and_certificate(laws, tmp_path):
     ctrl = _paper_controller(laws)
-    res = export_c(ctrl, tmp_path, gamma=2.535342370807336, certified_sample_interval=0.0125,
+    res = export_c(ctrl, tmp_path, gamma=2.535342370807336, certified_sample_time=0.0125,
                    design_source="design.json")
     head = res.header.read_text()
     assert "gamma:       2.535342370807336" in head
@@ -123,14 +123,14 @@ def test_header_comment_names_gamma_equations_and_certificate(laws, tmp_path):
 def test_uncertified_sample_time_warns_and_says_so(laws, tmp_path):
     ctrl = _paper_controller(laws)
     with pytest.warns(UncertifiedSampleTimeWarning, match="certified limit is 0.004"):
-        res = export_c(ctrl, tmp_path, certified_sample_interval=0.004)
+        res = export_c(ctrl, tmp_path, certified_sample_time=0.004)
     line = ("NOT CERTIFIED for the sample time T_s = 0.01 s: the certified limit is "
             "0.004 s.")
     assert line in res.header.read_text() and line in res.source.read_text()
     assert res.certified is False
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        export_c(ctrl, tmp_path, certified_sample_interval=0.01)  # at the limit: fine
+        export_c(ctrl, tmp_path, certified_sample_time=0.01)  # at the limit: fine
 
 
 def test_exported_symbols_are_the_public_api(laws, tmp_path, c_compiler):

@@ -66,7 +66,7 @@ def test_boundary_layer(laws, build_c, python_trace, plant):
         law, c1 = laws["paper_law"]("adaptive", boundary_layer=0.5), np.array([[1.0, 0.0]])
     else:
         law, c1 = laws["mimo_law"]("adaptive", boundary_layer=0.5)
-    ctrl = SampledController(law, 0.01, C1=c1, integration="trapezoid")
+    ctrl = SampledController(law, 0.01, C1=c1, integral_rule="trapezoid")
     rng = np.random.default_rng(11)
     xs = 0.3 * rng.standard_normal((3000, c1.shape[1]))
     rs = 0.3 * rng.standard_normal((3000, c1.shape[0]))
@@ -107,7 +107,7 @@ def test_partial_actuator_models(laws, build_c, python_trace, limits, aw, rule):
     # One-sided position limits, a rate limit alone, and an unlimited model (identical
     # to no model); u_trim = 0.7 shifts the deviation limits.
     ctrl = SampledController(laws["paper_law"]("adaptive"), 0.01, C1=[[1.0, 0.0]],
-                             integration=rule, actuator=limits, anti_windup=aw,
+                             integral_rule=rule, actuator=limits, anti_windup=aw,
                              u_trim=[0.7])
     rng = np.random.default_rng(3)
     xs = 0.3 * rng.standard_normal((3000, 2))

@@ -251,7 +251,7 @@ def test_controller_matches_simulator_in_sampled_mode(kind, rule, aw, rate):
     res = simulate(plant, law, sampled_scenario(), dt=ts / 2, controller_update="sampled",
                    integral_rule=rule, sample_time=ts, actuator=limits, anti_windup=aw)
     assert res.success and res.saturated_fraction > 0.5
-    ctrl = SampledController(law, ts, C1=plant.C1, integration=rule, actuator=limits,
+    ctrl = SampledController(law, ts, C1=plant.C1, integral_rule=rule, actuator=limits,
                              anti_windup=aw)
     u, applied, integral = [], [], []
     for x, r in zip(res.x[::2], res.reference[::2], strict=True):

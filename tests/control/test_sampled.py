@@ -50,7 +50,7 @@ def test_matches_simulator_in_sampled_mode(kind, rule):
     ts = 0.01
     res = simulate(plant, law, sampled_scenario(), dt=ts, method="rk4",
                    controller_update="sampled", integral_rule=rule)
-    ctrl = SampledController(law, ts, C1=plant.C1, integration=rule)
+    ctrl = SampledController(law, ts, C1=plant.C1, integral_rule=rule)
     u = np.array([ctrl.step(x, r) for x, r in zip(res.x, res.reference, strict=True)])
     scale = np.max(np.abs(res.u))
     np.testing.assert_allclose(u, res.u, rtol=0, atol=1e-12 * scale)
@@ -67,7 +67,7 @@ def test_matches_simulator_with_a_slower_controller_period(rule):
     plant = LinearUncertainPlant(paper_yaw_system())
     res = simulate(plant, law, sampled_scenario(), dt=1e-3, controller_update="sampled",
                    integral_rule=rule, sample_time=1e-2)
-    ctrl = SampledController(law, 1e-2, C1=plant.C1, integration=rule)
+    ctrl = SampledController(law, 1e-2, C1=plant.C1, integral_rule=rule)
     u = np.array([ctrl.step(x, r) for x, r in zip(res.x[::10], res.reference[::10],
                                                    strict=True)])
     np.testing.assert_allclose(u, res.u[::10], rtol=0, atol=1e-12 * np.max(np.abs(res.u)))
@@ -114,7 +114,7 @@ def test_first_steps_by_hand():
     # ξ_k = ξ_{k-1} + Ts (e_{k-1} + e_k)/2 with ξ_0 = 0. K0 = [1, 0, 0] gives u = ξ.
     law = FixedGainLaw([[1.0, 0.0, 0.0]])
     fe = SampledController(law, 0.1, C1=[[1.0, 0.0]])
-    tr = SampledController(law, 0.1, C1=[[1.0, 0.0]], integration="trapezoid")
+    tr = SampledController(law, 0.1, C1=[[1.0, 0.0]], integral_rule="trapezoid")
     errs = [1.0, 3.0, -2.0]
     u_fe = [float(fe.step([0.0, 0.0], [e])[0]) for e in errs]
     u_tr = [float(tr.step([0.0, 0.0], [e])[0]) for e in errs]
@@ -150,7 +150,7 @@ def _state(ctrl):
     ],
 )
 def test_bad_input_leaves_state_unchanged(rule, x, r, error, message):
-    ctrl = SampledController(make_law("adaptive"), 0.01, C1=[[1.0, 0.0]], integration=rule)
+    ctrl = SampledController(make_law("adaptive"), 0.01, C1=[[1.0, 0.0]], integral_rule=rule)
     ctrl.step([0.1, -0.2], [1.0])
     ctrl.step([0.2, -0.1], [1.0])
     before = _state(ctrl)
@@ -176,7 +176,7 @@ def test_reset_restores_the_initial_state():
         ({"sample_time": 0.0}, ParameterError, "sample_time must be > 0"),
         ({"sample_time": -1e-3}, ParameterError, "sample_time must be > 0"),
         ({"sample_time": np.nan}, NonFiniteError, "sample_time must be finite"),
-        ({"integration": "backward_euler"}, ParameterError, "integration must be one of"),
+        ({"integral_rule": "backward_euler"}, ParameterError, "integral_rule must be one of"),
         ({"C1": [[1.0, 0.0, 0.0]]}, DimensionError, "the law expects n̄ = 3"),
         ({"x_trim": [1.0]}, DimensionError, "x_trim must have shape"),
         ({"u_trim": [1.0, 2.0]}, DimensionError, "u_trim must have shape"),

@@ -133,7 +133,7 @@ def test_cli_identify_redesigns_through_the_design_file(tmp_path, experiment, ca
     assert d.info["deployment"] == DeploymentOptions(sample_time=0.01)
     np.testing.assert_array_equal(d.K0, load_design(base).K0)
     cert = certify_variable_gains(d.aug, d.ellipsoid, d.weights, d.K0, d.K, d.X)
-    assert cert.passed and cert.gamma_certified == pytest.approx(d.gamma, rel=1e-6)
+    assert cert.success and cert.gamma_certified == pytest.approx(d.gamma, rel=1e-6)
 
 
 def test_cli_identify_refuses_a_bad_design_file(tmp_path, experiment, capsys):

@@ -134,7 +134,7 @@ def test_nominal_closed_loop_norm_matches_certificate(published_design, pc_hinf)
     ref = d.certificate.nominal.hinf_norm
     assert pc_hinf(cl.A, cl.B, cl.C[:q], cl.D[:q]) == pytest.approx(ref, rel=1e-6)
     nom = d.certificate.nominal
-    assert nom.passed
+    assert nom.success
 
 
 def test_lmi16_form_reproduces_every_frozen_corner_norm(published_design, pc_hinf):
@@ -182,7 +182,7 @@ def _interconnect_run(plant, law, ts, n_steps, theta, r_value, rule):
     G = control.ss(a, b, np.eye(plant.n_states), 0, states=["phi", "rate"],
                    inputs=["u[0]"], outputs=["x[0]", "x[1]"], name="plant")
     Gd = control.c2d(G, ts, method="zoh")
-    ctrl = SampledController(law, ts, C1=plant.C1, integration=rule).to_nlsys()
+    ctrl = SampledController(law, ts, C1=plant.C1, integral_rule=rule).to_nlsys()
     loop = control.interconnect([Gd, ctrl], inplist=["r[0]"], outlist=["x[0]", "u[0]"],
                                 dt=ts)
     t = np.arange(n_steps) * ts
@@ -204,7 +204,7 @@ def test_to_nlsys_matches_the_sampled_controller_exactly(published_design, rule)
     _, y_pc, u_pc = _interconnect_run(plant, law, ts, n_steps, theta, 1.0, rule)
     a, b, _ = plant.at(theta)
     Gd = control.c2d(control.ss(a, b, np.eye(2), 0), ts, method="zoh")
-    ctrl = SampledController(law, ts, C1=plant.C1, integration=rule)
+    ctrl = SampledController(law, ts, C1=plant.C1, integral_rule=rule)
     x = np.zeros(2)
     for k in range(n_steps):
         u = ctrl.step(x, [1.0])

@@ -62,7 +62,7 @@ def test_fixed_x_bracket_is_confirmed_by_the_certificate(published, margins_thre
 
     def passes(alpha):
         return certify_variable_gains(d.aug, Ellipsoid(alpha * d.ellipsoid.sigma), d.weights,
-                                      d.K0, d.K, d.X).passed
+                                      d.K0, d.K, d.X).success
 
     assert passes(m.alpha) and passes(0.5 * m.alpha) and not passes(m.alpha_upper)
 

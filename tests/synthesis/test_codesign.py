@@ -30,12 +30,12 @@ ORDER_RTOL = 1e-6
 def _assert_certified(d):
     assert d.success, d.message
     cert = d.certificate
-    assert cert.passed and cert.n_pairs == d.n_pairs_total
+    assert cert.success and cert.n_pairs == d.n_pairs_total
     assert np.all(cert.lmi_max_eig < 0)
     assert np.all(cert.frozen_max_real_pole < 0)
     # re-certify from the returned matrices alone
     again = certify_variable_gains(d.aug, d.ellipsoid, d.weights, d.K0, d.K, d.X)
-    assert again.passed
+    assert again.success
     assert again.gamma_certified == pytest.approx(d.gamma, rel=1e-12)
 
 

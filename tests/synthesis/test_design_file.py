@@ -57,7 +57,7 @@ def test_keys_say_plant_or_augmented(design, tmp_path: Path) -> None:
 
 
 def test_deployment_block_round_trips(design, tmp_path: Path) -> None:
-    dep = DeploymentOptions(boundary_layer=1e-3, sample_time=0.01, integration="trapezoid",
+    dep = DeploymentOptions(boundary_layer=1e-3, sample_time=0.01, integral_rule="trapezoid",
                             x_trim=(0.1, 0.0), u_trim=(7.6,),
                             actuator=ActuatorLimits(lower=-5.0, upper=20.0),
                             anti_windup=AntiWindup("back_calculation", gain=5.0))

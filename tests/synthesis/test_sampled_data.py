@@ -19,8 +19,8 @@ from adaptive_hinf import (
     AdaptiveLaw,
     NonFiniteError,
     ParameterError,
+    certify_max_sample_time,
     certify_sampled,
-    max_sample_interval,
 )
 from adaptive_hinf.simulation import LinearUncertainPlant, Scenario, pulse_signal, simulate
 from adaptive_hinf.simulation.signals import Signal
@@ -31,7 +31,7 @@ from adaptive_hinf.synthesis import (
     continuous_limit_gamma,
     evaluate_variable_gains,
     frozen_sampled_check,
-    min_unstable_sample_interval,
+    min_unstable_sample_time,
     nominal_hinf_lmi,
     variable_gain_synthesis,
 )
@@ -119,7 +119,7 @@ def test_frozen_check_figures_of_issue_11(ours, published):
 
 def test_min_unstable_interval_brackets_the_crossing(published):
     """h₂: stable just below, unstable at it (bisection tolerance 1e-4 relative)."""
-    h2 = min_unstable_sample_interval(published)
+    h2 = min_unstable_sample_time(published)
     assert 1 / 60 < h2 < 1 / 50
     assert frozen_sampled_check(published, h2).unstable
     assert not frozen_sampled_check(published, h2 * (1 - 2e-4)).unstable
@@ -131,7 +131,7 @@ def test_no_certificate_where_a_frozen_loop_is_unstable(ours, published, which, 
     design = ours if which == "ours" else published
     cert = certify_sampled(design, 1.0 / rate)
     assert frozen_sampled_check(design, 1.0 / rate).unstable
-    assert not cert.passed
+    assert not cert.success
     assert cert.status is DesignStatus.INFEASIBLE
     assert "unstable" in cert.message
 
@@ -140,7 +140,7 @@ def test_no_certificate_where_a_frozen_loop_is_unstable(ours, published, which, 
 def test_published_gains_certified_at_100hz(published_at_100hz):
     """Certificate checked by NumPy at all 64 corner pairs, both LMIs, with a margin."""
     c = published_at_100hz
-    assert c.passed, c.message
+    assert c.success, c.message
     assert c.lmi_max_eig.shape == (64, 2)
     assert np.all(c.lmi_max_eig < 0) and c.margin > 0
     assert c.p_min_eig > 0 and c.u_min_eig > 0 and c.sigma >= 0
@@ -154,7 +154,7 @@ def test_sampled_gamma_converges_to_the_continuous_one(published):
     g0 = continuous_limit_gamma(published)
     assert g0 <= published.gamma * (1 + 1e-4)
     c = certify_sampled(published, 1e-3)
-    assert c.passed
+    assert c.success
     assert g0 * (1 - 1e-4) <= c.gamma_certified <= g0 * (1 + 1e-3)
 
 
@@ -192,9 +192,9 @@ def test_soundness_sampled_runs_stay_below_gamma_h(published, published_at_100hz
 
 def test_max_sample_interval_is_certified_and_below_h2(published):
     """h₁ from a coarse bisection: certified at h₁, and h₁ < h₂ (soundness)."""
-    h2 = min_unstable_sample_interval(published)
-    c = max_sample_interval(published, rtol=0.2, h_min=5e-3)
-    assert c.passed and c.sample_time < h2
+    h2 = min_unstable_sample_time(published)
+    c = certify_max_sample_time(published, rtol=0.2, h_min=5e-3)
+    assert c.success and c.sample_time < h2
     assert c.sample_time >= 5e-3
 
 

@@ -15,7 +15,7 @@ from adaptive_hinf import (
     AdaptiveLaw,
     NonFiniteError,
     ParameterError,
-    design_for_sample_interval,
+    design_for_sample_time,
 )
 from adaptive_hinf.simulation import LinearUncertainPlant, Scenario, pulse_signal, simulate
 from adaptive_hinf.simulation.signals import Signal
@@ -31,7 +31,7 @@ from adaptive_hinf.workflows import measure_chattering
 @pytest.fixture(scope="module")
 def design_50hz(paper_problem):
     aug, ell, w = paper_problem
-    return design_for_sample_interval(aug, ell, w, 0.02,
+    return design_for_sample_time(aug, ell, w, 0.02,
                                       options=SampledDesignOptions(search_best_rate=False))
 
 
@@ -40,7 +40,7 @@ def design_50hz(paper_problem):
 def test_bad_sample_time(paper_problem, h, exc):
     aug, ell, w = paper_problem
     with pytest.raises(exc):
-        design_for_sample_interval(aug, ell, w, h)
+        design_for_sample_time(aug, ell, w, h)
 
 
 def test_yaw_loop_design_at_50hz_is_certified(design_50hz):
@@ -49,11 +49,11 @@ def test_yaw_loop_design_at_50hz_is_certified(design_50hz):
     passed too."""
     d = design_50hz
     assert d.success, d.message
-    assert d.certificate is not None and d.certificate.passed
+    assert d.certificate is not None and d.certificate.success
     assert d.certificate.sample_time == 0.02
     assert np.isfinite(d.gamma) and d.certificate.margin > 0
     assert frozen_sampled_check(d, 0.02).max_spectral_radius < 1.0
-    assert d.design.certificate is not None and d.design.certificate.passed
+    assert d.design.certificate is not None and d.design.certificate.success
 
 
 def test_50hz_design_simulation_stays_below_gamma_h(design_50hz, paper_problem):
@@ -80,7 +80,7 @@ def test_infeasible_interval_reports_why(paper_problem):
     """At 4 Hz (h = 0.25 s, far beyond the frozen-instability interval of every design found)
     the status is INFEASIBLE with a message that says what to try."""
     aug, ell, w = paper_problem
-    d = design_for_sample_interval(
+    d = design_for_sample_time(
         aug, ell, w, 0.25, options=SampledDesignOptions(
             descriptor_eps=(0.1,), joint_fallback=False, search_best_rate=False))
     assert d.status is DesignStatus.INFEASIBLE and not d.success

@@ -52,16 +52,16 @@ def test_random_plants_design_and_certify(seed, pc_hinf, make_random_plant, make
 def test_certificate_rejects_wrong_lyapunov_matrix(paper_problem, published_gains):
     aug, ell, w = paper_problem
     cert = certify_variable_gains(aug, ell, w, *published_gains, -np.eye(3))
-    assert not cert.passed and "positive definite" in cert.messages[0]
+    assert not cert.success and "positive definite" in cert.messages[0]
     cert = certify_variable_gains(aug, ell, w, *published_gains, np.diag([1.0, 1e-3, 1e3]))
-    assert not cert.passed
+    assert not cert.success
 
 
 def test_certificate_rejects_destabilising_gains(paper_problem, published_gains):
     aug, ell, w = paper_problem
     K0, K = published_gains
     cert = certify_variable_gains(aug, ell, w, K0, 80 * K, np.eye(3))
-    assert not cert.passed
+    assert not cert.success
 
 
 @pytest.mark.parametrize(

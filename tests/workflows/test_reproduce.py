@@ -48,7 +48,7 @@ def test_design_json_is_the_versioned_design_file(reproduced, paper_problem):
     np.testing.assert_array_equal(design.aug.A0, aug.A0)
     np.testing.assert_array_equal(design.aug.Bw0, aug.Bw0)
     cert = certify_variable_gains(aug, ell, w, design.K0, design.K, np.linalg.inv(design.P))
-    assert cert.passed
+    assert cert.success
     assert cert.gamma_certified == pytest.approx(design.gamma, rel=1e-6)
     published = d["notes"]["published"]
     assert published["gamma"] == pytest.approx(2.535, abs=5e-4)

@@ -154,8 +154,8 @@ def certify_controller(design: CampaignDesign, spec: ControllerSpec, *,
     if spec.kind == "adaptive":
         cert = certify_variable_gains(aug, ell, w, design.K0, design.K,
                                       np.asarray(np.linalg.inv(design.P), dtype=np.float64))
-        gamma = float(cert.gamma_certified) if cert.passed else float("nan")
-        msg = ("Theorem 1 with the design's P at all corner pairs" if cert.passed
+        gamma = float(cert.gamma_certified) if cert.success else float("nan")
+        msg = ("Theorem 1 with the design's P at all corner pairs" if cert.success
                else "; ".join(cert.messages))
         return ControllerCertificate(spec.name, gamma, "theorem1", msg)
     k = _gain(design, spec)
@@ -172,9 +172,9 @@ def _certify_sampled_controller(design: CampaignDesign, spec: ControllerSpec, h:
     and below the frozen-instability interval ``h₂``)."""
     from ..synthesis import (
         SampledDataOptions,
+        certify_max_sample_time,
         certify_sampled,
-        max_sample_interval,
-        min_unstable_sample_interval,
+        min_unstable_sample_time,
     )
 
     rate = f"h = {h:.6g} s ({1 / h:.4g} Hz)"
@@ -194,14 +194,14 @@ def _certify_sampled_controller(design: CampaignDesign, spec: ControllerSpec, h:
         opts = SampledDataOptions(adaptive=False)
         method = "sampled_data_fixed_gain"
     cert = certify_sampled(target, h, options=opts)
-    if cert.passed:
+    if cert.success:
         return ControllerCertificate(spec.name, float(cert.gamma_certified), method,
                                      cert.message, h)
-    h2 = min_unstable_sample_interval(target, h_max=max(h, 2e-4), n_grid=60)
+    h2 = min_unstable_sample_time(target, h_max=max(h, 2e-4), n_grid=60)
     top = min(h, h2)
-    best = max_sample_interval(target, options=opts, h_max=top, h_min=top / 2, rtol=0.05)
+    best = certify_max_sample_time(target, options=opts, h_max=top, h_min=top / 2, rtol=0.05)
     limit = (f"certified up to h₁ = {best.sample_time:.4g} s ({1 / best.sample_time:.4g} Hz, "
-             f"γ_h = {best.gamma_certified:.5g})" if best.passed else
+             f"γ_h = {best.gamma_certified:.5g})" if best.success else
              f"not certified even at {best.sample_time:.4g} s")
     unstable = (f"; the frozen corner loops are unstable from h₂ = {h2:.4g} s "
                 f"({1 / h2:.4g} Hz) on" if np.isfinite(h2) else "")

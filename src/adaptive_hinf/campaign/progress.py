@@ -1,44 +1,26 @@
-"""Progress of a campaign: an injected observer, and a text bar for the command line.
+"""Progress of a campaign: the package's one progress protocol, and an old text bar.
 
-The runner only calls the :class:`CampaignProgress` methods; it never prints. The command
-line passes a :class:`TextProgressBar` writing to ``sys.stderr``; library users pass their
-own object, or nothing (:class:`NullProgress`).
+The runner only calls the :class:`CampaignProgress` methods (the protocol of
+:mod:`adaptive_hinf._progress`, shared by every long job); it never prints. The command
+line passes a tqdm bar (``adaptive_hinf.cli._progress``); library users pass their own
+object, or nothing (:class:`NullProgress`). :class:`TextProgressBar`, the hand-written bar
+the command line used before, is deprecated (removed in 0.3).
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Protocol, TextIO, runtime_checkable
+from typing import TextIO
+
+from .._progress import NullProgress, Progress
 
 __all__ = ["CampaignProgress", "NullProgress", "TextProgressBar", "format_duration"]
 
 
-@runtime_checkable
-class CampaignProgress(Protocol):
-    """What the runner reports."""
-
-    def start(self, *, total: int, done: int, label: str) -> None:
-        """``total`` runs in all, ``done`` already finished (resumed), what is running."""
-
-    def advance(self, runs: int) -> None:
-        """``runs`` more runs finished."""
-
-    def finish(self) -> None:
-        """No more updates."""
-
-
-class NullProgress:
-    """Reports nothing."""
-
-    def start(self, *, total: int, done: int, label: str) -> None:
-        return None
-
-    def advance(self, runs: int) -> None:
-        return None
-
-    def finish(self) -> None:
-        return None
+#: The progress protocol of every long job (:class:`adaptive_hinf._progress.Progress`);
+#: the campaign's name for it.
+CampaignProgress = Progress
 
 
 def format_duration(seconds: float) -> str:
@@ -67,10 +49,17 @@ class TextProgressBar:
         Characters of the bar.
     clock : callable, optional
         Returns seconds (``time.monotonic``); injectable for tests.
+
+    .. deprecated:: 0.2
+        The command line uses tqdm now; pass a ``tqdm``-backed object of your own or
+        ``adaptive_hinf.cli._progress.TqdmProgress``. Removed in 0.3.
     """
 
     def __init__(self, stream: TextIO, *, width: int = 30,
                  clock: Callable[[], float] = time.monotonic) -> None:
+        from .._deprecation import warn_renamed
+
+        warn_renamed("TextProgressBar", "a tqdm bar (adaptive_hinf.cli._progress.TqdmProgress)")
         self._stream = stream
         self._width = width
         self._clock = clock

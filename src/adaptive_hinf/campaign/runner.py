@@ -615,12 +615,15 @@ def run_worst_cases(
     out_dir: str | Path,
     *,
     executor: ChunkExecutor | None = None,
+    progress: CampaignProgress | None = None,
 ) -> dict[str, Any]:
     """Run (or reload) the worst-case search of every controller in ``spec.worst_case``.
 
     Each controller's search is one task; its result is written atomically to
     ``worst_case/<name>.json`` and ``.npz`` (their digests recorded in the manifest) and
-    reused while the settings are unchanged and the digests match.
+    reused while the settings are unchanged and the digests match. ``progress`` (the
+    protocol of :class:`CampaignProgress`) counts the controllers searched, the reused
+    ones as done.
 
     Returns
     -------
@@ -647,6 +650,10 @@ def run_worst_cases(
                             data, {k: f[k] for k in f.files})
                     continue
             todo.append(name)
+        prog = progress or NullProgress()
+        prog.start(total=len(spec.worst_case.controllers),
+                   done=len(spec.worst_case.controllers) - len(todo),
+                   label=f"{spec.name}: worst-case search")
         if todo:
             ctx = open_executor() if executor is None else contextlib.nullcontext(executor)
             with ctx as ex:
@@ -663,4 +670,6 @@ def run_worst_cases(
                                                    text=json.dumps(res.to_json_dict(),
                                                                    indent=1)))
                     results[res.controller] = res
+                    prog.advance(1)
+        prog.finish()
     return {n: results[n] for n in spec.worst_case.controllers}

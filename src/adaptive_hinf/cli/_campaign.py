@@ -32,16 +32,18 @@ from typing import Any
 from ._main import (
     EXIT_FINDING,
     EXIT_INCOMPLETE,
+    add_common_options,
     check_output_directory,
     nonnegative_int,
     positive_int,
     run_guarded,
 )
+from ._progress import progress_for
 
 __all__ = ["add_parser", "main", "run"]
 
 
-def _configure(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
+def _configure(p: argparse.ArgumentParser, *, top: bool = False) -> argparse.ArgumentParser:
     p.add_argument("campaign", type=Path, help="the campaign file (TOML)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="output directory; rerun the same command to resume")
@@ -60,7 +62,7 @@ def _configure(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--no-worst-case", action="store_true",
                    help="skip the worst-case search")
     p.add_argument("--no-report", action="store_true", help="do not write report.html")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_common_options(p, top=top)
     p.set_defaults(func=run)
     return p
 
@@ -165,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
     Errors propagate to :func:`~adaptive_hinf.cli._main.run_guarded` (one line, an exit
     status).
     """
-    from ..campaign import LazyExecutor, TextProgressBar, load_campaign, run_campaign
+    from ..campaign import LazyExecutor, load_campaign, run_campaign
     from ..campaign.results import load_results
     from ..campaign.runner import run_worst_cases
     from ..campaign.spec import estimate_campaign
@@ -174,7 +176,7 @@ def run(args: argparse.Namespace) -> int:
     spec = load_campaign(args.campaign)
     estimate_campaign(spec).check(allow_large=args.allow_large)
     check_output_directory(args.out)
-    progress = None if args.quiet else TextProgressBar(sys.stderr)
+    progress = progress_for(args, unit="runs")
     with campaign_lock(args.out), _clean_temporaries_at_exit(args.out), \
             LazyExecutor(scheduler=args.scheduler, n_workers=args.workers) as ex, \
             _quiet_teardown_on_interrupt():
@@ -208,7 +210,8 @@ def run(args: argparse.Namespace) -> int:
                       f"(differential evolution, {search.maxiter} generations, "
                       f"{search.t_final:g} s at dt = {search.dt:g}; reused if already "
                       "done) ...", file=sys.stderr)
-            run_worst_cases(spec, args.out, executor=ex)
+            run_worst_cases(spec, args.out, executor=ex,
+                            progress=progress_for(args, unit="searches"))
             results = load_results(args.out)
         print(f"campaign {spec.name!r}: {spec.runs} runs × {len(spec.controllers)} "
               f"controllers in {args.out} ({len(outcome.computed)} chunks computed now, "
@@ -233,8 +236,12 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Stand-alone entry point (``python -m adaptive_hinf.cli._campaign``)."""
+    from ._main import exit_codes_epilog
+
     parser = _configure(argparse.ArgumentParser(
-        prog="adaptive-hinf campaign", description="Run a robustness campaign."))
+        prog="adaptive-hinf campaign", description="Run a robustness campaign.",
+        epilog=exit_codes_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter),
+        top=True)
     return run_guarded(run, parser.parse_args(argv), prog="adaptive-hinf campaign")
 
 

@@ -4,7 +4,7 @@ A thin layer over :func:`adaptive_hinf.export_c`: load the design, build the
 :class:`~adaptive_hinf.control.SampledController` the options describe, write
 ``<name>.h`` and ``<name>.c``. Exit status 0 on success, 2 on bad input (a file that is
 not a design, a bad option, or a sample time at which a frozen corner loop is unstable,
-unless ``--force``); a sample time beyond ``--certified-interval`` (or the interval that
+unless ``--force``); a sample time beyond ``--certified-sample-time`` (or the interval that
 ``--certify`` computes with :func:`adaptive_hinf.max_sample_interval`) is written (the
 header says NOT CERTIFIED) with a warning on stderr.
 """
@@ -20,14 +20,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from .._exceptions import AdaptiveHinfError, ParameterError
-from ..codegen import export_c
-from ..control import AdaptiveLaw, AntiWindup, FixedGainLaw, SampledController
-from ..control.anti_windup import DEFAULT_ANTI_WINDUP_GAIN
-from ..plants import ActuatorLimits
 from ._argtypes import comma_floats
+from ._main import add_common_options, check_input_file, check_output_directory
+from ._progress import progress_for
 
 __all__ = ["add_parser", "run"]
 
@@ -58,9 +54,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--float", dest="precision", action="store_const", const="float",
                    default="double", help="generate float code (default double)")
     p.add_argument("--sample-time", type=float, default=None, metavar="H",
-                   help="controller sample time T_s in seconds (default: the design "
+                   help="controller sample time h in seconds (default: the design "
                         "file's deployment block; required if it has none)")
-    p.add_argument("--integration", choices=("forward_euler", "trapezoid"),
+    p.add_argument("--integration", dest="integration_deprecated", default=None,
+                   choices=("forward_euler", "trapezoid"), help=argparse.SUPPRESS)
+    p.add_argument("--integral-rule", choices=("forward_euler", "trapezoid"),
                    default=None, help="quadrature of the error integral (default: the "
                                       "design file's deployment block, else forward_euler)")
     p.add_argument("--law", choices=("adaptive", "fixed"), default=None,
@@ -80,27 +78,30 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--rate", type=float, default=None, help="actuator rate limit (units/s)")
     p.add_argument("--anti-windup", choices=("back_calculation", "conditional"),
                    default=None, help="protect the integral (needs an actuator limit)")
-    p.add_argument("--anti-windup-gain", type=float, default=DEFAULT_ANTI_WINDUP_GAIN,
+    p.add_argument("--anti-windup-gain", type=float, default=None,
                    metavar="K_AW", help="back-calculation rate in 1/s (default "
-                                        f"{DEFAULT_ANTI_WINDUP_GAIN:g})")
-    p.add_argument("--certified-interval", type=float, default=None, metavar="H_MAX",
+                                        "AntiWindup's, 10)")
+    p.add_argument("--certified-sample-time", dest="certified_interval_deprecated", type=float,
+                   default=None, help=argparse.SUPPRESS)
+    p.add_argument("--certified-sample-time", type=float, default=None, metavar="H_MAX",
                    help="the longest sample interval a sampled-data certificate covers; "
                         "written into the header (NOT CERTIFIED if --sample-time exceeds it)")
     p.add_argument("--certify", action="store_true",
-                   help="without --certified-interval: compute that interval with "
+                   help="without --certified-sample-time: compute that interval with "
                         "max_sample_interval (a bisection of sampled-data SDPs, seconds to "
                         "a minute) and write it into the header")
     p.add_argument("--force", action="store_true",
                    help="export even when a frozen corner loop sampled at --sample-time is "
                         "unstable (exact ZOH check of the adaptive law; the header then says "
                         "so), and replace <name>.h/<name>.c that export did not write")
+    add_common_options(p)
     p.set_defaults(func=run)
     return p
 
 
 @dataclass(frozen=True)
 class _Loaded:
-    controller: SampledController
+    controller: Any  # SampledController (imported in run: --help stays light)
     gamma: float | None
     source: str
     certified_interval: float | None
@@ -122,6 +123,9 @@ def _controller_from_design_file(path: Path, args: argparse.Namespace) -> _Loade
     ParameterError
         If the file is not a design of the expected layout, or an option is bad.
     """
+    from ..control import AdaptiveLaw, AntiWindup, FixedGainLaw, SampledController
+    from ..control.anti_windup import DEFAULT_ANTI_WINDUP_GAIN
+    from ..plants import ActuatorLimits
     from ..synthesis.design_file import DeploymentOptions, load_design
 
     try:
@@ -144,7 +148,7 @@ def _controller_from_design_file(path: Path, args: argparse.Namespace) -> _Loade
     law_name = args.law or dep.law
     beta = args.boundary_layer if args.boundary_layer is not None else dep.boundary_layer
     if law_name == "adaptive":
-        law: AdaptiveLaw | FixedGainLaw = AdaptiveLaw.from_design(
+        law: Any = AdaptiveLaw.from_design(
             design, boundary_layer=beta, hold_tol=dep.hold_tol, boundary_tol=dep.boundary_tol)
     else:
         law = FixedGainLaw.from_design(design)
@@ -155,15 +159,17 @@ def _controller_from_design_file(path: Path, args: argparse.Namespace) -> _Loade
             upper=float("inf") if args.upper is None else args.upper,
             rate=float("inf") if args.rate is None else args.rate)
     aw = (dep.anti_windup if args.anti_windup is None
-          else AntiWindup(args.anti_windup, gain=args.anti_windup_gain))
+          else AntiWindup(args.anti_windup, gain=DEFAULT_ANTI_WINDUP_GAIN
+                          if args.anti_windup_gain is None else args.anti_windup_gain))
     ctrl = SampledController(
-        law, sample_time, C1=design.aug.plant.C1,
+        law, sample_time,
         x_trim=args.x_trim if args.x_trim is not None else dep.x_trim,
         u_trim=args.u_trim if args.u_trim is not None else dep.u_trim,
-        integration=args.integration or dep.integration, actuator=limits, anti_windup=aw)
+        integral_rule=args.integral_rule or dep.integral_rule, actuator=limits,
+        anti_windup=aw)
     gamma, notes = _verified_gamma(design, law_name, beta)
     return _Loaded(controller=ctrl, gamma=gamma, source=str(path.name),
-                   certified_interval=args.certified_interval, design=design, law=law_name,
+                   certified_interval=args.certified_sample_time, design=design, law=law_name,
                    notes=notes)
 
 
@@ -184,11 +190,11 @@ def _verified_gamma(design: Any, law: str, beta: float) -> tuple[float | None, t
     try:
         cert = certify_variable_gains(design.aug, design.ellipsoid, design.weights,
                                       design.K0, design.K, design.X)
-    except (ArithmeticError, ValueError, np.linalg.LinAlgError) as err:
+    except (ArithmeticError, ValueError) as err:  # numpy's LinAlgError is a ValueError
         return None, (f"NO continuous-time certificate: the check of Theorem 1 could not be "
                       f"evaluated ({type(err).__name__}: {err}); design.json states gamma "
                       f"= {stated!r}, which is NOT verified.",)
-    if not cert.passed or not math.isfinite(cert.gamma_certified):
+    if not cert.success or not math.isfinite(cert.gamma_certified):
         reason = "; ".join(cert.messages) or "not certified"
         return None, (f"NO continuous-time certificate: the NumPy check of Theorem 1 fails "
                       f"({reason}); design.json states gamma = {stated!r}, which is NOT "
@@ -212,7 +218,7 @@ def _sampled_checks(loaded: _Loaded, args: argparse.Namespace) -> _Loaded:
     covers the adaptive law's gains at the corners of ``θ̂``; the fixed law is ``θ̂ = 0``,
     not a corner, so it is not checked here.
     """
-    from ..synthesis import frozen_sampled_check, max_sample_interval
+    from ..synthesis import certify_max_sample_time, frozen_sampled_check
 
     ts = loaded.controller.sample_time
     if loaded.law == "adaptive":
@@ -239,9 +245,10 @@ def _sampled_checks(loaded: _Loaded, args: argparse.Namespace) -> _Loaded:
     if args.certify and loaded.certified_interval is None:
         if loaded.law != "adaptive":
             raise ParameterError("--certify certifies the adaptive law of the design; with "
-                                 "--law fixed give --certified-interval yourself")
-        cert = max_sample_interval(loaded.design)
-        if not cert.passed:
+                                 "--law fixed give --certified-sample-time yourself")
+        cert = certify_max_sample_time(loaded.design,
+                                       progress=progress_for(args, unit="SDP"))
+        if not cert.success:
             print(f"{PROG}: warning: --certify: no sample interval certified "
                   f"(tried down to {cert.sample_time:g} s: {cert.message})", file=sys.stderr)
             return loaded
@@ -252,7 +259,7 @@ def _sampled_checks(loaded: _Loaded, args: argparse.Namespace) -> _Loaded:
 
 
 def _verify_interval(loaded: _Loaded) -> _Loaded:
-    """Check a ``--certified-interval`` before the header repeats it.
+    """Check a ``--certified-sample-time`` before the header repeats it.
 
     The sampled-data LMIs are solved and NumPy-verified at that interval
     (:func:`~adaptive_hinf.synthesis.certify_sampled`, which covers every sample
@@ -264,42 +271,64 @@ def _verify_interval(loaded: _Loaded) -> _Loaded:
     why = None
     if loaded.law != "adaptive":
         why = "the sampled-data certificate is of the adaptive law"
-    elif loaded.controller.integration != "forward_euler":
+    elif loaded.controller.integral_rule != "forward_euler":
         why = "the sampled-data certificate covers the forward-Euler integral only"
     elif loaded.controller.actuator is not None:
         why = "the sampled-data certificate does not cover an actuator model"
     else:
         cert = certify_sampled(loaded.design, h)
-        if cert.passed:
+        if cert.success:
             return dataclasses.replace(loaded, notes=(
                 *loaded.notes, f"Sampled-data check at export: certify_sampled at h = {h!r} "
                 f"s passed (gamma_h = {cert.gamma_certified!r})."))
         why = f"certify_sampled at h = {h!r} s does not pass ({cert.message})"
-    print(f"{PROG}: warning: --certified-interval {h:g} is not verified: {why}; the header "
+    print(f"{PROG}: warning: --certified-sample-time {h:g} is not verified: {why}; the header "
           "says so", file=sys.stderr)
     return dataclasses.replace(loaded, certified_interval=None, notes=(
-        *loaded.notes, f"--certified-interval {h!r} s was given but NOT VERIFIED: {why}."))
+        *loaded.notes, f"--certified-sample-time {h!r} s was given but NOT VERIFIED: {why}."))
+
+
+def _deprecated_options(args: argparse.Namespace) -> None:
+    """The option names issue 16 replaced: still read for one release, with a warning."""
+    for old, new, dest in (("--integration", "--integral-rule", "integral_rule"),
+                           ("--certified-interval", "--certified-sample-time",
+                            "certified_sample_time")):
+        value = getattr(args, old.lstrip("-").replace("-", "_") + "_deprecated")
+        if value is None:
+            continue
+        print(f"{PROG}: warning: {old} is deprecated (removed in 0.3); use {new}",
+              file=sys.stderr)
+        if getattr(args, dest) is not None:
+            raise ParameterError(f"give {new} or {old}, not both")
+        setattr(args, dest, value)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the ``export`` subcommand; returns the exit status."""
-    try:
-        if not args.design.is_file():
-            raise ParameterError(f"{args.design}: no such file (or not a regular file)")
-        loaded = _sampled_checks(_controller_from_design_file(args.design, args), args)
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            res = export_c(loaded.controller, args.out, name=args.name,
-                           precision=args.precision,
-                           certified_sample_interval=loaded.certified_interval,
-                           gamma=loaded.gamma, design_source=loaded.source,
-                           notes=loaded.notes, overwrite=args.force)
-    except AdaptiveHinfError as err:
-        print(f"{PROG}: error: {err}", file=sys.stderr)
-        return 2
+    """Run the ``export`` subcommand; returns the exit status.
+
+    Errors propagate to :func:`~adaptive_hinf.cli._main.run_guarded` (one line, the exit
+    status of the table there: 66 for a missing design file, 73 for an ``--out`` that
+    cannot be created, 2 for bad input).
+    """
+    from ..codegen import UnstableSampleTimeWarning, export_c
+
+    _deprecated_options(args)
+    check_input_file(args.design)
+    loaded = _sampled_checks(_controller_from_design_file(args.design, args), args)
+    check_output_directory(args.out)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        # the refusal at an unstable rate is export_c's too; with --force the CLI has
+        # said it above (and in the header's notes), so export_c's warning is not repeated
+        res = export_c(loaded.controller, args.out, name=args.name,
+                       precision=args.precision,
+                       certified_sample_time=loaded.certified_interval,
+                       gamma=loaded.gamma, design_source=loaded.source,
+                       notes=loaded.notes, overwrite=args.force, force=args.force)
     for w in caught:
-        print(f"{PROG}: warning: {w.message}", file=sys.stderr)
+        if not issubclass(w.category, UnstableSampleTimeWarning):
+            print(f"{PROG}: warning: {w.message}", file=sys.stderr)
     print(f"wrote {res.header} and {res.source} ({res.law} law, {res.precision}, "
-          f"T_s = {res.sample_time:g} s)")
+          f"sample time {res.sample_time:g} s)")
     print(f"build: {res.build_command}" + (" (link with -lm)" if res.needs_libm else ""))
     return 0

@@ -22,26 +22,21 @@ import argparse
 import json
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from .._atomic import atomic_write_text
 from .._exceptions import ParameterError
-from ..identification import (
-    ARDUPILOT_YAW_FIELDS,
-    PX4_YAW_FIELDS,
-    LogIdentification,
-    LogIdentificationSpec,
-    OBEOptions,
-    RegressionModel,
-    identify_from_log,
-)
-from ..models import PerformanceWeights
-from ..plants import PAPER_YAW_TRIM, YawUncertainty, identify_yaw_uncertainty, load_yaw_csv
-from ..synthesis import VariableGainDesign, load_design, save_design
 from ._argtypes import comma_floats
-from ._main import check_output_directory, check_output_file
+from ._main import (
+    add_common_options,
+    check_output_directory,
+    check_output_file,
+    exit_codes_epilog,
+)
+
+if TYPE_CHECKING:  # imported in the functions: building the parser stays light (--help)
+    from ..identification import LogIdentification, LogIdentificationSpec
+    from ..plants import YawUncertainty
+    from ..synthesis import VariableGainDesign
 
 __all__ = ["add_parser", "run"]
 
@@ -78,7 +73,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
             "warnings, validation on held-out data and the uncertain plant for the "
             "design step. Without a model (--model/--term): k1..k5 of the paper's eq (22) "
             "from t, phi, r, theta_tr[, omega] and the Sigma of its uncertain model."),
-        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=_EPILOG + "\n" + exit_codes_epilog(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("data", type=Path,
                    help="CSV/Parquet table, PX4 ULog (.ulg) or ArduPilot DataFlash (.bin); "
@@ -135,9 +131,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="bound on the measurement noise of phi (same unit as phi)")
     e.add_argument("--noise-r", type=float, default=None,
                    help="bound on the measurement noise of r")
-    e.add_argument("--theta-trim", type=float, default=PAPER_YAW_TRIM,
-                   help="trim pitch theta_tr0 of the linearisation (default "
-                        f"{PAPER_YAW_TRIM:.4f}, where eq 22 gives the printed B0 = 72.32)")
+    e.add_argument("--theta-trim", type=float, default=None,
+                   help="trim pitch theta_tr0 of the linearisation (default: "
+                        "PAPER_YAW_TRIM, where eq 22 gives the printed B0 = 72.32)")
     p.add_argument("--method", choices=("volume", "trace", "dasgupta-huang", "exact"),
                    default=None, help="Fogel-Huang volume (default) or trace, "
                    "Dasgupta-Huang, or the exact polytope (model path only)")
@@ -157,11 +153,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="with --design: write the redesigned design.json here")
     p.add_argument("--plots", type=Path, default=None, metavar="DIR",
                    help="write figures of the identification to this directory")
+    add_common_options(p)
     p.set_defaults(func=run)
     return p
 
 
 def _summary(report: dict[str, Any]) -> str:
+    import numpy as np
+
     lines = [f"status: {report['status']} ({report['method']}, "
              f"{report['parameterisation']} parameterisation)", report["message"], ""]
     lines.append("parameter intervals (final ellipsoid; running intersection of projections):")
@@ -188,7 +187,7 @@ def _summary(report: dict[str, Any]) -> str:
 
 def _redesign(ident: YawUncertainty, base: VariableGainDesign, data: Path) -> VariableGainDesign:
     """Step 2 (Theorem 1) with ``base``'s ``K0`` and weights on the identified problem."""
-    from ..models import augment_with_integrator
+    from ..models import PerformanceWeights, augment_with_integrator
     from ..synthesis import variable_gain_synthesis
 
     if ident.ellipsoid is None:
@@ -217,6 +216,12 @@ def _pairs(items: list[str] | None, option: str) -> dict[str, str]:
 
 
 def _spec(args: argparse.Namespace) -> LogIdentificationSpec:
+    from ..identification import (
+        ARDUPILOT_YAW_FIELDS,
+        PX4_YAW_FIELDS,
+        LogIdentificationSpec,
+        RegressionModel,
+    )
     """The model path's settings: the TOML file (if any), then the options over it."""
     if args.px4_yaw and args.ardupilot_yaw:
         raise ParameterError("--px4-yaw and --ardupilot-yaw exclude each other")
@@ -263,6 +268,8 @@ def _spec(args: argparse.Namespace) -> LogIdentificationSpec:
 
 
 def _model_summary(res: LogIdentification) -> str:
+    import numpy as np
+
     ident = res.identification
     lines = [*res.report, "", f"model: {ident.model}",
              f"status: {ident.status.value} ({ident.method}); {ident.message}",
@@ -293,6 +300,8 @@ def _model_summary(res: LogIdentification) -> str:
 
 
 def _run_model(args: argparse.Namespace) -> int:
+    from .._atomic import atomic_write_text
+    from ..identification import identify_from_log
     for opt in ("noise_phi", "noise_r", "design", "design_out", "prior_center"):
         if getattr(args, opt) is not None:
             raise ParameterError(f"--{opt.replace('_', '-')} belongs to the eq (22) path; "
@@ -329,6 +338,11 @@ def run(args: argparse.Namespace) -> int:
     second, not the identification; errors propagate to
     :func:`~adaptive_hinf.cli._main.run_guarded` (one line on stderr, its exit status).
     """
+    from .._atomic import atomic_write_text
+    from ..identification import OBEOptions
+    from ..plants import PAPER_YAW_TRIM, identify_yaw_uncertainty, load_yaw_csv
+    from ..synthesis import load_design, save_design
+
     if args.model is not None or args.term or args.output_signal:
         return _run_model(args)
     for opt in ("plant_out", "dt", "signal", "gamma", "holdout", "states", "flag"):
@@ -356,8 +370,9 @@ def run(args: argparse.Namespace) -> int:
     base = None if args.design is None else load_design(args.design)
     data = load_yaw_csv(args.data)
     options = OBEOptions(noise_inflation=args.noise_inflation)
+    trim = PAPER_YAW_TRIM if args.theta_trim is None else args.theta_trim
     ident = identify_yaw_uncertainty(
-        data, noise_phi=args.noise_phi, noise_r=args.noise_r, theta_trim=args.theta_trim,
+        data, noise_phi=args.noise_phi, noise_r=args.noise_r, theta_trim=trim,
         prior_center=args.prior_center, prior_relative=args.prior_relative,
         method=args.method, parameterisation=args.parameterisation, options=options)
     report = ident.as_dict()

@@ -21,6 +21,11 @@ code   meaning
 77     permission denied (``EX_NOPERM``)
 130    interrupted (Ctrl-C); resume with the same command
 =====  =====================================================================================
+
+The same table is :data:`EXIT_CODES`, which ``--help`` prints. The global options
+``-v/--verbose`` and ``-q/--quiet`` are accepted before or after the subcommand
+(:func:`add_common_options`). Building the parser imports nothing numerical: every
+subcommand module imports NumPy and the rest in its ``run``.
 """
 
 from __future__ import annotations
@@ -40,6 +45,7 @@ from .._exceptions import AdaptiveHinfError
 __all__ = [
     "EXIT_BAD_INPUT",
     "EXIT_CANT_CREATE",
+    "EXIT_CODES",
     "EXIT_FINDING",
     "EXIT_INCOMPLETE",
     "EXIT_INTERRUPTED",
@@ -48,8 +54,13 @@ __all__ = [
     "EXIT_NO_MEMORY",
     "EXIT_PERMISSION",
     "EXIT_SOFTWARE",
+    "EXIT_TEMPFAIL",
+    "EXIT_UNAVAILABLE",
+    "InputPathError",
     "OutputPathError",
+    "add_common_options",
     "build_parser",
+    "check_input_file",
     "check_output_directory",
     "check_output_file",
     "main",
@@ -62,12 +73,37 @@ EXIT_INCOMPLETE = 1
 EXIT_BAD_INPUT = 2
 EXIT_FINDING = 3
 EXIT_NO_INPUT = 66
+EXIT_UNAVAILABLE = 69
 EXIT_SOFTWARE = 70
 EXIT_NO_MEMORY = 71
 EXIT_CANT_CREATE = 73
 EXIT_IO = 74
+EXIT_TEMPFAIL = 75
 EXIT_PERMISSION = 77
 EXIT_INTERRUPTED = 130
+
+#: ``(code, meaning)`` of every exit status, as the module docstring and ``--help`` list them.
+EXIT_CODES: tuple[tuple[int, str], ...] = (
+    (0, "success"),
+    (EXIT_INCOMPLETE, "the work is not complete (campaign --max-chunks; rerun to continue)"),
+    (EXIT_BAD_INPUT, "bad input: a malformed file, a bad key or argument"),
+    (EXIT_FINDING, "a finding: an empirical L2 gain exceeds its certified γ (campaign)"),
+    (EXIT_NO_INPUT, "an input file is missing, a directory, or not a file"),
+    (EXIT_UNAVAILABLE, "a service is unreachable: the Dask --scheduler"),
+    (EXIT_SOFTWARE, "an internal error (a bug: rerun with -v for the traceback)"),
+    (EXIT_NO_MEMORY, "out of memory"),
+    (EXIT_CANT_CREATE, "an output cannot be created (--out/--output a file, or in a "
+                       "missing or unwritable directory)"),
+    (EXIT_IO, "an I/O error while writing, e.g. a full disk"),
+    (EXIT_TEMPFAIL, "the output directory is in use by another run"),
+    (EXIT_PERMISSION, "permission denied"),
+    (EXIT_INTERRUPTED, "interrupted (Ctrl-C); resume with the same command"),
+)
+
+
+def exit_codes_epilog() -> str:
+    """The ``--help`` epilog: the table of exit statuses."""
+    return "exit status:\n" + "\n".join(f"  {code:>3d}  {text}" for code, text in EXIT_CODES)
 
 #: Subcommand modules, in the order ``--help`` lists them.
 SUBCOMMANDS = ("._reproduce", "._identify", "._campaign", "._export")
@@ -81,6 +117,48 @@ class OutputPathError(AdaptiveHinfError, OSError):
     """An output path that cannot be written (checked before any computation)."""
 
     exit_status = EXIT_CANT_CREATE
+
+
+class InputPathError(AdaptiveHinfError, OSError):
+    """An input file that is missing, a directory, or not a regular file (``EX_NOINPUT``)."""
+
+    exit_status = EXIT_NO_INPUT
+
+
+def check_input_file(path: Any, *, what: str = "") -> None:
+    """Refuse ``path`` as an input file unless it is an existing regular file.
+
+    Raises
+    ------
+    InputPathError
+        If ``path`` is missing, a directory, or not a regular file (exit status 66).
+    """
+    from pathlib import Path
+
+    p = Path(path)
+    label = f"{what} {p}".strip()
+    if not p.exists():
+        raise InputPathError(f"{label}: no such file")
+    if p.is_dir():
+        raise InputPathError(f"{label}: is a directory, not a file")
+    if not p.is_file():
+        raise InputPathError(f"{label}: not a regular file")
+
+
+def add_common_options(parser: argparse.ArgumentParser, *, top: bool = False) -> None:
+    """``-v/--verbose`` and ``-q/--quiet``, on the top parser and on every subcommand.
+
+    On a subcommand their default is ``SUPPRESS``, so ``adaptive-hinf -v export ...`` and
+    ``adaptive-hinf export ... -v`` both set ``verbose`` (the subparser does not overwrite
+    what the top parser read).
+    """
+    default: Any = False if top else argparse.SUPPRESS
+    group = parser.add_argument_group("global options (before or after the subcommand)")
+    group.add_argument("-v", "--verbose", action="store_true", default=default,
+                       help="debug logging; tracebacks of internal errors")
+    group.add_argument("-q", "--quiet", action="store_true", default=default,
+                       help="no progress bars or progress messages (results and errors "
+                            "are still printed)")
 
 
 def check_output_directory(path: Any, *, option: str = "--out") -> None:
@@ -200,14 +278,34 @@ def build_parser() -> argparse.ArgumentParser:
         prog="adaptive-hinf",
         description="Adaptive robust H∞ tracking control with time-varying ellipsoidal "
         "uncertainty (Zhao & Han).",
+        epilog=exit_codes_epilog(), formatter_class=_HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    add_common_options(parser, top=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                parser_class=_SubcommandParser)
     for name in SUBCOMMANDS:
         module = importlib.import_module(name, __package__)
         module.add_parser(sub)
     return parser
+
+
+class _HelpFormatter(argparse.HelpFormatter):
+    """Wraps descriptions as usual, but keeps a text with line breaks (the exit table)."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        if "\n" in text:
+            return "".join(indent + line for line in text.splitlines(keepends=True))
+        return super()._fill_text(text, width, indent)
+
+
+class _SubcommandParser(argparse.ArgumentParser):
+    """A subcommand's parser: its ``--help`` lists the exit statuses too."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("epilog", exit_codes_epilog())
+        kwargs.setdefault("formatter_class", _HelpFormatter)
+        super().__init__(*args, **kwargs)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

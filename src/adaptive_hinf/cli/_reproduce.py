@@ -7,7 +7,7 @@ import sys
 import time
 from typing import Any
 
-from ._main import check_output_directory
+from ._main import add_common_options, check_output_directory
 
 __all__ = ["add_parser", "run"]
 
@@ -38,7 +38,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="also run the adaptive-versus-fixed study over the Σ scale α "
                    "(adaptive_study.md/.png; several minutes)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    add_common_options(p)
     p.set_defaults(func=run)
     return p
 

@@ -126,7 +126,7 @@ def _options_lines(spec: ControllerSpec) -> list[str]:
     else:
         law = "fixed gain u = K0 xbar (the nominal H-infinity controller, Step 1)"
     rule = ("forward Euler: xi_k = T_s * sum_{j<k} e_j"
-            if spec.integration == "forward_euler"
+            if spec.integral_rule == "forward_euler"
             else "trapezoid: xi_k = xi_{k-1} + T_s (e_{k-1} + e_k) / 2")
     if not spec.has_actuator:
         act = "none (the command is applied as it is)"
@@ -268,7 +268,7 @@ def _constants(w: _Writer) -> list[str]:
     spec = w.spec
     out: list[str] = []
     out += [f"#define TS {w.lit(spec.sample_time)}  /* T_s */"]
-    if spec.integration == "trapezoid":
+    if spec.integral_rule == "trapezoid":
         out += [f"#define HALF_TS {w.lit(spec.half_sample_time)}  /* 0.5 * T_s */"]
     out += [""]
     out += w.matrix("C1", spec.C1, "C1: tracked output y = C1 x, e = r_d - C1 x (eq 10)")
@@ -536,7 +536,7 @@ def _step(w: _Writer) -> list[str]:
     name, r = w.name, w.real
     n, p, m, nbar, big_n = spec.n, spec.p, spec.m, spec.nbar, spec.n_params
     zero = w.lit(0.0)
-    fe = spec.integration == "forward_euler"
+    fe = spec.integral_rule == "forward_euler"
     prot = spec.anti_windup is not None
     out = [
         f"int {name}_step({name}_state *s, const {r} x[{w.up}_N_STATES],",

@@ -49,7 +49,7 @@ class ControllerSpec:
     law : {"adaptive", "fixed"}
     sample_time, half_sample_time : float
         ``T_s`` and ``0.5·T_s`` (the trapezoid factor, computed as the controller does).
-    integration : {"forward_euler", "trapezoid"}
+    integral_rule : {"forward_euler", "trapezoid"}
     C1 : ndarray, shape (p, n)
     x_trim : ndarray, shape (n,)
     u_trim : ndarray, shape (m,)
@@ -90,7 +90,7 @@ class ControllerSpec:
     law: Literal["adaptive", "fixed"]
     sample_time: float
     half_sample_time: float
-    integration: str
+    integral_rule: str
     C1: FloatArray
     x_trim: FloatArray
     u_trim: FloatArray
@@ -196,7 +196,7 @@ def controller_spec(controller: SampledController) -> ControllerSpec:
         mode, aw_gain = options.mode, float(options.gain)
     return ControllerSpec(
         n=n, p=p, m=m, n_params=big_n, law=kind, sample_time=ts,
-        half_sample_time=0.5 * ts, integration=controller.integration, C1=c1,
+        half_sample_time=0.5 * ts, integral_rule=controller.integral_rule, C1=c1,
         x_trim=x_trim, u_trim=u_trim, K0=k0, K=k, G=g_rows, sigma=sigma,
         sigma_diagonal=diagonal, theta_hat0=theta0, hold_factor=float(hold_factor),
         layer_factor=float(layer_factor), hold_tol=float(hold_tol),

@@ -16,11 +16,12 @@ from typing import get_args
 from .._atomic import atomic_write_texts
 from .._exceptions import ParameterError
 from .._validation import as_positive_scalar
-from ..control import SampledController
+from ..control import AdaptiveLaw, SampledController
 from ._render_c import HeaderFacts, Precision, render_header, render_source
 from ._spec import controller_spec
 
-__all__ = ["ExportResult", "UncertifiedSampleTimeWarning", "export_c"]
+__all__ = ["ExportResult", "UncertifiedSampleTimeWarning", "UnstableSampleTimeWarning",
+           "export_c"]
 
 PRECISIONS: tuple[str, ...] = get_args(Precision)
 
@@ -106,6 +107,10 @@ class UncertifiedSampleTimeWarning(UserWarning):
     """The controller's sample time exceeds the certified sampled-data limit."""
 
 
+class UnstableSampleTimeWarning(UserWarning):
+    """Exported with ``force=True`` at a sample time where a frozen corner loop is unstable."""
+
+
 @dataclass(frozen=True)
 class ExportResult:
     """What :func:`export_c` wrote.
@@ -123,10 +128,11 @@ class ExportResult:
         ``n``, ``p``, ``m`` and ``N`` (``N = 0`` for a fixed gain).
     sample_time : float
         ``T_s`` the code is written for.
-    certified_sample_interval : float or None
-        The sampled-data limit given to :func:`export_c`.
+    certified_sample_time : float or None
+        The sampled-data limit given to :func:`export_c` (``certified_sample_interval``
+        is its deprecated name).
     certified : bool or None
-        ``T_s <= certified_sample_interval``; ``None`` when no limit was given.
+        ``T_s <= certified_sample_time``; ``None`` when no limit was given.
     needs_libm : bool
         Whether the code calls ``sqrt``/``sqrtf`` (the adaptive law does): link with
         ``-lm`` where the C library keeps it apart.
@@ -142,9 +148,18 @@ class ExportResult:
     n_inputs: int
     n_params: int
     sample_time: float
-    certified_sample_interval: float | None
+    certified_sample_time: float | None
     certified: bool | None
     needs_libm: bool
+
+    @property
+    def certified_sample_interval(self) -> float | None:
+        """Deprecated alias of :attr:`certified_sample_time` (removed in 0.3)."""
+        from .._deprecation import warn_renamed
+
+        warn_renamed("ExportResult.certified_sample_interval",
+                     "ExportResult.certified_sample_time")
+        return self.certified_sample_time
 
     @property
     def build_command(self) -> str:
@@ -173,12 +188,39 @@ def _certificate_line(ts: float, limit: float | None) -> tuple[str, bool | None]
     if limit is None:
         return ("Sampled-data: NO sampled-data certificate was given; gamma is that of the "
                 "continuous-time loop and does not cover a sampled implementation "
-                "(see certify_sampled/max_sample_interval, docs/deployment.md).", None)
+                "(see certify_sampled/certify_max_sample_time, docs/deployment.md).", None)
     if ts <= limit:
         return (f"Sampled-data: CERTIFIED for sample intervals up to h = {limit!r} s "
                 f"(T_s = {ts!r} s is within it).", True)
     return (f"NOT CERTIFIED for the sample time T_s = {ts!r} s: the certified limit is "
             f"{limit!r} s.", False)
+
+
+def check_frozen_rate(controller: SampledController, ts: float, *, force: bool) -> None:
+    """Refuse (or, with ``force``, warn about) a rate at which a frozen loop is unstable.
+
+    The exact ZOH check of every corner loop of the adaptive law (a necessary condition
+    for any sampled-data guarantee). The fixed law is ``θ̂ = 0``, not a corner, and knows
+    no plant, so it is not checked.
+    """
+    law = controller.law
+    if not isinstance(law, AdaptiveLaw):
+        return
+    from ..synthesis.sampled_data import frozen_sampled_check
+
+    frozen = frozen_sampled_check(law, ts)
+    if not frozen.unstable:
+        return
+    text = (f"at sample time {ts:g} s ({1.0 / ts:.4g} Hz) a frozen corner loop of the "
+            f"sampled controller is unstable (spectral radius "
+            f"{frozen.max_spectral_radius:.4g} >= 1 at θ = "
+            f"{frozen.worst_theta.round(4).tolist()}, θ̂ = "
+            f"{frozen.worst_theta_hat.round(4).tolist()}): sample faster")
+    if not force:
+        raise ParameterError(f"refused: {text}, or pass force=True (--force) to export "
+                             "anyway")
+    warnings.warn(f"{text} (exported because of force=True / --force)",
+                  UnstableSampleTimeWarning, stacklevel=3)
 
 
 def export_c(
@@ -187,11 +229,13 @@ def export_c(
     *,
     name: str = "ahinf",
     precision: Precision = "double",
-    certified_sample_interval: float | None = None,
+    certified_sample_time: float | None = None,
     gamma: float | None = None,
     design_source: str = "a SampledController built in Python",
     notes: Sequence[str] = (),
     overwrite: bool = False,
+    force: bool = False,
+    certified_sample_interval: float | None = None,
 ) -> ExportResult:
     r"""Write a dependency-free C99 implementation of ``controller.step``.
 
@@ -218,9 +262,9 @@ def export_c(
         A C identifier: the prefix of every symbol and the file names. Default ``"ahinf"``.
     precision : {"double", "float"}, optional
         The ``typedef`` of ``<name>_real``. Default ``"double"``.
-    certified_sample_interval : float, optional
+    certified_sample_time : float, optional
         The longest sample interval a sampled-data certificate covers (for example from
-        ``max_sample_interval``). Written into the header comment; when it is smaller than
+        ``certify_max_sample_time``). Written into the header comment; when it is smaller than
         ``controller.sample_time`` the header says ``NOT CERTIFIED`` and an
         :class:`UncertifiedSampleTimeWarning` is issued.
     gamma : float, optional
@@ -236,6 +280,14 @@ def export_c(
         never followed). Default ``False``: such a file is kept and ``ParameterError``
         raised. Every generated file ends with the SHA-256 of its text, which is how an
         unedited export is recognised.
+    force : bool, optional
+        Export even when a frozen corner loop of the adaptive law sampled at
+        ``controller.sample_time`` is unstable (the exact ZOH check of
+        :func:`~adaptive_hinf.synthesis.frozen_sampled_check`, a necessary condition);
+        an :class:`UnstableSampleTimeWarning` is issued then. Default ``False``: refused,
+        as ``adaptive-hinf export`` refuses without ``--force``.
+    certified_sample_interval : float, optional
+        Deprecated name of ``certified_sample_time`` (removed in 0.3).
 
     Returns
     -------
@@ -245,12 +297,13 @@ def export_c(
     ------
     ParameterError
         If ``controller`` cannot be exported (the message lists the supported laws), its
-        sample time is not positive and finite, ``name`` is not a usable C identifier,
+        sample time is not positive and finite or (without ``force``) one at which a
+        frozen corner loop is unstable, ``name`` is not a usable C identifier,
         ``precision`` is unknown, ``out_dir`` is an existing file, a target file exists
         that export_c did not write (without ``overwrite``) or is a symbolic link, or a
         constant overflows ``float``.
     NonFiniteError
-        If ``certified_sample_interval`` or ``gamma`` is NaN or infinite.
+        If ``certified_sample_time`` or ``gamma`` is NaN or infinite.
 
     Notes
     -----
@@ -271,13 +324,22 @@ def export_c(
     """
     from .. import __version__
 
+    if certified_sample_interval is not None:
+        from .._deprecation import warn_renamed
+
+        warn_renamed("export_c(certified_sample_interval=...)", "certified_sample_time=")
+        if certified_sample_time is not None:
+            raise TypeError("export_c() got both certified_sample_interval= (deprecated) "
+                            "and certified_sample_time=")
+        certified_sample_time = certified_sample_interval
     spec = controller_spec(controller)
     ts = as_positive_scalar(spec.sample_time, "sample_time")
+    check_frozen_rate(controller, ts, force=force)
     check_c_identifier(name)
     if precision not in PRECISIONS:
         raise ParameterError(f"precision must be one of {PRECISIONS}; got {precision!r}")
-    limit = (None if certified_sample_interval is None
-             else as_positive_scalar(certified_sample_interval, "certified_sample_interval"))
+    limit = (None if certified_sample_time is None
+             else as_positive_scalar(certified_sample_time, "certified_sample_time"))
     level = None if gamma is None else as_positive_scalar(gamma, "gamma")
     folder = Path(out_dir)
     if folder.exists() and not folder.is_dir():
@@ -299,5 +361,5 @@ def export_c(
     return ExportResult(
         header=header, source=source, name=name, precision=precision, law=spec.law,
         n_states=spec.n, n_outputs=spec.p, n_inputs=spec.m, n_params=spec.n_params,
-        sample_time=ts, certified_sample_interval=limit, certified=certified,
+        sample_time=ts, certified_sample_time=limit, certified=certified,
         needs_libm=spec.law == "adaptive")

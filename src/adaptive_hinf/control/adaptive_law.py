@@ -238,6 +238,11 @@ class AdaptiveLaw(StateFeedbackLaw):
 
     # ------------------------------------------------------------------ properties
     @property
+    def C1(self) -> FloatArray:
+        """The plant's tracked output ``C1``, shape ``(p, n)`` (from :attr:`aug`)."""
+        return np.asarray(self._aug.plant.C1, dtype=np.float64)
+
+    @property
     def aug(self) -> AugmentedSystem:
         """The augmented plant."""
         return self._aug

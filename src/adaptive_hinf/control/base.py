@@ -77,6 +77,16 @@ class StateFeedbackLaw(ABC):
     def n_params(self) -> int:
         """``N``, the size of the estimate returned by :meth:`theta_hat`."""
 
+    @property
+    def C1(self) -> FloatArray | None:
+        """The tracked output ``y = C1 x`` of the plant the law was designed for, shape
+        ``(p, n)``, or ``None`` when the law does not know its plant (this default).
+
+        :class:`~adaptive_hinf.control.SampledController` takes it from here, so that what
+        the design holds is not asked for again.
+        """
+        return None
+
     @abstractmethod
     def initial_memory(self) -> FloatArray:
         """The memory at ``t = 0`` (a fresh array the caller may keep)."""

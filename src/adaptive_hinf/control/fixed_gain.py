@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._exceptions import ParameterError
+from .._exceptions import DimensionError, ParameterError
 from .._validation import FloatArray, as_matrix
 from .adaptive_law import compiled_variable_gain_law
 from .base import LawArrays, StateFeedbackLaw
@@ -29,6 +29,9 @@ class FixedGainLaw(StateFeedbackLaw):
         The gain acting on ``x̄ = [∫e; x]``.
     n_params : int, optional
         Length of the logged (zero) estimate ``θ̂``; default 0.
+    C1 : array_like, shape (p, n), optional
+        The plant's tracked output, for :class:`SampledController` (``p + n = n̄``);
+        :meth:`from_design` sets it from the design. Default ``None`` (unknown).
 
     Examples
     --------
@@ -38,7 +41,8 @@ class FixedGainLaw(StateFeedbackLaw):
     (array([39.18]), array([0., 0., 0.]))
     """
 
-    def __init__(self, K0: ArrayLike, *, n_params: int = 0) -> None:
+    def __init__(self, K0: ArrayLike, *, n_params: int = 0,
+                 C1: ArrayLike | None = None) -> None:
         k0 = as_matrix(K0, "K0")
         if isinstance(n_params, bool) or not isinstance(n_params, int | np.integer) \
                 or n_params < 0:
@@ -46,15 +50,27 @@ class FixedGainLaw(StateFeedbackLaw):
         k0.setflags(write=False)
         self._K0 = k0
         self._n_params = int(n_params)
+        self._C1 = None if C1 is None else as_matrix(C1, "C1")
+        if self._C1 is not None and sum(self._C1.shape) != k0.shape[1]:
+            raise DimensionError(f"C1 has shape {self._C1.shape}, so x̄ = [∫e; x] has "
+                                 f"{sum(self._C1.shape)} entries; K0 acts on {k0.shape[1]}")
         self._arrays = self.law_arrays()
         for arr in self._arrays[1:4]:
             arr.setflags(write=False)
 
     @classmethod
     def from_design(cls, design: Any) -> FixedGainLaw:
-        """The nominal law of a design: ``K0 = design.K0``, ``n_params = len(design.K)``."""
+        """The nominal law of a design: ``K0 = design.K0``, ``n_params = len(design.K)``,
+        and the plant's ``C1`` when the design has its ``aug``."""
         k = np.asarray(design.K)
-        return cls(design.K0, n_params=int(k.shape[0]) if k.ndim == 3 else 0)
+        aug = getattr(design, "aug", None)
+        return cls(design.K0, n_params=int(k.shape[0]) if k.ndim == 3 else 0,
+                   C1=None if aug is None else aug.plant.C1)
+
+    @property
+    def C1(self) -> FloatArray | None:
+        """The plant's tracked output ``C1`` if known (see :meth:`from_design`)."""
+        return self._C1
 
     @property
     def K0(self) -> FloatArray:

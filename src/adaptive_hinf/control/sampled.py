@@ -25,7 +25,7 @@ INTEGRAL_RULES: tuple[str, ...] = get_args(IntegralRule)
 def check_integral_rule(value: object) -> IntegralRule:
     """Validate an integral-rule string once (``ParameterError`` if unknown)."""
     if value not in INTEGRAL_RULES:
-        raise ParameterError(f"integration must be one of {INTEGRAL_RULES}; got {value!r}")
+        raise ParameterError(f"integral_rule must be one of {INTEGRAL_RULES}; got {value!r}")
     return value  # type: ignore[return-value]
 
 
@@ -46,6 +46,23 @@ def _check_envelope(value: ArrayLike | None, n: int) -> FloatArray | None:
     return arr
 
 
+def _tracked_output(law: StateFeedbackLaw, C1: ArrayLike | None) -> FloatArray:
+    """``C1`` of the controller: the law's (if it knows it), checked against a given one."""
+    own = law.C1
+    if C1 is None:
+        if own is None:
+            raise ParameterError(
+                f"give C1 (the tracked output y = C1 x): this {type(law).__name__} does not "
+                "know its plant (build it with from_design to carry the design's C1)")
+        return own
+    c1 = as_matrix(C1, "C1")
+    if own is not None and (own.shape != c1.shape or not np.array_equal(own, c1)):
+        raise ParameterError(
+            "C1 disagrees with the law's own tracked output (the design's C1); leave C1 out "
+            "to use the law's")
+    return c1
+
+
 class SampledController:
     r"""Real-time controller: the law on ``x̄ = [∫e; x - x_trim]`` at a fixed sample time.
 
@@ -60,13 +77,16 @@ class SampledController:
         E.g. :class:`AdaptiveLaw` or :class:`FixedGainLaw`.
     sample_time : float
         ``T_s > 0``.
-    C1 : array_like, shape (p, n)
-        Tracked output ``y = C1 x``; ``p + n`` must equal ``law.n_states``.
+    C1 : array_like, shape (p, n), optional
+        Tracked output ``y = C1 x``; ``p + n`` must equal ``law.n_states``. Default: the
+        law's own (:attr:`StateFeedbackLaw.C1`: an :class:`AdaptiveLaw` has it from its
+        plant, a :class:`FixedGainLaw` from :meth:`~FixedGainLaw.from_design`); required
+        when the law has none, and checked against the law's when both are given.
     x_trim : array_like, shape (n,), optional
         Trim state; the law sees ``x - x_trim``. Default zero.
     u_trim : array_like, shape (m,), optional
         Trim input added to the law's output. Default zero.
-    integration : {"forward_euler", "trapezoid"}, optional
+    integral_rule : {"forward_euler", "trapezoid"}, optional
         ``"forward_euler"``: ``ξ_k = T_s Σ_{j<k} e_j`` (the input at ``t_k`` uses the
         integral up to the previous sample; default). ``"trapezoid"``:
         ``ξ_k = ξ_{k-1} + T_s (e_{k-1} + e_k)/2`` with ``ξ_0 = 0``.
@@ -87,6 +107,8 @@ class SampledController:
         :class:`~adaptive_hinf.MeasurementError` and leaves the state untouched. Default
         ``None``: no envelope (non-finite measurements, and samples whose step would
         overflow, are refused all the same).
+    integration : {"forward_euler", "trapezoid"}, optional
+        Deprecated name of ``integral_rule`` (``DeprecationWarning``; removed in 0.3).
 
     Raises
     ------
@@ -98,9 +120,9 @@ class SampledController:
     Notes
     -----
     *Guarantee.* The Theorem-1 certificate is for the continuous-time loop only; for this
-    controller (``integration="forward_euler"``, no actuator model) use
+    controller (``integral_rule="forward_euler"``, no actuator model) use
     :func:`~adaptive_hinf.synthesis.certify_sampled` at its ``sample_time`` (with the law's
-    ``boundary_layer``), and :func:`~adaptive_hinf.synthesis.max_sample_interval` for the
+    ``boundary_layer``), and :func:`~adaptive_hinf.synthesis.certify_max_sample_time` for the
     longest certified period (docs/deployment.md).
 
     :meth:`step` validates and only then calls :meth:`_step_impl`, which computes the new
@@ -147,20 +169,21 @@ class SampledController:
         law: StateFeedbackLaw,
         sample_time: float,
         *,
-        C1: ArrayLike,
+        C1: ArrayLike | None = None,
         x_trim: ArrayLike | None = None,
         u_trim: ArrayLike | None = None,
-        integration: IntegralRule = "forward_euler",
+        integral_rule: IntegralRule = "forward_euler",
         actuator: ActuatorLimits | None = None,
         anti_windup: AntiWindup | None = None,
         measurement_envelope: ArrayLike | None = None,
+        integration: IntegralRule | None = None,
     ) -> None:
         if not isinstance(law, StateFeedbackLaw):
             raise ParameterError(
                 f"law must be a StateFeedbackLaw; got {type(law).__name__}")
         self._law = law
         self._ts = as_positive_scalar(sample_time, "sample_time")
-        c1 = as_matrix(C1, "C1")
+        c1 = _tracked_output(law, C1)
         p, n = c1.shape
         if p + n != law.n_states:
             raise DimensionError(
@@ -171,7 +194,12 @@ class SampledController:
         self._x_trim = np.zeros(n) if x_trim is None else as_vector(x_trim, "x_trim", n)
         self._u_trim = (np.zeros(self._m) if u_trim is None
                         else as_vector(u_trim, "u_trim", self._m))
-        self._rule = check_integral_rule(integration)
+        if integration is not None:
+            from .._deprecation import warn_renamed
+
+            warn_renamed("SampledController(integration=...)", "integral_rule=")
+            integral_rule = integration
+        self._rule = check_integral_rule(integral_rule)
         self._actuator = (None if actuator is None
                           else DeviationActuator(actuator, self._u_trim))
         self._protection = compile_anti_windup(law, p, anti_windup, actuator=actuator,
@@ -222,8 +250,16 @@ class SampledController:
         return None if self._envelope is None else self._envelope.copy()
 
     @property
-    def integration(self) -> IntegralRule:
+    def integral_rule(self) -> IntegralRule:
         """The quadrature rule of the error integral."""
+        return self._rule
+
+    @property
+    def integration(self) -> IntegralRule:
+        """Deprecated alias of :attr:`integral_rule` (removed in 0.3)."""
+        from .._deprecation import warn_renamed
+
+        warn_renamed("SampledController.integration", "SampledController.integral_rule")
         return self._rule
 
     @property

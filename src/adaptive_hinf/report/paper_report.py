@@ -45,7 +45,7 @@ def design_summary(design: VariableGainDesign) -> dict[str, Any]:
         "n_lmis": design.n_lmis,
         "n_pairs_total": design.n_pairs_total,
         "certificate": None if cert is None else {
-            "passed": cert.passed,
+            "success": cert.success,
             "gamma_certified": float(cert.gamma_certified),
             "worst_lmi_eig": float(np.max(cert.lmi_max_eig)),
             "max_frozen_hinf": float(np.max(cert.frozen_hinf)),
@@ -103,7 +103,7 @@ def _cert_rows(name: str, d: VariableGainDesign) -> str:
     return (f"| {name} | {d.status.value} | {_f(d.gamma)} | {c.n_pairs} ({d.n_lmis} solved) | "
             f"{_f(float(np.max(c.lmi_max_eig)), 3)} | {_f(float(np.max(c.frozen_hinf)))} | "
             f"{_f(float(np.max(c.frozen_max_real_pole)), 4)} | {_f(c.x_min_eig, 3)} / "
-            f"{_f(c.x_condition, 3)} | {'passed' if c.passed else 'FAILED'} |\n")
+            f"{_f(c.x_condition, 3)} | {'passed' if c.success else 'FAILED'} |\n")
 
 
 def _report_md(rep: Any, figures: dict[str, list[Path]] | None, plot_error: str | None) -> str:

@@ -42,16 +42,19 @@ from .sampled_data import FrozenSampledCheck as FrozenSampledCheck
 from .sampled_data import SampledCertificate as SampledCertificate
 from .sampled_data import SampledDataOptions as SampledDataOptions
 from .sampled_data import SampledLoopData as SampledLoopData
+from .sampled_data import certify_max_sample_time as certify_max_sample_time
 from .sampled_data import certify_sampled as certify_sampled
 from .sampled_data import continuous_limit_gamma as continuous_limit_gamma
 from .sampled_data import frozen_sampled_check as frozen_sampled_check
-from .sampled_data import max_sample_interval as max_sample_interval
-from .sampled_data import min_unstable_sample_interval as min_unstable_sample_interval
+from .sampled_data import max_sample_interval as max_sample_interval  # deprecated
+from .sampled_data import min_unstable_sample_interval as min_unstable_sample_interval  # deprecated
+from .sampled_data import min_unstable_sample_time as min_unstable_sample_time
 from .sampled_data import sampled_lmi_blocks as sampled_lmi_blocks
 from .sampled_data import sampled_loop_data as sampled_loop_data
 from .sampled_design import SampledDesign as SampledDesign
 from .sampled_design import SampledDesignOptions as SampledDesignOptions
-from .sampled_design import design_for_sample_interval as design_for_sample_interval
+from .sampled_design import design_for_sample_interval as design_for_sample_interval  # deprecated
+from .sampled_design import design_for_sample_time as design_for_sample_time
 from .sampled_study import SampleRateLimits as SampleRateLimits
 from .sampled_study import sample_rate_limits as sample_rate_limits
 from .variable_gain import VariableGainOptions as VariableGainOptions
@@ -89,6 +92,7 @@ __all__ = [
     "VariableGainProblem",
     "WorstFrozenPair",
     "XPolicy",
+    "certify_max_sample_time",
     "certify_nominal",
     "certify_sampled",
     "certify_variable_gains",
@@ -97,15 +101,14 @@ __all__ = [
     "closed_loop_statespace",
     "continuous_limit_gamma",
     "corner_pairs",
-    "design_for_sample_interval",
+    "design_for_sample_time",
     "evaluate_variable_gains",
     "frozen_sampled_check",
     "hinf_norm",
     "hinf_riccati_solution",
     "load_design",
     "loop_margins",
-    "max_sample_interval",
-    "min_unstable_sample_interval",
+    "min_unstable_sample_time",
     "nominal_hinf_lmi",
     "nominal_hinf_riccati",
     "peak_frequency",

@@ -170,7 +170,7 @@ def certify_nominal(
         bad = [r.describe() for r in regions if not r.contains(poles)]
         msgs.append(f"poles {np.round(poles, 4)} violate region(s): {', '.join(bad)}")
     return NominalCertificate(
-        passed=not msgs, hinf_norm=norm, gamma_certified=gcert, poles=poles,
+        success=not msgs, hinf_norm=norm, gamma_certified=gcert, poles=poles,
         x_min_eig=xmin, x_condition=xcond, regions_ok=regions_ok, messages=tuple(msgs),
     )
 
@@ -347,7 +347,7 @@ def certify_variable_gains(
         )
     nominal = certify_nominal(aug, w, K0)
     return VariableGainCertificate(
-        passed=not msgs, gamma_certified=gcert, gamma_checked=g_check, lmi_max_eig=lmi_max,
+        success=not msgs, gamma_certified=gcert, gamma_checked=g_check, lmi_max_eig=lmi_max,
         theta=theta, theta_hat=theta_hat, frozen_hinf=frozen, frozen_max_real_pole=poles_re,
         x_min_eig=xmin, x_condition=xcond, nominal=nominal, messages=tuple(msgs),
     )

@@ -3,7 +3,7 @@ r"""``design.json``: one writer, :func:`save_design`, and one loader, :func:`loa
 Every tool reads and writes designs through this module: ``adaptive-hinf reproduce``
 writes one, ``adaptive-hinf campaign`` flies one, code export and identification read one.
 
-Schema ``"adaptive-hinf/design"``, version 1
+Schema ``"adaptive-hinf/design"``, version 2
 --------------------------------------------
 A JSON object; matrices are nested lists (row-major), floats are written in ``repr``
 precision, so ``load_design(save_design(d))`` gives bit-identical arrays. Shapes use the
@@ -11,7 +11,7 @@ plant's ``n`` states, ``m`` inputs, ``l`` disturbances, ``p`` tracked outputs, `
 parameters, and ``n̄ = p + n``, the augmented state ``x̄ = [∫e; x]`` of eq (10).
 
 ``schema`` : ``"adaptive-hinf/design"``
-``version`` : ``1``
+``version`` : ``2`` (``1`` is still read: see below)
 ``source`` : str
     Where the design came from (``"paper"``, ``"reproduce"``, a file name, ...).
 ``status``, ``message`` : str
@@ -36,13 +36,17 @@ parameters, and ``n̄ = p + n``, the augmented state ``x̄ = [∫e; x]`` of eq (
 ``deployment`` : object or null (optional)
     How the controller is flown, :class:`DeploymentOptions`: ``law`` (``"adaptive"`` or
     ``"fixed"``), ``boundary_layer``, ``hold_tol``, ``boundary_tol``, ``theta_hat0``
-    (N or null), ``sample_time`` (s, or null for continuous time), ``integration``
+    (N or null), ``sample_time`` (s, or null for continuous time), ``integral_rule``
     (``"forward_euler"`` or ``"trapezoid"``), ``x_trim`` (n or null), ``u_trim`` (m or
     null), ``actuator`` (``{"lower", "upper", "rate"}`` about the absolute input, null for
     an unbounded one; null entries mean ±∞), ``anti_windup`` (``{"mode", "gain"}`` or null).
 ``notes`` : object (optional)
     Free-form information for people (certificate summaries, the reading of the paper);
     written as given, returned in ``design.info["notes"]``, never interpreted.
+
+Version 1 differs only in the name of the deployment block's integral rule,
+``integration``; a version-1 file is read as it is (the key renamed on reading), and
+:func:`save_design` writes version 2.
 
 Files written before the schema existed (no ``schema`` key) are migrated when they hold
 the complete plant, either at the top level (``A0, A, B0, B, Bw0, Bw_dirs, C1``, written by
@@ -86,12 +90,14 @@ __all__ = ["DESIGN_SCHEMA", "DESIGN_SCHEMA_VERSION", "DeploymentOptions", "Desig
 logger = logging.getLogger(__name__)
 
 DESIGN_SCHEMA = "adaptive-hinf/design"
-DESIGN_SCHEMA_VERSION = 1
+DESIGN_SCHEMA_VERSION = 2
+#: The versions :func:`load_design` reads (1: the integral rule was ``"integration"``).
+READABLE_VERSIONS = (1, 2)
 
 _PLANT_KEYS = ("A0", "A", "B0", "B", "Bw0", "Bw", "C1")
 _NAME_KEYS = ("state_names", "input_names", "output_names", "parameter_names")
 _RERUN = ("rerun `adaptive-hinf reproduce --out DIR` (or save the design again with "
-          "adaptive_hinf.save_design) to get a version-1 design.json")
+          "adaptive_hinf.save_design) to get a version-2 design.json")
 
 
 @dataclass(frozen=True)
@@ -109,8 +115,9 @@ class DeploymentOptions:
     sample_time : float, optional
         ``T_s`` of a :class:`~adaptive_hinf.control.SampledController`; ``None`` for the
         continuous-time law.
-    integration : {"forward_euler", "trapezoid"}
-        Quadrature of the integral state in sampled mode.
+    integral_rule : {"forward_euler", "trapezoid"}
+        Quadrature of the integral state in sampled mode (``integration=`` is its
+        deprecated name, removed in 0.3).
     x_trim : tuple of float, shape (n,), optional
     u_trim : tuple of float, shape (m,), optional
         Trim state and input (the law acts on deviations).
@@ -120,7 +127,7 @@ class DeploymentOptions:
 
     Examples
     --------
-    >>> DeploymentOptions(sample_time=0.01, integration="trapezoid").law
+    >>> DeploymentOptions(sample_time=0.01, integral_rule="trapezoid").law
     'adaptive'
     """
 
@@ -130,7 +137,7 @@ class DeploymentOptions:
     boundary_tol: float = DEFAULT_BOUNDARY_TOL
     theta_hat0: tuple[float, ...] | None = None
     sample_time: float | None = None
-    integration: IntegralRule = "forward_euler"
+    integral_rule: IntegralRule = "forward_euler"
     x_trim: tuple[float, ...] | None = None
     u_trim: tuple[float, ...] | None = None
     actuator: ActuatorLimits | None = None
@@ -151,7 +158,7 @@ class DeploymentOptions:
                 raise ParameterError(f"deployment sample_time must be > 0 (or None for "
                                      f"continuous time); got {self.sample_time}")
             object.__setattr__(self, "sample_time", ts)
-        check_integral_rule(self.integration)
+        check_integral_rule(self.integral_rule)
         for name in ("theta_hat0", "x_trim", "u_trim"):
             value = getattr(self, name)
             if value is not None:
@@ -168,7 +175,7 @@ class DeploymentOptions:
             "law": self.law, "boundary_layer": self.boundary_layer, "hold_tol": self.hold_tol,
             "boundary_tol": self.boundary_tol,
             "theta_hat0": None if self.theta_hat0 is None else list(self.theta_hat0),
-            "sample_time": self.sample_time, "integration": self.integration,
+            "sample_time": self.sample_time, "integral_rule": self.integral_rule,
             "x_trim": None if self.x_trim is None else list(self.x_trim),
             "u_trim": None if self.u_trim is None else list(self.u_trim),
             "actuator": None if act is None else {"lower": finite(act.lower),
@@ -177,13 +184,25 @@ class DeploymentOptions:
             "anti_windup": None if aw is None else {"mode": aw.mode, "gain": aw.gain},
         }
 
+    @property
+    def integration(self) -> IntegralRule:
+        """Deprecated alias of :attr:`integral_rule` (removed in 0.3)."""
+        from .._deprecation import warn_renamed
+
+        warn_renamed("DeploymentOptions.integration", "DeploymentOptions.integral_rule")
+        return self.integral_rule
+
     @classmethod
-    def from_json(cls, data: Any, source: str = "deployment") -> DeploymentOptions:
-        """Read the ``deployment`` block (see the module docstring)."""
+    def from_json(cls, data: Any, source: str = "deployment", *,
+                  version: int = DESIGN_SCHEMA_VERSION) -> DeploymentOptions:
+        """Read the ``deployment`` block of a file of schema ``version`` (module docstring)."""
         if not isinstance(data, dict):
             raise ParameterError(f"{source}: 'deployment' must be an object or null")
+        if version == 1 and "integration" in data:  # the one difference of version 1
+            data = {("integral_rule" if k == "integration" else k): v for k, v in data.items()}
         known = {"law", "boundary_layer", "hold_tol", "boundary_tol", "theta_hat0",
-                 "sample_time", "integration", "x_trim", "u_trim", "actuator", "anti_windup"}
+                 "sample_time", "integral_rule", "x_trim", "u_trim", "actuator",
+                 "anti_windup"}
         unknown = sorted(set(data) - known)
         if unknown:
             raise ParameterError(f"{source}: unknown deployment keys {unknown}; known: "
@@ -208,6 +227,23 @@ class DeploymentOptions:
         except TypeError as err:
             raise ParameterError(f"{source}: bad deployment block ({err})") from err
 
+
+_deployment_init = DeploymentOptions.__init__
+
+
+def _deployment_init_with_old_names(self: DeploymentOptions, *args: Any, **kwargs: Any) -> None:
+    if "integration" in kwargs:  # issue 16: the integral rule has one name
+        from .._deprecation import warn_renamed
+
+        warn_renamed("DeploymentOptions(integration=...)", "integral_rule=")
+        if "integral_rule" in kwargs:
+            raise TypeError("DeploymentOptions() got both integration= (deprecated) and "
+                            "integral_rule=")
+        kwargs["integral_rule"] = kwargs.pop("integration")
+    _deployment_init(self, *args, **kwargs)
+
+
+DeploymentOptions.__init__ = _deployment_init_with_old_names  # type: ignore[method-assign]
 
 class DesignLike(Protocol):
     """What :func:`save_design` needs: a :class:`VariableGainDesign` or any object with
@@ -507,7 +543,8 @@ def _design_from(data: dict[str, Any], where: str) -> VariableGainDesign:
     gs = data.get("gamma_solver")
     deployment = data.get("deployment")
     dep = (None if deployment is None
-           else DeploymentOptions.from_json(deployment, f"{where}: deployment"))
+           else DeploymentOptions.from_json(deployment, f"{where}: deployment",
+                                            version=int(data["version"])))
     for arr in (k0, k, p, x):
         arr.setflags(write=False)
     info: dict[str, Any] = {"source": str(data.get("source", where)), "file": where,
@@ -554,7 +591,7 @@ def load_design(path: str | os.PathLike[str]) -> VariableGainDesign:
         raise ParameterError(f"{where}: a {schema!r} file, not an adaptive-hinf design "
                              f"(\"schema\": \"{DESIGN_SCHEMA}\")")
     version = data.get("version")
-    if version != DESIGN_SCHEMA_VERSION:
+    if version not in READABLE_VERSIONS:
         raise ParameterError(
             f"{where}: design schema version {version!r}; this adaptive-hinf reads version "
             f"{DESIGN_SCHEMA_VERSION} (upgrade adaptive-hinf, or {_RERUN})")

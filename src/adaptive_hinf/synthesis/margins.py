@@ -183,7 +183,7 @@ def _scale_test(design: VariableGainDesign, options: UncertaintyMarginOptions
         else:
             cert = certify_variable_gains(aug, ell, weights, design.K0, design.K, design.X,
                                           rtol=syn.certificate_rtol)
-            ok, gamma = cert.passed, cert.gamma_certified
+            ok, gamma = cert.success, cert.gamma_certified
         if not ok or not np.isfinite(gamma):
             return math.inf
         if options.gamma_max is not None and gamma > options.gamma_max:

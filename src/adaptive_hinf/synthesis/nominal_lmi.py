@@ -256,7 +256,7 @@ def finish_nominal(aug: AugmentedSystem, w: PerformanceWeights, K: FloatArray, *
     """Certify a nominal gain and wrap it as a :class:`NominalDesign`."""
     cert = certify_nominal(aug, w, K, X=X, regions=regions, gamma=level,
                            gain_bound=gain_bound)
-    if cert.passed:
+    if cert.success:
         status, msg = DesignStatus.OPTIMAL, (
             f"γ = {cert.hinf_norm:.6g} (γ_min = {gamma_min:.6g}), ||K||₂ = "
             f"{np.linalg.norm(K, 2):.4g}")

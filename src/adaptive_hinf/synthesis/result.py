@@ -39,7 +39,7 @@ class NominalCertificate:
 
     Attributes
     ----------
-    passed : bool
+    success : bool
         Closed loop stable, ``hinf_norm <= gamma * (1 + rtol)`` for a claimed level, the gain
         bound and every requested pole region hold.
     hinf_norm : float
@@ -58,7 +58,7 @@ class NominalCertificate:
         Why the certificate failed, if it did.
     """
 
-    passed: bool
+    success: bool
     hinf_norm: float
     gamma_certified: float
     poles: np.ndarray
@@ -66,6 +66,14 @@ class NominalCertificate:
     x_condition: float
     regions_ok: bool
     messages: tuple[str, ...] = ()
+
+    @property
+    def passed(self) -> bool:
+        """Deprecated alias of :attr:`success` (removed in 0.3)."""
+        from .._deprecation import warn_renamed
+
+        warn_renamed("NominalCertificate.passed", "NominalCertificate.success")
+        return self.success
 
     @property
     def max_real_pole(self) -> float:
@@ -137,7 +145,7 @@ class VariableGainCertificate:
 
     Attributes
     ----------
-    passed : bool
+    success : bool
     gamma_certified : float
         ``sqrt(max_corners δ_min)`` where ``δ_min`` is the smallest ``γ²`` for which LMI (16)
         holds at that corner with this ``X`` (Schur complement on the ``-γ²I`` block);
@@ -158,7 +166,7 @@ class VariableGainCertificate:
     messages : tuple of str
     """
 
-    passed: bool
+    success: bool
     gamma_certified: float
     gamma_checked: float
     lmi_max_eig: FloatArray
@@ -170,6 +178,14 @@ class VariableGainCertificate:
     x_condition: float
     nominal: NominalCertificate
     messages: tuple[str, ...] = ()
+
+    @property
+    def passed(self) -> bool:
+        """Deprecated alias of :attr:`success` (removed in 0.3)."""
+        from .._deprecation import warn_renamed
+
+        warn_renamed("VariableGainCertificate.passed", "VariableGainCertificate.success")
+        return self.success
 
     @property
     def n_pairs(self) -> int:

@@ -1,7 +1,7 @@
 r"""Sampled-data certificate of the adaptive controller (input-delay / descriptor method).
 
 The controller that runs on a flight computer (:class:`~adaptive_hinf.control.SampledController`
-with ``integration="forward_euler"``) samples the plant state every ``h``, evaluates law (17)
+with ``integral_rule="forward_euler"``) samples the plant state every ``h``, evaluates law (17)
 at the sample, holds ``u_k = K(θ̂_k) x̄_k`` over ``[t_k, t_k + h)`` (zero-order hold) and
 updates the discrete integral ``ξ_{k+1} = ξ_k + h (r_k - C1 x_k)``. This module certifies
 that implementation, finds the longest interval it certifies, checks the necessary condition
@@ -79,7 +79,9 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
+from .._deprecation import deprecated_alias
 from .._exceptions import ParameterError
+from .._progress import NullProgress, Progress
 from .._validation import FloatArray, as_positive_scalar
 from ..control.adaptive_law import AdaptiveLaw
 from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights
@@ -92,12 +94,12 @@ __all__ = [
     "SampledCertificate",
     "SampledDataOptions",
     "SampledLoopData",
+    "certify_max_sample_time",
     "certify_sampled",
     "check_sample_time",
     "continuous_limit_gamma",
     "frozen_sampled_check",
-    "max_sample_interval",
-    "min_unstable_sample_interval",
+    "min_unstable_sample_time",
     "sampled_lmi_blocks",
     "sampled_loop_data",
     "sampled_split",
@@ -353,7 +355,7 @@ class SampledCertificate:
 
     Attributes
     ----------
-    passed : bool
+    success : bool
     status : DesignStatus
         ``OPTIMAL`` when the certificate passed; ``INFEASIBLE`` when the SDP has no solution
         (or the frozen check proves instability), ``SOLVER_FAILED``, or
@@ -380,7 +382,7 @@ class SampledCertificate:
     info : dict
     """
 
-    passed: bool
+    success: bool
     status: DesignStatus
     message: str
     sample_time: float
@@ -397,6 +399,14 @@ class SampledCertificate:
     u_min_eig: float
     frozen: FrozenSampledCheck
     info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        """Deprecated alias of :attr:`success` (removed in 0.3)."""
+        from .._deprecation import warn_renamed
+
+        warn_renamed("SampledCertificate.passed", "SampledCertificate.success")
+        return self.success
 
     @property
     def margin(self) -> float:
@@ -518,7 +528,7 @@ def certify_sampled(
     -------
     SampledCertificate
         ``passed`` (status ``OPTIMAL``) means: :class:`~adaptive_hinf.control.SampledController`
-        with this law and ``integration="forward_euler"`` on the linear plant (eq 7, 10)
+        with this law and ``integral_rule="forward_euler"`` on the linear plant (eq 7, 10)
         is exponentially stable and, from rest, ``‖z‖₂ <= gamma_certified ‖ω_a‖₂`` for every
         ``θ(t) ∈ Δ`` and every reference held between samples.
 
@@ -543,7 +553,7 @@ def certify_sampled(
     >>> d = evaluate_variable_gains(aug, paper_yaw_ellipsoid(), paper_yaw_weights(),
     ...                             *paper_gains())
     >>> c = certify_sampled(d, 0.01)  # 100 Hz
-    >>> c.passed, round(c.gamma_certified, 2), c.frozen.unstable
+    >>> c.success, round(c.gamma_certified, 2), c.frozen.unstable
     (True, 2.54, False)
     """
     h = check_sample_time(sample_time)
@@ -566,7 +576,7 @@ def certify_sampled(
             umin = float(np.linalg.eigvalsh(values["U"])[0])
             sig = float(values["sigma"])
         return SampledCertificate(
-            passed=status is DesignStatus.OPTIMAL, status=status, message=message,
+            success=status is DesignStatus.OPTIMAL, status=status, message=message,
             sample_time=h, gamma_certified=gcert, gamma_checked=gchk,
             lmi_max_eig=np.full((loop.n_pairs, 2), np.nan) if lmax is None else lmax,
             theta=loop.theta, theta_hat=loop.theta_hat, sigma=sig,
@@ -579,7 +589,7 @@ def certify_sampled(
                       f"not certifiable at h = {h:.6g} s ({1 / h:.4g} Hz): a frozen loop is "
                       f"unstable (spectral radius {frozen.max_spectral_radius:.4g} > 1 at "
                       f"θ = {frozen.worst_theta}, θ̂ = {frozen.worst_theta_hat}); sample "
-                      "faster or design for this interval (design_for_sample_interval)")
+                      "faster or design for this interval (design_for_sample_time)")
     variables = _variables(nb, dz, opts.adaptive)
     eps = opts.strictness
     cons: list[cp.Constraint] = [variables["P"] >> eps * np.eye(nb),
@@ -593,7 +603,7 @@ def certify_sampled(
         if status is DesignStatus.INFEASIBLE:
             message = (f"the sampled-data LMIs are infeasible at h = {h:.6g} s "
                        f"({1 / h:.4g} Hz) for these gains: sample faster (see "
-                       "max_sample_interval) or design for this interval")
+                       "certify_max_sample_time) or design for this interval")
         return result(status, message, info=info)
     try:
         values = _numeric(variables)
@@ -716,7 +726,10 @@ def frozen_sampled_check(design: Any, sample_time: float) -> FrozenSampledCheck:
 
     Parameters
     ----------
-    design : VariableGainDesign or SampledDesign
+    design : VariableGainDesign, SampledDesign or AdaptiveLaw
+        Anything with ``aug``, ``ellipsoid``, ``K0`` and ``K`` (an
+        :class:`~adaptive_hinf.control.AdaptiveLaw` has them, so a controller can be
+        checked without its design: :func:`~adaptive_hinf.export_c` does).
     sample_time : float
         ``h > 0``.
 
@@ -725,7 +738,17 @@ def frozen_sampled_check(design: Any, sample_time: float) -> FrozenSampledCheck:
     FrozenSampledCheck
     """
     h = check_sample_time(sample_time)
-    aug, ell, _, k0, k, _ = _design_parts(design)
+    missing = [a for a in ("aug", "ellipsoid", "K0", "K") if not hasattr(design, a)]
+    if missing:
+        raise ParameterError("design must have attributes aug, ellipsoid, K0, K (a "
+                             f"VariableGainDesign or an AdaptiveLaw); missing {missing}")
+    if getattr(design, "success", True) is False:
+        raise ParameterError(
+            f"the design did not succeed (status {getattr(design, 'status', '?')}): "
+            "there are no gains to check")
+    aug, ell = design.aug, design.ellipsoid
+    k0 = np.asarray(design.K0, dtype=np.float64)
+    k = np.asarray(design.K, dtype=np.float64)
     theta, theta_hat = corner_pairs(ell.bounding_box())
     plant = aug.plant
     n_int, nb, m = aug.n_integrators, aug.n_states, aug.n_inputs
@@ -753,7 +776,7 @@ def frozen_sampled_check(design: Any, sample_time: float) -> FrozenSampledCheck:
                               theta_hat=theta_hat)
 
 
-def min_unstable_sample_interval(
+def min_unstable_sample_time(
     design: Any, *, h_min: float = 1e-4, h_max: float = 0.1, n_grid: int = 200,
     rtol: float = 1e-4,
 ) -> float:
@@ -785,26 +808,41 @@ def min_unstable_sample_interval(
     return float("inf")
 
 
-def max_sample_interval(
+def certify_max_sample_time(
     design: Any, *, options: SampledDataOptions | None = None, h_min: float | None = None,
-    h_max: float | None = None, rtol: float = 0.02,
+    h_max: float | None = None, rtol: float = 0.02, progress: Progress | None = None,
 ) -> SampledCertificate:
-    """Longest interval ``h₁`` that :func:`certify_sampled` certifies, by bisection.
+    """The certificate at the longest sample time ``h₁`` that :func:`certify_sampled`
+    certifies, found by bisection.
 
     The bracket is ``[h_min, h_max]``; ``h_max`` defaults to the frozen instability
-    interval h₂ (:func:`min_unstable_sample_interval`), beyond which no sound certificate
+    sample time h₂ (:func:`min_unstable_sample_time`), beyond which no sound certificate
     can pass, and ``h_min`` to ``h_max / 8``. Bisection (geometric while the bracket is
     wider than a factor 4) assumes the certified set is an interval ``(0, h₁]``; whatever
     it returns was certified at its ``sample_time``.
 
+    Parameters
+    ----------
+    design : VariableGainDesign or SampledDesign
+    options : SampledDataOptions, optional
+    h_min, h_max : float, optional
+        The bracket in seconds (defaults above).
+    rtol : float, optional
+        Relative width of the final bracket. Default 0.02.
+    progress : Progress, optional
+        Told of each SDP solved (:mod:`adaptive_hinf._progress`), out of a total that
+        bounds their number (the bar may end early).
+
     Returns
     -------
     SampledCertificate
-        The passed certificate at the longest certified ``h`` (``sample_time`` is h₁), or
-        the failed one at ``h_min`` (its status says why; try a smaller ``h_min``).
+        ``success`` at the longest certified sample time (``sample_time`` is h₁), or the
+        failed certificate at ``h_min`` (its status says why; try a smaller ``h_min``).
+        This function was called ``max_sample_interval`` before issue 16 (the old name
+        warns and is removed in 0.3).
     """
     if h_max is None:
-        h_max = min_unstable_sample_interval(design)
+        h_max = min_unstable_sample_time(design)
         if not math.isfinite(h_max):
             h_max = 1.0
     h_hi = check_sample_time(h_max, "h_max")
@@ -812,21 +850,45 @@ def max_sample_interval(
     if not h_lo < h_hi:
         raise ParameterError(f"h_min = {h_lo:g} must be below h_max = {h_hi:g}")
     as_positive_scalar(rtol, "rtol")
-    best = certify_sampled(design, h_lo, options=options)
-    if not best.passed:
+    prog = progress or NullProgress()
+    prog.start(total=2 + _bisection_steps(h_lo, h_hi, rtol), done=0,
+               label="certify_max_sample_time")
+    try:
+        best = certify_sampled(design, h_lo, options=options)
+        prog.advance(1)
+        if not best.success:
+            return best
+        top = certify_sampled(design, h_hi, options=options)
+        prog.advance(1)
+        if top.success:
+            return top
+        lo, hi = h_lo, h_hi
+        while hi - lo > rtol * hi:
+            mid = _bisection_point(lo, hi)
+            cert = certify_sampled(design, mid, options=options)
+            prog.advance(1)
+            if cert.success:
+                lo, best = mid, cert
+            else:
+                hi = mid
         return best
-    top = certify_sampled(design, h_hi, options=options)
-    if top.passed:
-        return top
-    lo, hi = h_lo, h_hi
+    finally:
+        prog.finish()
+
+
+def _bisection_point(lo: float, hi: float) -> float:
+    return math.sqrt(lo * hi) if hi / lo > 4 else 0.5 * (lo + hi)
+
+
+def _bisection_steps(lo: float, hi: float, rtol: float) -> int:
+    """How many midpoints :func:`certify_max_sample_time` solves at most: the bracket
+    shrinks alike on either outcome, and a failure (``hi`` moving down) lowers the
+    stopping width ``rtol·hi``, so failing every time is the longest path."""
+    steps = 0
     while hi - lo > rtol * hi:
-        mid = math.sqrt(lo * hi) if hi / lo > 4 else 0.5 * (lo + hi)
-        cert = certify_sampled(design, mid, options=options)
-        if cert.passed:
-            lo, best = mid, cert
-        else:
-            hi = mid
-    return best
+        hi = _bisection_point(lo, hi)
+        steps += 1
+    return steps
 
 
 def certified_gamma_curve(
@@ -834,3 +896,9 @@ def certified_gamma_curve(
 ) -> list[SampledCertificate]:
     """:func:`certify_sampled` over a list of intervals (for tables and plots)."""
     return [certify_sampled(design, float(h), options=options) for h in sample_times]
+
+
+# Deprecated names (issue 16: the sample period is ``sample_time`` everywhere; removed in 0.3)
+max_sample_interval = deprecated_alias(certify_max_sample_time, "max_sample_interval")
+min_unstable_sample_interval = deprecated_alias(min_unstable_sample_time,
+                                                "min_unstable_sample_interval")

@@ -24,6 +24,7 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
+from .._deprecation import deprecated_alias
 from .._exceptions import DimensionError, ParameterError
 from .._validation import FloatArray, as_positive_scalar
 from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights
@@ -38,12 +39,12 @@ from .sampled_data import (
     sampled_split,
 )
 
-__all__ = ["SampledDesign", "SampledDesignOptions", "design_for_sample_interval"]
+__all__ = ["SampledDesign", "SampledDesignOptions", "design_for_sample_time"]
 
 
 @dataclass(frozen=True)
 class SampledDesignOptions:
-    """Options of :func:`design_for_sample_interval`.
+    """Options of :func:`design_for_sample_time`.
 
     Attributes
     ----------
@@ -253,16 +254,16 @@ def _attempt(aug: AugmentedSystem, ell: Ellipsoid, w: PerformanceWeights, h: flo
             xx = 0.5 * (xx + xx.T)
             ct = certify_variable_gains(aug, ell, w, k0s, kk, xx)
             base = VariableGainDesign(
-                status=DesignStatus.OPTIMAL if ct.passed else DesignStatus.CERTIFICATE_FAILED,
+                status=DesignStatus.OPTIMAL if ct.success else DesignStatus.CERTIFICATE_FAILED,
                 message=("continuous-time Theorem 1 certificate: "
-                         + (f"γ = {ct.gamma_certified:.6g}" if ct.passed
+                         + (f"γ = {ct.gamma_certified:.6g}" if ct.success
                             else "; ".join(ct.messages))),
                 aug=aug, ellipsoid=ell, weights=w, K0=k0s, K=kk, X=xx, P=pp,
-                gamma=ct.gamma_certified if ct.passed else float("nan"),
+                gamma=ct.gamma_certified if ct.success else float("nan"),
                 gamma_solver=float("nan"), n_lmis=0, n_pairs_total=4 ** aug.n_params,
                 certificate=ct, info=info)
             cert = certify_sampled(base, h, options=opts.certificate)
-            if cert.passed:
+            if cert.success:
                 return SampledDesign(
                     status=DesignStatus.OPTIMAL,
                     message=(f"{label} (ε = {eps:g}) certified at h = {h:.6g} s "
@@ -275,7 +276,7 @@ def _attempt(aug: AugmentedSystem, ell: Ellipsoid, w: PerformanceWeights, h: flo
     return None, notes
 
 
-def design_for_sample_interval(
+def design_for_sample_time(
     aug: AugmentedSystem,
     ellipsoid: Ellipsoid,
     weights: PerformanceWeights,
@@ -356,3 +357,8 @@ def design_for_sample_interval(
                  "descriptor_eps values"),
         sample_time=h, design=nan_design, certificate=None, best_sample_time=best,
         info={"attempts": notes, "best_design": best_design})
+
+
+# Deprecated name (issue 16: the sample period is ``sample_time`` everywhere; removed in 0.3)
+design_for_sample_interval = deprecated_alias(design_for_sample_time,
+                                              "design_for_sample_interval")

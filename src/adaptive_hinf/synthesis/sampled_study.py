@@ -13,10 +13,10 @@ from .._exceptions import ParameterError
 from .._validation import FloatArray
 from .sampled_data import (
     SampledDataOptions,
+    certify_max_sample_time,
     certify_sampled,
     check_sample_time,
-    max_sample_interval,
-    min_unstable_sample_interval,
+    min_unstable_sample_time,
 )
 
 __all__ = ["SampleRateLimits", "sample_rate_limits"]
@@ -122,16 +122,16 @@ def sample_rate_limits(
         raise ParameterError("rates_hz must hold at least one rate")
     out = []
     for name, design in designs.items():
-        h2 = min_unstable_sample_interval(design)
-        best = max_sample_interval(design, options=options, rtol=rtol,
+        h2 = min_unstable_sample_time(design)
+        best = certify_max_sample_time(design, options=options, rtol=rtol,
                                    h_max=h2 if math.isfinite(h2) else None)
         certs = [certify_sampled(design, 1.0 / r, options=options) for r in rates]
         out.append(SampleRateLimits(
             name=name,
-            h_certified=best.sample_time if best.passed else float("nan"),
-            gamma_at_h_certified=best.gamma_certified if best.passed else float("nan"),
+            h_certified=best.sample_time if best.success else float("nan"),
+            gamma_at_h_certified=best.gamma_certified if best.success else float("nan"),
             h_unstable=h2, rates_hz=rates,
-            gamma=np.array([c.gamma_certified if c.passed else np.nan for c in certs]),
+            gamma=np.array([c.gamma_certified if c.success else np.nan for c in certs]),
             status=tuple(c.status.value for c in certs),
             frozen_radius=np.array([c.frozen.max_spectral_radius for c in certs]),
             gamma_continuous=float(getattr(getattr(design, "design", design), "gamma",

@@ -482,7 +482,7 @@ class VariableGainProblem:
                 status=DesignStatus.CERTIFICATE_FAILED, gamma=float("nan"), certificate=cert,
                 message=f"||K0||₂ = {np.linalg.norm(k0v, 2):.6g} exceeds the gain bound "
                         f"{opts.gain_bound:g}; try a larger strictness", **common)
-        if not cert.passed:
+        if not cert.success:
             return VariableGainDesign(
                 status=DesignStatus.CERTIFICATE_FAILED, gamma=float("nan"), certificate=cert,
                 message="the solver's answer failed the independent certificate: "

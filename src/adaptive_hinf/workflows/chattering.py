@@ -89,7 +89,7 @@ def measure_chattering(
         if certify:
             c = certify_sampled(design, h, options=dataclasses.replace(
                 base, boundary_layer=float(beta)))
-            gam = c.gamma_certified if c.passed else float("nan")
+            gam = c.gamma_certified if c.success else float("nan")
         out.append(ChatteringMeasurement(
             sample_time=h, boundary_layer=float(beta),
             rate_peak_to_peak=float(rate.max() - rate.min()) if rate.size else float("nan"),
