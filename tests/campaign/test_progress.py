@@ -18,7 +18,8 @@ class Clock:
 
 def test_throughput_and_eta() -> None:
     out, clock = io.StringIO(), Clock()
-    bar = TextProgressBar(out, clock=clock)
+    with pytest.warns(DeprecationWarning, match="TextProgressBar is deprecated"):
+        bar = TextProgressBar(out, clock=clock)
     bar.start(total=1000, done=200, label="c")  # 200 resumed, not in the throughput
     clock.now += 10.0
     bar.advance(100)

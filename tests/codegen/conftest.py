@@ -14,6 +14,7 @@ import ctypes
 import os
 import shutil
 import subprocess
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,6 +23,7 @@ import pytest
 import scipy.linalg as sla
 
 from adaptive_hinf import MeasurementError, NonFiniteError, augment_with_integrator, export_c
+from adaptive_hinf.codegen import UnstableSampleTimeWarning
 from adaptive_hinf.control import AdaptiveLaw, FixedGainLaw, SampledController
 from adaptive_hinf.models import Ellipsoid, UncertainAffineSystem
 from adaptive_hinf.plants import PAPER_GAINS, paper_yaw_ellipsoid, paper_yaw_system
@@ -164,7 +166,13 @@ class CController:
 
     def __init__(self, ctrl: SampledController, folder: Path, cc: str, *, name: str = "ahinf",
                  precision: str = "double", **export_options) -> None:
-        self.result = export_c(ctrl, folder, name=name, precision=precision, **export_options)
+        # The agreement tests compare the C and the Python step on any loop, also one that
+        # is unstable at its rate (the made-up MIMO plant): force the export; the refusal
+        # itself is tested in test_bad_input.py.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UnstableSampleTimeWarning)
+            self.result = export_c(ctrl, folder, name=name, precision=precision,
+                                   **{"force": True, **export_options})
         r = self.result
         self.dtype = np.float64 if precision == "double" else np.float32
         theta_copy = (f"for (i = 0; i < {r.n_params}; ++i) {{ th[k * {r.n_params} + i] = "

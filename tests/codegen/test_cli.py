@@ -34,7 +34,7 @@ def test_export_writes_code_that_matches_the_design(design_file, tmp_path, capsy
                                                     python_trace):
     out = tmp_path / "gen"
     status = main(["export", str(design_file), "--out", str(out), "--name", "yaw",
-                   "--sample-time", "0.01", "--integration", "trapezoid", "--lower", "-3",
+                   "--sample-time", "0.01", "--integral-rule", "trapezoid", "--lower", "-3",
                    "--upper", "4", "--rate", "150", "--anti-windup", "back_calculation",
                    "--u-trim", "0.25"])
     assert status == 0
@@ -73,16 +73,16 @@ def test_uncertified_sample_time_warns_on_stderr(design_file, tmp_path, capsys):
     # 15 ms: beyond the certified 12.5 ms, short of the published gains' frozen
     # instability at 17.07 ms (docs/results.md), so it is written with a warning
     assert main(["export", str(design_file), "--out", str(tmp_path), "--sample-time", "0.015",
-                 "--certified-interval", "0.0125"]) == 0
+                 "--certified-sample-time", "0.0125"]) == 0
     err = capsys.readouterr().err
     assert "warning" in err and "NOT CERTIFIED for the sample time T_s = 0.015 s" in err
     assert "the certified limit is 0.0125 s" in (tmp_path / "ahinf.h").read_text()
 
 
-def _refused(argv, capsys):
-    status = main(argv)
+def _refused(argv, capsys, status=2):
+    got = main(argv)
     err = capsys.readouterr().err
-    assert status == 2
+    assert got == status
     assert "Traceback" not in err
     return err
 
@@ -107,8 +107,12 @@ def test_not_json_or_missing(tmp_path, capsys):
     bad.write_bytes(b"\x89PNG\r\n")
     assert "expected layout" in _refused(["export", str(bad), "--out", str(tmp_path),
                                           "--sample-time", "0.01"], capsys)
+    # a missing input is EX_NOINPUT (66), as documented in adaptive_hinf.cli._main
     assert "no such file" in _refused(["export", str(tmp_path / "nope.json"), "--out",
-                                       str(tmp_path), "--sample-time", "0.01"], capsys)
+                                       str(tmp_path), "--sample-time", "0.01"], capsys, 66)
+    assert "is a directory" in _refused(["export", str(tmp_path), "--out",
+                                         str(tmp_path / "o"), "--sample-time", "0.01"],
+                                        capsys, 66)
 
 
 @pytest.mark.parametrize("value", ["0", "-0.01", "nan", "inf"])
@@ -128,8 +132,9 @@ def test_missing_sample_time_and_bad_name(design_file, tmp_path, capsys):
 def test_out_is_a_file(design_file, tmp_path, capsys):
     target = tmp_path / "taken"
     target.write_text("")
+    # an output that cannot be created is EX_CANTCREAT (73), as for the other subcommands
     assert "not a directory" in _refused(["export", str(design_file), "--out", str(target),
-                                          "--sample-time", "0.01"], capsys)
+                                          "--sample-time", "0.01"], capsys, 73)
 
 
 def test_anti_windup_without_limits(design_file, tmp_path, capsys):
@@ -151,13 +156,13 @@ def test_deployment_block_fills_the_options(tmp_path, capsys):
     save_design(paper_design(gains="published"), path, deployment=dep)
     assert main(["export", str(path), "--out", str(tmp_path / "a"), "--name", "yaw"]) == 0
     assert main(["export", str(path), "--out", str(tmp_path / "b"), "--name", "yaw",
-                 "--sample-time", "0.01", "--integration", "trapezoid", "--u-trim", "0.25",
+                 "--sample-time", "0.01", "--integral-rule", "trapezoid", "--u-trim", "0.25",
                  "--lower", "-3", "--upper", "4", "--rate", "150",
                  "--anti-windup", "back_calculation"]) == 0
     a = (tmp_path / "a" / "yaw.c").read_text().split("*/", 1)[1]
     b = (tmp_path / "b" / "yaw.c").read_text().split("*/", 1)[1]
     assert a == b
-    assert "T_s = 0.01" in capsys.readouterr().out
+    assert "sample time 0.01 s" in capsys.readouterr().out
 
 
 def test_frozen_unstable_sample_time_is_refused_unless_forced(design_file, tmp_path, capsys):

@@ -17,7 +17,7 @@ from adaptive_hinf import DeploymentOptions, ParameterError, load_design, save_d
 from adaptive_hinf.control import AntiWindup
 from adaptive_hinf.plants import ActuatorLimits
 from adaptive_hinf.synthesis import evaluate_variable_gains
-from adaptive_hinf.synthesis.design_file import DESIGN_SCHEMA
+from adaptive_hinf.synthesis.design_file import DESIGN_SCHEMA, DESIGN_SCHEMA_VERSION
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +51,7 @@ def test_round_trip_is_bit_exact(design, tmp_path: Path) -> None:
 def test_keys_say_plant_or_augmented(design, tmp_path: Path) -> None:
     """``plant.Bw0`` is the plant's B_ω0 (n×l); no augmented plant matrix is stored."""
     data = json.loads(save_design(design, tmp_path / "d.json").read_text())
-    assert data["schema"] == DESIGN_SCHEMA and data["version"] == 1
+    assert data["schema"] == DESIGN_SCHEMA and data["version"] == DESIGN_SCHEMA_VERSION == 2
     np.testing.assert_array_equal(data["plant"]["Bw0"], design.aug.plant.Bw0)
     assert "Bw" not in data and np.shape(data["gains"]["K"]) == (3, 1, 3)
 
@@ -75,7 +75,7 @@ def test_deployment_block_round_trips(design, tmp_path: Path) -> None:
     (b"\xff\xfe{}", "not a UTF-8"),
     (b"[1, 2]", "expected a JSON object"),
     (b'{"schema": "other/tool", "version": 3}', "not an adaptive-hinf design"),
-    (b'{"schema": "adaptive-hinf/design", "version": 2}', "version 2"),
+    (b'{"schema": "adaptive-hinf/design", "version": 3}', "version 3"),
     (b'{"K0": [[1, 2, 3]], "Bw": [[0], [1]]}', "rerun `adaptive-hinf reproduce"),
 ])
 def test_bad_files_are_refused_by_name(tmp_path: Path, content: bytes, match: str) -> None:

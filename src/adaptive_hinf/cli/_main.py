@@ -92,8 +92,8 @@ EXIT_CODES: tuple[tuple[int, str], ...] = (
     (EXIT_UNAVAILABLE, "a service is unreachable: the Dask --scheduler"),
     (EXIT_SOFTWARE, "an internal error (a bug: rerun with -v for the traceback)"),
     (EXIT_NO_MEMORY, "out of memory"),
-    (EXIT_CANT_CREATE, "an output cannot be created (--out/--output a file, or in a "
-                       "missing or unwritable directory)"),
+    (EXIT_CANT_CREATE, "an output cannot be created (--out/--output: a file, or where "
+                       "not writable)"),
     (EXIT_IO, "an I/O error while writing, e.g. a full disk"),
     (EXIT_TEMPFAIL, "the output directory is in use by another run"),
     (EXIT_PERMISSION, "permission denied"),

@@ -219,7 +219,7 @@ def check_frozen_rate(controller: SampledController, ts: float, *, force: bool) 
     if not force:
         raise ParameterError(f"refused: {text}, or pass force=True (--force) to export "
                              "anyway")
-    warnings.warn(f"{text} (exported because of force=True / --force)",
+    warnings.warn(f"{text} (exported because of --force, force=True)",
                   UnstableSampleTimeWarning, stacklevel=3)
 
 
