@@ -26,8 +26,9 @@ from adaptive_hinf.synthesis import (
     design_for_sample_time,
     frozen_sampled_check,
     min_unstable_sample_time,
+    sampled_data,
+    sampled_design,
 )
-from adaptive_hinf.synthesis import sampled_data, sampled_design
 from adaptive_hinf.workflows import paper_design
 
 
@@ -167,7 +168,7 @@ def test_a_version_1_design_file_still_loads(design, tmp_path):
     # version 2 has no "integration" key
     data["version"] = 2
     old.write_text(json.dumps(data))
-    with pytest.raises(ParameterError, match="unknown deployment keys.*integration"):
+    with pytest.raises(ParameterError, match=r"unknown deployment keys.*integration"):
         load_design(old)
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import io
 
+import pytest
+
 from adaptive_hinf.campaign import TextProgressBar
 from adaptive_hinf.campaign.progress import format_duration
 
