@@ -52,6 +52,30 @@ def test_report_is_self_contained(small_local_results) -> None:
     assert "within the certified γ" in text
 
 
+#: Columns that hold names, labels or statistics of the row's own unit (the metric table's
+#: "unit" column), not a quantity of their own.
+_NO_UNIT = {"controller", "certificate", "verdict", "status", "θ family", "ω family",
+            "r family", "θ(t)", "ω(t)", "r_d(t)", "metric", "unit", "comparison", "mean",
+            "std", "min", "p5", "median", "p95", "max"}
+
+
+def test_every_quantity_column_has_a_unit(small_local_results) -> None:
+    """Issue 16: units in every report table (``[unit]`` in the header, or the metric
+    table's own unit column, whose entries are the units of campaign.chunk.METRIC_UNITS)."""
+    from adaptive_hinf.campaign.chunk import METRIC_UNITS
+
+    text = campaign_report_html(small_local_results)
+    headers = [re.sub(r"<[^>]+>", "", h).strip()
+               for h in re.findall(r"<th[^>]*>(.*?)</th>", text, re.S)]
+    assert headers
+    bare = [h for h in headers if h not in _NO_UNIT and not re.search(r"\[[^\]]+\]$", h)]
+    assert bare == []
+    assert "unit" in headers
+    for unit in ("y²·s", "y·s", "%", "s", "u"):
+        assert unit in METRIC_UNITS.values() and f">{unit}<" in text
+    assert "Units: y is the unit of the tracked output" in text
+
+
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (CI installs "
                                              "Debian's chromium package)")
 def test_report_renders_in_headless_chromium(small_local_results, tmp_path: Path) -> None:

@@ -36,6 +36,14 @@ __all__ = [
 METRIC_NAMES = ("ise", "iae", "overshoot_percent", "settling_time", "steady_state_error",
                 "peak_input", "rms_input", "l2_gain", "z_l2", "w_l2", "theta_radius_max")
 
+#: The unit of each metric (the report's tables print them): ``y`` is the unit of the
+#: tracked output, ``u`` of the input, ``z`` and ``ω`` of the performance output and of
+#: ``ω_a = [r_d; ω]``, as the plant defines them; ``–`` a ratio (an L2 gain, or ``‖θ‖``
+#: in the ellipsoid's own scale, 1 on its boundary).
+METRIC_UNITS = {"ise": "y²·s", "iae": "y·s", "overshoot_percent": "%", "settling_time": "s",
+                "steady_state_error": "y", "peak_input": "u", "rms_input": "u",
+                "l2_gain": "–", "z_l2": "z·√s", "w_l2": "ω·√s", "theta_radius_max": "–"}
+
 
 @dataclass(frozen=True, eq=False)
 class ChunkResult:

@@ -25,7 +25,7 @@ from jinja2 import Environment
 from markupsafe import Markup
 from matplotlib.figure import Figure
 
-from ..campaign.chunk import METRIC_NAMES
+from ..campaign.chunk import METRIC_NAMES, METRIC_UNITS
 from ..campaign.results import CampaignResults, controller_verdict
 from ..campaign.store import atomic_write_text
 
@@ -150,10 +150,11 @@ def _verdict(results: CampaignResults) -> tuple[list[_Block], bool]:
                             "Hz, zero-order hold, discrete integral): γ is the sampled-data "
                             "certificate γ_h (certify_sampled) at that interval, not the "
                             "continuous-time γ of Theorem 1."))
-    table = _table(["controller", "certified γ", "certificate", "mean run gain",
-                    "p99 run gain", "max run gain", "argmax run", "runs above γ",
-                    "numerically unstable runs", "worst-case search gain", "max / γ",
-                    "verdict"], rows, classes=classes)
+    table = _table(["controller", "certified γ [–]", "certificate", "mean run gain [–]",
+                    "p99 run gain [–]", "max run gain [–]", "argmax run [#]",
+                    "runs above γ [runs]", "numerically unstable runs [runs]",
+                    "worst-case search gain [–]", "max / γ [–]", "verdict"], rows,
+                   classes=classes)
     if exceeded:
         banner = _Block("banner", cls="bad", text=(
             "An empirical L2 gain EXCEEDS its certified γ. This contradicts the certificate: "
@@ -199,16 +200,25 @@ def _gain_histogram(results: CampaignResults) -> _Block:
                         "(dashed) and the gain of the worst-case search (dotted).")
 
 
+#: What the units in the tables mean (the units themselves: ``campaign.chunk.METRIC_UNITS``).
+UNITS_NOTE = ("Units: y is the unit of the tracked output and u of the input, as the plant "
+              "defines them (the paper's yaw model: y = φ, the yaw angle, u = θ_tr, the tail-"
+              "rotor pitch); s seconds; – a ratio "
+              "(an L2 gain ‖z‖₂/‖ω_a‖₂); # a run's index.")
+
+
 def _metric_section(results: CampaignResults) -> list[_Block]:
     parts: list[_Block] = []
     names = [n for n in METRIC_NAMES if n not in ("z_l2", "w_l2")]
     for name in results.controllers:
         m = results.controller_metrics(name)
-        rows = [[k, *_stats(m[k])] for k in names]
+        rows = [[k, METRIC_UNITS[k], *_stats(m[k])] for k in names]
         status = m["status"]
         n_div = int(np.sum(status == "diverged"))
         parts += [_h3(name), _p(f"{len(status)} runs, {n_div} diverged."),
-                  _table(["metric", "mean", "std", "min", "p5", "median", "p95", "max"], rows)]
+                  _table(["metric", "unit", "mean", "std", "min", "p5", "median", "p95",
+                          "max"], rows, left=2)]
+    parts.insert(0, _p(UNITS_NOTE))
     shown = ("ise", "overshoot_percent", "settling_time", "peak_input", "rms_input",
              "steady_state_error")
     fig = Figure(figsize=(10, 5.5))
@@ -238,7 +248,7 @@ def _metric_section(results: CampaignResults) -> list[_Block]:
         rows.append(row)
     header = ["θ family"]
     for name in results.controllers:
-        header += [f"{name} runs", f"{name} mean gain", f"{name} max gain"]
+        header += [f"{name} runs [runs]", f"{name} mean gain [–]", f"{name} max gain [–]"]
     parts += [_h3("L2 gain by family of θ(t)"), _table(header, rows)]
     return parts
 
@@ -262,7 +272,7 @@ def _paired(results: CampaignResults) -> list[_Block]:
             ok = np.isfinite(a) & np.isfinite(b)
             row.append(100.0 * float(np.mean(b[ok] < a[ok])) if ok.any() else float("nan"))
         rows.append(row)
-    table = _table(["comparison", *[f"{k}: % runs lower" for k in keys]], rows)
+    table = _table(["comparison", *[f"{k}: runs lower [%]" for k in keys]], rows)
     fig = Figure(figsize=(4.2 * (len(names) - 1), 3.8))
     for i, other in enumerate(names[1:]):
         ax = fig.add_subplot(1, len(names) - 1, i + 1)
@@ -348,8 +358,10 @@ def _worst_runs(results: CampaignResults, traj: dict[str, np.ndarray], count: in
                          _brief(scen["theta"]), _brief(scen["disturbance"]),
                          _brief(scen["reference"])])
         parts += [_h3(f"{name}: the {len(order)} runs of largest L2 gain"),
-                  _table(["run", "L2 gain", "status", "θ family", "ω family", "r family",
-                          "ISE", "overshoot %", "peak |u|", "θ(t)", "ω(t)", "r_d(t)"],
+                  _table(["run [#]", "L2 gain [–]", "status", "θ family", "ω family",
+                          "r family", f"ISE [{METRIC_UNITS['ise']}]", "overshoot [%]",
+                          f"peak |u| [{METRIC_UNITS['peak_input']}]", "θ(t)", "ω(t)",
+                          "r_d(t)"],
                          rows, left=0, small_from=9)]
         ax = fig.add_subplot(1, len(results.controllers), c + 1)
         if name in ctrl:
@@ -382,8 +394,9 @@ def _worst_case_section(results: CampaignResults) -> list[_Block]:
     parts = [_p("Differential evolution over piecewise-constant θ(t) on the boundary of the "
                 "ellipsoid (switching times and directions, corners included), a piecewise-"
                 "constant reference and disturbance, maximising ‖z‖₂/‖ω_a‖₂."),
-             _table(["controller", "best gain", "certified γ", "gain / γ", "status",
-                     "simulations", "θ switching times [s]", "reference levels"], rows,
+             _table(["controller", "best gain [–]", "certified γ [–]", "gain / γ [–]",
+                     "status", "simulations [runs]", "θ switching times [s]",
+                     "reference levels [y]"], rows,
                     classes=classes)]
     for wc in results.worst_cases.values():
         parts.append(_p(wc.message))
