@@ -132,13 +132,13 @@ def test_the_core_never_imports_tqdm():
 # ------------------------------------------------------------------ progress
 def test_the_tqdm_renderer_draws_the_protocol():
     out = io.StringIO()
-    bar = TqdmProgress("runs", stream=out)
+    bar = TqdmProgress("run", stream=out)
     assert isinstance(bar, Progress)
     bar.start(total=5, done=1, label="tiny")
     bar.advance(2)
     bar.finish()
     text = out.getvalue()
-    assert "tiny" in text and "3/5" in text and "runs" in text
+    assert "tiny" in text and "3/5" in text and "run" in text
     bar.finish()  # idempotent
 
 

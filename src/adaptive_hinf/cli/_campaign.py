@@ -176,7 +176,7 @@ def run(args: argparse.Namespace) -> int:
     spec = load_campaign(args.campaign)
     estimate_campaign(spec).check(allow_large=args.allow_large)
     check_output_directory(args.out)
-    progress = progress_for(args, unit="runs")
+    progress = progress_for(args, unit="run")
     with campaign_lock(args.out), _clean_temporaries_at_exit(args.out), \
             LazyExecutor(scheduler=args.scheduler, n_workers=args.workers) as ex, \
             _quiet_teardown_on_interrupt():
@@ -211,7 +211,7 @@ def run(args: argparse.Namespace) -> int:
                       f"{search.t_final:g} s at dt = {search.dt:g}; reused if already "
                       "done) ...", file=sys.stderr)
             run_worst_cases(spec, args.out, executor=ex,
-                            progress=progress_for(args, unit="searches"))
+                            progress=progress_for(args, unit="search"))
             results = load_results(args.out)
         print(f"campaign {spec.name!r}: {spec.runs} runs × {len(spec.controllers)} "
               f"controllers in {args.out} ({len(outcome.computed)} chunks computed now, "

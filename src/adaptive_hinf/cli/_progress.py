@@ -24,7 +24,7 @@ class TqdmProgress:
     Parameters
     ----------
     unit : str
-        What a step is (``"runs"``, ``"SDPs"``, ``"searches"``): shown with the rate.
+        What a step is (``"run"``, ``"SDP"``, ``"search"``): shown with the rate (``run/s``).
     stream : text stream, optional
         Default ``sys.stderr`` (stdout stays for results).
     """
@@ -38,7 +38,7 @@ class TqdmProgress:
         from tqdm import tqdm
 
         self.finish()
-        self._bar = tqdm(total=total, initial=done, desc=label, unit=f" {self._unit}",
+        self._bar = tqdm(total=total, initial=done, desc=label, unit=self._unit,
                          file=self._stream if self._stream is not None else sys.stderr,
                          dynamic_ncols=True, leave=True)
 
