@@ -72,7 +72,7 @@ print(f"γ_h at 100 Hz = {cert.gamma_certified:.4f} (continuous γ = {design.gam
 # The sampled controller as Python runs it (:class:`~adaptive_hinf.SampledController`),
 # written as C99; the header records the certified interval.
 law = ah.AdaptiveLaw.from_design(design)
-controller = ah.SampledController(law, 0.01, C1=aug.plant.C1)
+controller = ah.SampledController(law, 0.01)  # C1 from the law's plant
 out = Path(tempfile.mkdtemp(prefix="ahinf-c-"))
 res = ah.export_c(controller, out, name="yaw", gamma=design.gamma,
                   certified_sample_time=0.01 if cert.success else None)
