@@ -168,7 +168,7 @@ def test_export_states_the_verified_gamma_not_the_files(design, tmp_path, capsys
     path.write_text(json.dumps(data))
     cert = certify_variable_gains(design.aug, design.ellipsoid, design.weights, design.K0,
                                   design.K, design.X)
-    assert cert.passed  # the oracle
+    assert cert.success  # the oracle
     assert _export(path, tmp_path / "o") == 0
     head = (tmp_path / "o" / "ahinf.h").read_text()
     assert f"gamma:       {cert.gamma_certified!r}" in head
@@ -187,7 +187,7 @@ def test_export_of_an_uncertified_design_says_it_has_none(design, tmp_path):
     path.write_text(json.dumps(data))
     edited = load_design(path)
     assert not certify_variable_gains(edited.aug, edited.ellipsoid, edited.weights,
-                                      edited.K0, edited.K, edited.X).passed  # the oracle
+                                      edited.K0, edited.K, edited.X).success  # the oracle
     assert _export(path, tmp_path / "o") == 0
     head = (tmp_path / "o" / "ahinf.h").read_text()
     assert "gamma:       not given" in head

@@ -273,7 +273,7 @@ def test_identified_plant_goes_through_the_design(tmp_path):
     assert nominal.success, nominal.message
     design = variable_gain_synthesis(aug, ell, weights, nominal.K)
     assert design.success, design.message
-    assert design.certificate is not None and design.certificate.passed
+    assert design.certificate is not None and design.certificate.success
 
 
 def test_weighted_bound_scales_gamma_star():
