@@ -153,7 +153,7 @@ def test_export_on_a_full_disk_leaves_the_old_pair(design_file, tmp_path, capsys
 
     monkeypatch.setattr(atomic.os, "fsync", fsync_fills_the_disk)
     capsys.readouterr()
-    status = _export(design_file, out, "--name", "yaw", "--integration", "trapezoid")
+    status = _export(design_file, out, "--name", "yaw", "--integral-rule", "trapezoid")
     err = capsys.readouterr().err
     assert status == 74 and "disk is full" in err  # EX_IOERR, one line
     assert "[Errno" not in err and "Traceback" not in err
