@@ -81,7 +81,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--anti-windup-gain", type=float, default=None,
                    metavar="K_AW", help="back-calculation rate in 1/s (default "
                                         "AntiWindup's, 10)")
-    p.add_argument("--certified-sample-time", dest="certified_interval_deprecated", type=float,
+    p.add_argument("--certified-interval", dest="certified_interval_deprecated", type=float,
                    default=None, help=argparse.SUPPRESS)
     p.add_argument("--certified-sample-time", type=float, default=None, metavar="H_MAX",
                    help="the longest sample interval a sampled-data certificate covers; "
