@@ -110,7 +110,7 @@ def test_quadrotor_box_corner_instability_is_not_the_deployed_controllers(quad2)
     assert not frozen_sampled_check(box, h, pairs="reachable").unstable
     assert not law_frozen_check(box, h).unstable
     cert = certify_sampled(box, h)
-    assert cert.passed, cert.message
+    assert cert.success, cert.message
     assert np.all(cert.lmi_max_eig < 0)
 
 
@@ -131,7 +131,7 @@ def test_motor_lag_steps_1_and_2_certify(quad3):
     assert step1.success, step1.message
     assert step1.bandwidth == pytest.approx(200, rel=0.05)  # the motor pole
     assert step2.success, step2.message
-    assert step2.certificate.passed and step2.certificate.n_pairs == 16
+    assert step2.certificate.success and step2.certificate.n_pairs == 16
 
 
 @pytest.mark.xfail(strict=True, reason="issue 17, open: Clarabel fails on the sampled-data "
@@ -139,7 +139,7 @@ def test_motor_lag_steps_1_and_2_certify(quad3):
                    "no unstable pair that law (17) reaches exists at 500 Hz")
 def test_motor_lag_sampled_at_500hz(quad3):
     cert = certify_sampled(quad3[4], 1 / 500)
-    assert cert.passed
+    assert cert.success
 
 
 def test_motor_lag_at_500hz_names_no_unstable_reachable_pair(quad3):
@@ -174,7 +174,7 @@ def test_servo_certified_at_1khz(servo_designs):
     d = variable_gain_synthesis(aug, ell, w, nominal_hinf_lmi(aug, w).K)
     assert d.success
     cert = certify_sampled(d, 1e-3)
-    assert cert.passed, cert.message
+    assert cert.success, cert.message
     assert cert.gamma_certified == pytest.approx(d.gamma, rel=1e-2)
 
 

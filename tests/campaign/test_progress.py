@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import io
 
+import pytest
+
 from adaptive_hinf.campaign import TextProgressBar
 from adaptive_hinf.campaign.progress import format_duration
 
@@ -18,7 +20,8 @@ class Clock:
 
 def test_throughput_and_eta() -> None:
     out, clock = io.StringIO(), Clock()
-    bar = TextProgressBar(out, clock=clock)
+    with pytest.warns(DeprecationWarning, match="TextProgressBar is deprecated"):
+        bar = TextProgressBar(out, clock=clock)
     bar.start(total=1000, done=200, label="c")  # 200 resumed, not in the throughput
     clock.now += 10.0
     bar.advance(100)

@@ -319,7 +319,7 @@ def finish_nominal(aug: AugmentedSystem, w: PerformanceWeights, K: FloatArray, *
     info = {**info, "gain_norm": knorm, "bandwidth": wmax, "warnings": warns}
     if warns:
         logger.warning("Step 1: %s", warns[0])
-    if cert.passed:
+    if cert.success:
         status, msg = DesignStatus.OPTIMAL, (
             f"γ = {cert.hinf_norm:.6g} (γ_min = {gamma_min:.6g}), ||K||₂ = "
             f"{knorm:.4g}, fastest closed-loop pole {wmax:.4g} rad/s"
