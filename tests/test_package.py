@@ -66,9 +66,11 @@ def test_lazy_public_names_resolve_to_their_homes():
 
     assert set(adaptive_hinf.__all__) <= set(dir(adaptive_hinf))
     for name, home in adaptive_hinf._LAZY.items():
-        assert name in adaptive_hinf.__all__
         module = importlib.import_module(home, "adaptive_hinf")
         assert getattr(adaptive_hinf, name) is getattr(module, name)
+    # the only lazy names outside __all__ are issue 16's deprecated ones (removed in 0.3)
+    deprecated = set(adaptive_hinf._LAZY) - set(adaptive_hinf.__all__)
+    assert deprecated == {"design_for_sample_interval", "max_sample_interval"}
     eager = set(adaptive_hinf.__all__) - set(adaptive_hinf._LAZY) - {"__version__"}
     assert all(isinstance(getattr(adaptive_hinf, n), type) for n in eager)  # the exceptions
     with pytest.raises(AttributeError, match="no attribute 'not_a_name'"):

@@ -16,7 +16,14 @@ from pathlib import Path
 
 from ._exceptions import ParameterError
 
-__all__ = ["check_input_file", "read_input_bytes"]
+__all__ = ["NotARegularFileError", "check_input_file", "read_input_bytes"]
+
+
+class NotARegularFileError(ParameterError):
+    """An input path that is a FIFO, a device or a socket: bad input, and for the CLI an
+    input it cannot read (``EX_NOINPUT``, 66, as a missing file or a directory)."""
+
+    exit_status = 66
 
 
 def _kind(mode: int) -> str:
@@ -35,15 +42,16 @@ def check_input_file(path: str | os.PathLike[str], what: str) -> Path:
     ------
     FileNotFoundError, IsADirectoryError
         If it does not exist, or is a directory (the caller words those).
-    ParameterError
-        If it is a FIFO, a device, a socket or a directory.
+    NotARegularFileError
+        If it is a FIFO, a device or a socket (a :class:`ParameterError`).
     """
     p = Path(path)
     mode = os.stat(p).st_mode
     if stat.S_ISDIR(mode):
         raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(p))
     if not stat.S_ISREG(mode):
-        raise ParameterError(f"{p}: is {_kind(mode)}, not a {what} file; give a regular file")
+        raise NotARegularFileError(f"{p}: is {_kind(mode)}, not a {what} file; give a "
+                                   "regular file")
     return p
 
 
@@ -54,8 +62,10 @@ def read_input_bytes(path: str | os.PathLike[str], what: str, *, limit: int) -> 
     ------
     FileNotFoundError, IsADirectoryError, PermissionError, OSError
         From opening it (the caller words those).
+    NotARegularFileError
+        If it is not a regular file (a :class:`ParameterError`).
     ParameterError
-        If it is not a regular file, or larger than ``limit``.
+        If it is larger than ``limit``.
     """
     p = Path(path)
     fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
@@ -64,8 +74,8 @@ def read_input_bytes(path: str | os.PathLike[str], what: str, *, limit: int) -> 
         if stat.S_ISDIR(info.st_mode):  # as open() says it (the CLI's "no input", 66)
             raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(p))
         if not stat.S_ISREG(info.st_mode):
-            raise ParameterError(f"{p}: is {_kind(info.st_mode)}, not a {what} file; give a "
-                                 "regular file")
+            raise NotARegularFileError(f"{p}: is {_kind(info.st_mode)}, not a {what} file; "
+                                       "give a regular file")
         if info.st_size > limit:
             raise ParameterError(f"{p}: {info.st_size:,} bytes, more than the {limit:,} a "
                                  f"{what} file may have; is it the right file?")

@@ -67,13 +67,14 @@ def test_a_special_file_is_refused_without_hanging(tmp_path, kind):
         path = Path(kind)
         if not path.exists():
             pytest.skip("no /dev/zero here")
-    one_line_error(_export(path, tmp_path), 2)
+    # 66 (EX_NOINPUT) for every subcommand, as the exit-code table of `--help` says
+    one_line_error(_export(path, tmp_path), 66, "not a regular file")
     with pytest.raises(ParameterError, match=r"not a design\.json file|no such"):
         load_design(path)
-    one_line_error(run_cli("campaign", path, "--out", tmp_path / "c", timeout=120), 2,
+    one_line_error(run_cli("campaign", path, "--out", tmp_path / "c", timeout=120), 66,
                    "not a campaign file")
     one_line_error(run_cli("identify", path, "--noise-phi", "0.01", "--noise-r", "0.01",
-                           timeout=120), 2, "not a CSV file")
+                           timeout=120), 66, "not a CSV file")
 
 
 def test_a_design_path_in_a_campaign_that_is_a_fifo(tmp_path):
@@ -82,7 +83,7 @@ def test_a_design_path_in_a_campaign_that_is_a_fifo(tmp_path):
         '[design]\nsource = "paper"\ngains = "published"',
         '[design]\nsource = "file"\npath = "pipe.json"')
     path = _write(tmp_path, "c.toml", text)
-    one_line_error(run_cli("campaign", path, "--out", tmp_path / "o", timeout=120), 2,
+    one_line_error(run_cli("campaign", path, "--out", tmp_path / "o", timeout=120), 66,
                    "FIFO")
 
 

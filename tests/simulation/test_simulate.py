@@ -254,7 +254,7 @@ def _good():
         ({}, {"method": "rk"}, ParameterError, "method must be one of"),
         ({}, {"controller_update": "discrete"}, ParameterError,
          "controller_update must be one of"),
-        ({}, {"integral_rule": "simpson"}, ParameterError, "integration must be one of"),
+        ({}, {"integral_rule": "simpson"}, ParameterError, "integral_rule must be one of"),
         ({}, {"controller_update": "sampled", "sample_time": 2.5e-3}, ParameterError,
          "sample_time must be an integer multiple of dt"),
         ({}, {"controller_update": "sampled", "sample_time": 0.0}, ParameterError,

@@ -921,6 +921,9 @@ def _zoh_loop(aug: AugmentedSystem, theta: FloatArray, h: float
     phi_d[n_int:, n_int:] = e[:n, :n]
     gam_d = np.zeros((nb, m))
     gam_d[n_int:] = e[:n, n:]
+    if not (np.all(np.isfinite(phi_d)) and np.all(np.isfinite(gam_d))):
+        # an overflow of the discretisation is not a divergence of the loop: say so
+        raise FloatingPointError(f"the ZOH discretisation at h = {h:.6g} s overflows")
     return phi_d, gam_d
 
 
