@@ -27,11 +27,31 @@ def save_figure(fig: Figure, stem: Path, formats: tuple[str, ...] = ("png", "svg
     for fmt in formats:
         path = stem.with_suffix(f".{fmt}")
         def write(tmp: Path, f: str = fmt) -> None:
-            fig.savefig(tmp, format=f, dpi=130)  # layout already tight (tight_layout)
+            fig.savefig(tmp, format=f, dpi=130)  # layout fixed by _fixed_layout
 
         atomic_write(path, write)
         out.append(path)
     return out
+
+
+def _fixed_layout(fig: Figure, *, left: float = 0.8, right: float = 0.22,
+                  bottom: float = 0.62, top: float = 0.72, wgap: float = 0.8,
+                  hgap: float = 0.45) -> None:
+    """Margins and gaps in inches, for a grid of axes with a suptitle, axis titles and
+    labels: what ``tight_layout`` finds for these figures (0.54-0.68 in left, 0.19 right,
+    0.59 bottom, 0.65-0.68 top, gaps of 0.39-0.68 in) with room to spare, without its
+    cost (it lays out every tick label once more before the figure is drawn, about 0.5 s
+    of CPU a figure, half the drawing)."""
+    w, h = fig.get_size_inches()
+    spec = fig.axes[0].get_subplotspec()
+    assert spec is not None
+    rows, cols = spec.get_gridspec().get_geometry()
+    inner_w, inner_h = w - left - right, h - bottom - top
+    mean_w = (inner_w - (cols - 1) * wgap) / cols
+    mean_h = (inner_h - (rows - 1) * hgap) / rows
+    # matplotlib's wspace/hspace are fractions of the mean axes width/height
+    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h,
+                        top=1 - top / h, wspace=wgap / mean_w, hspace=hgap / mean_h)
 
 
 def _runs(rep: PaperReproduction, design: str, plant: str) -> list[ScenarioRun]:
@@ -97,7 +117,7 @@ def _figure(rep: PaperReproduction, design: str, plant: str, what: str, ylabel: 
     axes[-1, 0].set_xlabel("time [s]")
     axes[-1, 1].set_xlabel("time [s]")
     fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
+    _fixed_layout(fig)
     return fig
 
 
@@ -149,7 +169,7 @@ def plot_reproduction(rep: PaperReproduction, out_dir: Path) -> dict[str, list[P
         axes[0, 0].legend(fontsize=7, ncol=6)
         axes[-1, 0].set_xlabel("time [s]")
         fig.suptitle(f"Adaptive estimate θ̂ (law 17) and true θ ({label})", fontsize=11)
-        fig.tight_layout()
+        _fixed_layout(fig)
         key = f"theta_hat_{design}"
         written[key] = save_figure(fig, out_dir / key, ("png",))
         plt.close(fig)
