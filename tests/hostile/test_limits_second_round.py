@@ -68,7 +68,7 @@ def test_a_special_file_is_refused_without_hanging(tmp_path, kind):
         if not path.exists():
             pytest.skip("no /dev/zero here")
     # 66 (EX_NOINPUT) for every subcommand, as the exit-code table of `--help` says
-    one_line_error(_export(path, tmp_path), 66, "not a regular file")
+    one_line_error(_export(path, tmp_path), 66, "not a design.json file")
     with pytest.raises(ParameterError, match=r"not a design\.json file|no such"):
         load_design(path)
     one_line_error(run_cli("campaign", path, "--out", tmp_path / "c", timeout=120), 66,

@@ -316,7 +316,7 @@ def run(args: argparse.Namespace) -> int:
     from ..codegen import UnstableSampleTimeWarning, export_c
 
     _deprecated_options(args)
-    check_input_file(args.design)
+    check_input_file(args.design, kind="design.json")
     loaded = _sampled_checks(_controller_from_design_file(args.design, args), args)
     check_output_directory(args.out)
     with warnings.catch_warnings(record=True) as caught:

@@ -125,8 +125,12 @@ class InputPathError(AdaptiveHinfError, OSError):
     exit_status = EXIT_NO_INPUT
 
 
-def check_input_file(path: Any, *, what: str = "") -> None:
+def check_input_file(path: Any, *, what: str = "", kind: str = "input") -> None:
     """Refuse ``path`` as an input file unless it is an existing regular file.
+
+    The check of :func:`adaptive_hinf._input_files.check_input_file` (the one home of it),
+    its outcomes raised as the CLI's "no input" error; ``kind`` names the file in the
+    message for a FIFO or a device ("not a design.json file").
 
     Raises
     ------
@@ -135,14 +139,19 @@ def check_input_file(path: Any, *, what: str = "") -> None:
     """
     from pathlib import Path
 
+    from .._input_files import NotARegularFileError
+    from .._input_files import check_input_file as check_regular_file
+
     p = Path(path)
     label = f"{what} {p}".strip()
-    if not p.exists():
-        raise InputPathError(f"{label}: no such file")
-    if p.is_dir():
-        raise InputPathError(f"{label}: is a directory, not a file")
-    if not p.is_file():
-        raise InputPathError(f"{label}: not a regular file")
+    try:
+        check_regular_file(p, kind)
+    except FileNotFoundError:
+        raise InputPathError(f"{label}: no such file") from None
+    except IsADirectoryError:
+        raise InputPathError(f"{label}: is a directory, not a file") from None
+    except NotARegularFileError as err:
+        raise InputPathError(str(err)) from None
 
 
 def add_common_options(parser: argparse.ArgumentParser, *, top: bool = False) -> None:
