@@ -2,10 +2,13 @@
 
 Quadrotor yaw: :func:`adaptive_hinf.plants.quadrotor_yaw.quadrotor_yaw` (rotorpy's
 Hummingbird at hover, its one home, shared with the rotorpy flights). Servo:
-``G = 10/(s(0.1 s + 1))``, gain ±30 %. Navion pitch: :func:`navion_pitch`.
+``G = 10/(s(0.1 s + 1))``, gain ±30 %. Navion pitch: :func:`navion_pitch`. The helicopter's
+yaw-rate model identified from its ULog: :func:`identified_helicopter_yaw`.
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 
@@ -18,7 +21,8 @@ from adaptive_hinf.models import (
 from adaptive_hinf.models.parameter_ranges import RangeModel
 from adaptive_hinf.plants.quadrotor_yaw import quadrotor_yaw
 
-__all__ = ["NAVION", "NAVION_RANGES", "navion_pitch", "quadrotor_yaw", "servo"]
+__all__ = ["HELICOPTER_LOG", "NAVION", "NAVION_RANGES", "identified_helicopter_yaw",
+           "navion_pitch", "quadrotor_yaw", "servo"]
 
 
 def servo():
@@ -66,3 +70,28 @@ def navion_pitch() -> tuple[RangeModel, PerformanceWeights]:
     d = np.zeros((4, 1))
     d[-1, 0] = 1.0
     return rm, PerformanceWeights(c, d)
+
+
+#: The worked example of docs/identification.md (tests/data/README.md).
+HELICOPTER_LOG = Path(__file__).resolve().parents[1] / "data" / "helicopter_yaw_flight.ulg"
+
+
+def identified_helicopter_yaw():
+    """``(plant, ellipsoid)``: the yaw-rate model ``r[k] = a r[k-1] + b u[k-2] + c``
+    identified from the shipped helicopter ULog with the settings of the documented
+    command (``--px4-yaw --dt 0.005 --flag armed=2 --holdout 0.3``, volume, 1.2 γ*), as
+    the plant the ``design`` command reads (forward Euler at 5 ms, N = 2: ``a``, ``b``)."""
+    from adaptive_hinf.identification import (
+        PX4_YAW_FIELDS,
+        LogIdentificationSpec,
+        RegressionModel,
+        identify_from_log,
+    )
+
+    model = RegressionModel.parse("r", ["r[k-1]", "u[k-2]", "1"], names=["a", "b", "c"])
+    spec = LogIdentificationSpec.from_options(model, {
+        "signals": dict(PX4_YAW_FIELDS), "dt": 0.005, "hold": ["u", "armed", "landed"],
+        "flag": "armed", "flag_value": 2, "holdout": 0.3, "states": ["r"], "inputs": ["u"]})
+    li = identify_from_log(HELICOPTER_LOG, spec)
+    assert li.plant is not None
+    return li.plant.system, li.plant.ellipsoid

@@ -27,7 +27,14 @@ from adaptive_hinf.synthesis import (
     variable_gain_synthesis,
 )
 
-from .conftest import NAVION, NAVION_RANGES, navion_pitch, quadrotor_yaw, servo
+from .conftest import (
+    NAVION,
+    NAVION_RANGES,
+    identified_helicopter_yaw,
+    navion_pitch,
+    quadrotor_yaw,
+    servo,
+)
 
 
 # ---------------------------------------------------------------- uncertainty set
@@ -306,3 +313,45 @@ def test_navion_certified_at_100hz(navion):
     assert "256 box vertex pairs" in cert.message and np.all(cert.lmi_max_eig < 0)
     assert not law_frozen_check(d, 1 / 100).unstable
     assert law_frozen_check(d, 0.08).unstable
+
+
+# ---------------------------------------------------------------- identified helicopter
+@pytest.fixture(scope="module")
+def helicopter_designs():
+    """Step 1 + Theorem 1 on the yaw-rate model identified from the shipped ULog, with the
+    ``design`` command's default input weight (ρ = 0.1) and with ρ = 1."""
+    pytest.importorskip("pyulog", reason="reading ULog needs the optional pyulog "
+                                         "(extra 'ulog')")
+    from adaptive_hinf.workflows import tracking_weights
+
+    plant, ell = identified_helicopter_yaw()
+    aug = augment_with_integrator(plant)
+    out = {}
+    for rho in (0.1, 1.0):
+        w = tracking_weights(aug, input=rho)
+        s1 = nominal_hinf_lmi(aug, w)
+        out[rho] = variable_gain_synthesis(aug, ell, w, s1.K)
+        assert out[rho].success, out[rho].message
+    return out
+
+
+def test_identified_helicopter_certified_at_200hz_with_rho_1(helicopter_designs):
+    """Oracles: the NumPy check of the sampled-data LMIs at the log's 5 ms; with the
+    default ρ = 0.1 the same certificate fails (the sampled SDP infeasible) although law
+    (17) in the loop is stable on the frozen plants: the docs say both."""
+    fast, slow = helicopter_designs[0.1], helicopter_designs[1.0]
+    cert = certify_sampled(slow, 0.005)
+    assert cert.success, cert.message
+    assert np.all(cert.lmi_max_eig < 0)
+    failed = certify_sampled(fast, 0.005)
+    assert not failed.success and "not shown unstable" in failed.message
+    assert not law_frozen_check(fast, 0.005).unstable
+
+
+@pytest.mark.slow  # law (17) in the loop on a grid of frozen plants at two intervals
+def test_identified_helicopter_default_design_is_at_the_edge_of_200hz(helicopter_designs):
+    """The default design's law-in-the-loop limit h₂ lies between 5 and 6 ms (5.63 ms
+    measured): stable at the log's rate, unstable at 6 ms."""
+    fast = helicopter_designs[0.1]
+    assert not law_frozen_check(fast, 0.005).unstable
+    assert law_frozen_check(fast, 0.006).unstable

@@ -95,14 +95,17 @@ def simulate(seed: int = SEED) -> dict[str, np.ndarray]:
 
 def linearised_rate_model() -> dict[str, float]:
     """The yaw-rate model of eq (1) linearised at trim, without the stiffness ``b2 φ``,
-    discretised exactly on ``H`` with the mixer's gain: ``a``, ``b`` (per unit ``u``)."""
+    discretised exactly on ``H`` with the mixer's gain: ``a``, ``b`` (per unit ``u``) and
+    the bias ``c = −b u_trim`` (the command ``u_trim`` holds the trim pitch)."""
     model = small_electric_yaw_model()
     trim = model.trim()
     a_mat, b_mat, _ = model.jacobians(trim.x, trim.u)
     k1, gain = a_mat[1, 1], b_mat[1, 0] * SPAN
     a = math.exp(k1 * H)
-    return {"a": a, "b": gain * (a - 1.0) / k1, "k1": k1, "gain": gain,
-            "u_trim": (float(trim.u[0]) - THETA0) / SPAN}
+    b = float(gain * (a - 1.0) / k1)
+    u_trim = (float(trim.u[0]) - THETA0) / SPAN
+    return {"a": a, "b": b, "c": -b * u_trim, "k1": float(k1), "gain": float(gain),
+            "u_trim": u_trim}
 
 
 def write_flight(path: str | Path, *, seed: int = SEED) -> Path:
