@@ -198,7 +198,7 @@ def test_plant_file_and_design(example, rows):
 def test_documented_reference_is_inside_the_sets(example, rows):
     # The docs compare the set with eq (1) linearised at trim: inside the OBE intervals and
     # the exact polytope's; least squares' b outside the latter. Checked here, not copied.
-    from adaptive_hinf.identification import identify_model, RegressionModel
+    from adaptive_hinf.identification import RegressionModel, identify_model
 
     ref = linearised_rate_model()
     ident = json.loads((example["dir"] / "identification.json").read_text())["identification"]
