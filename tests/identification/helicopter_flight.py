@@ -19,7 +19,7 @@ yaw torque command ``u`` (``vehicle_torque_setpoint.xyz[2]``), to which a ±0.05
 ``θ_tr = 0.15 + 0.1 u`` rad (assumed; the trim is 0.1659 rad, so the rate loop's integral
 carries a bias) and applies the command one sample late. The heading setpoint steps every
 3 s. The gyro (``vehicle_angular_velocity.xyz[2]``) has a uniform noise ``|n| <= 2e-3``
-rad/s, the heading (``vehicle_attitude.q``) ``|n| <= 1e-3`` rad; both are stored as
+rad/s, the heading (``vehicle_attitude.q``, at 100 Hz) ``|n| <= 1e-3`` rad; both are stored as
 float32 as PX4 logs them. The first ``DISARMED_S`` seconds are disarmed on the ground
 (``vehicle_status.arming_state`` 1, ``vehicle_land_detected.landed``, rotors stopped,
 ``u = 0``); then armed (2).
