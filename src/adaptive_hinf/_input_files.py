@@ -25,8 +25,9 @@ from ._exceptions import ParameterError
 __all__ = ["MAX_LOG_BYTES", "MAX_LOG_LINE_CHARS", "NotARegularFileError", "check_input_file",
            "input_lines", "read_input_bytes"]
 
-#: Largest CSV or Parquet log read (bytes): an hour of ten columns at 1 kHz is about
-#: 400 MB of CSV; parsing takes some three times the file's size in memory.
+#: Largest log read (bytes): CSV, Parquet, PX4 ULog, ArduPilot DataFlash, MAVLink
+#: ``.tlog``. An hour of ten columns at 1 kHz is about 400 MB of CSV; parsing takes some
+#: three times the file's size in memory (the flight-log readers state their own bound).
 MAX_LOG_BYTES = 512 * 2**20
 #: Longest line of a CSV log (characters, newline included): a row of numbers is a few
 #: hundred; ``csv`` itself refuses a field over 131,072, but only after reading the line.

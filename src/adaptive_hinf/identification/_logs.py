@@ -32,6 +32,7 @@ Common PX4 yaw fields (PX4 v1.12 to v1.15; see docs/identification.md): yaw rate
 from __future__ import annotations
 
 import csv
+import io
 import math
 import struct
 from collections.abc import Iterator, Mapping, Sequence
@@ -336,7 +337,7 @@ def _pick_signals(p: Path, fields: Mapping[str, str],
             raise ParameterError(
                 f"{p}: signal {name!r}: none of the {kind.group}(s) "
                 f"{', '.join(o.partition('.')[0] for o in options)}{kind.where} is in the "
-                f"log; {kind.group}s there: {', '.join(names)}")
+                f"log; {kind.group}s there: {', '.join(names) or 'none'}")
         opt, t, values = found
         keep = np.isfinite(values) & np.concatenate([[True], np.diff(t) > 0])
         if not keep.all():
@@ -351,9 +352,22 @@ def _pick_signals(p: Path, fields: Mapping[str, str],
     return LogSignals(signals, str(p), tuple(report))
 
 
-def _ulog_complete(p: Path) -> None:
-    """Raise if the file ends inside a message (a truncated download or a crash)."""
-    raw = p.read_bytes()
+def _read_flight_log(p: Path, what: str) -> bytes:
+    """The bytes of the flight log ``p``, through the one home of input limits
+    (:func:`~adaptive_hinf._input_files.read_input_bytes`): a regular file (a FIFO, a
+    device, ``/dev/zero`` or a link to one refused without blocking) of at most
+    :data:`~adaptive_hinf._input_files.MAX_LOG_BYTES`, checked before a byte is parsed."""
+    from .._input_files import MAX_LOG_BYTES, read_input_bytes
+
+    raw = read_input_bytes(p, what, limit=MAX_LOG_BYTES)
+    if not raw:
+        raise ParameterError(f"{p}: the file is empty (0 bytes), not a {what} file")
+    return raw
+
+
+def _ulog_complete(p: Path, raw: bytes) -> None:
+    """Raise if ``raw`` is not a ULog, or ends inside a message (a truncated download or
+    a crash)."""
     if len(raw) < 16 or raw[:7] != b"ULog\x01\x12\x35":
         raise ParameterError(f"{p}: not a ULog file (bad header)")
     pos, end = 16, len(raw)
@@ -382,9 +396,21 @@ def read_ulog(path: str | Path, fields: Mapping[str, str], *, instance: int = 0
 
     Raises
     ------
+    FileNotFoundError, IsADirectoryError, PermissionError
+        From opening it.
     ParameterError
-        pyulog missing; a truncated or unreadable file; a topic or field not in the log
-        (the message lists the topics, or the topic's fields).
+        pyulog missing; not a regular file (a FIFO, a device: ``NotARegularFileError``),
+        larger than :data:`~adaptive_hinf._input_files.MAX_LOG_BYTES` (512 MiB), each
+        refused before it is read; an empty, truncated or unreadable file; a topic or
+        field not in the log (the message lists the topics, or the topic's fields).
+
+    Notes
+    -----
+    The file is read whole, and pyulog keeps every data message of every topic in
+    memory (a topic's messages in one buffer, its fields NumPy views of it): about the
+    file's size. A sample takes at least 6 bytes of the file (a 3-byte header, a 2-byte
+    id, a field), so a log within the limit holds at most some 90 million samples; each
+    one read as a signal costs 16 bytes more (time and value as float64).
     """
     try:
         from pyulog import ULog
@@ -392,11 +418,10 @@ def read_ulog(path: str | Path, fields: Mapping[str, str], *, instance: int = 0
         raise ParameterError("reading ULog needs pyulog: pip install 'adaptive-hinf[ulog]'"
                              ) from err
     p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"{p}: no such file")
-    _ulog_complete(p)
+    raw = _read_flight_log(p, "ULog")
+    _ulog_complete(p, raw)
     try:
-        log = ULog(str(p))
+        log = ULog(io.BytesIO(raw))
     except Exception as err:  # pyulog raises ULogException, struct.error, ...
         raise ParameterError(f"{p}: not a readable ULog ({err})") from err
     if getattr(log, "file_corruption", False):
@@ -417,15 +442,63 @@ ARDUPILOT_YAW_FIELDS: dict[str, str] = {
 }
 
 
+_DF_HEAD, _DF_FMT, _DF_FMT_LENGTH = b"\xa3\x95", 0x80, 89
+
+
+def _dataflash_complete(p: Path, raw: bytes) -> None:
+    """Walk the DataFlash framing (``0xA3 0x95 type`` and the length its ``FMT`` message
+    gave the type) and raise where it breaks or is cut: pymavlink skips, byte by byte
+    and with a line on stderr each, what forms no message."""
+    if raw[:3] != _DF_HEAD + bytes([_DF_FMT]):
+        raise ParameterError(f"{p}: not a DataFlash log: it does not begin with a FMT "
+                             "message (0xA3 0x95 0x80)")
+    defined = {_DF_FMT: _DF_FMT_LENGTH}
+    length: dict[int, int] = {}  # as pymavlink: a type's length is fixed by its first message
+    pos, end = 0, len(raw)
+    while pos + 3 <= end:
+        kind = raw[pos + 2]
+        if raw[pos:pos + 2] != _DF_HEAD or kind not in defined:
+            what = "no message" if raw[pos:pos + 2] != _DF_HEAD else \
+                f"a message of type {kind} that no FMT message defines"
+            raise ParameterError(f"{p}: not a readable DataFlash log: {what} at byte {pos} "
+                                 "(a corrupt or foreign file)")
+        size = length.setdefault(kind, defined[kind])
+        if kind == _DF_FMT and pos + 5 <= end and raw[pos + 3] != _DF_FMT:
+            if raw[pos + 4] < 3:
+                raise ParameterError(f"{p}: not a readable DataFlash log: the FMT message "
+                                     f"at byte {pos} gives type {raw[pos + 3]} a length of "
+                                     f"{raw[pos + 4]}, less than its 3-byte header")
+            defined[raw[pos + 3]] = raw[pos + 4]
+        pos += size
+    if pos > end:
+        raise ParameterError(f"{p}: the DataFlash log is truncated: its last message ends "
+                             f"{pos - end} byte(s) past the end of the file")
+    if pos < end:
+        raise ParameterError(f"{p}: the DataFlash log is truncated: {end - pos} byte(s) at "
+                             "the end form no message")
+
+
 def read_dataflash(path: str | Path, fields: Mapping[str, str]) -> LogSignals:
     """Read ``name -> "MSG.Field"`` signals from an ArduPilot DataFlash ``.bin`` log (needs
     pymavlink); alternatives separated by ``|``; time from ``TimeUS``.
 
     Raises
     ------
+    FileNotFoundError, IsADirectoryError, PermissionError
+        From opening it.
     ParameterError
-        pymavlink missing; a truncated file (bytes left that form no message); a message or
-        field not in the log (the message lists those there).
+        pymavlink missing; not a regular file (``NotARegularFileError``) or larger than
+        :data:`~adaptive_hinf._input_files.MAX_LOG_BYTES` (512 MiB), refused before it is
+        read; an empty or foreign file, bytes that form no message (a corrupt or
+        truncated file), each found by walking the framing before pymavlink reads it; a
+        message or field not in the log (the message lists those there).
+
+    Notes
+    -----
+    pymavlink maps the file and indexes every message; the numeric fields of the
+    messages asked for are collected as Python floats (32 bytes each). A message takes
+    at least 4 bytes of the file (a 3-byte header and a field), so a log within the
+    limit holds at most some 130 million of them.
     """
     try:
         from pymavlink import DFReader
@@ -433,8 +506,7 @@ def read_dataflash(path: str | Path, fields: Mapping[str, str]) -> LogSignals:
         raise ParameterError("reading DataFlash needs pymavlink: pip install "
                              "'adaptive-hinf[ardupilot]'") from err
     p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"{p}: no such file")
+    _dataflash_complete(p, _read_flight_log(p, "DataFlash .bin"))
     try:
         reader = DFReader.DFReader_binary(str(p))
     except Exception as err:  # pymavlink raises plain Exceptions and struct errors
@@ -450,10 +522,6 @@ def read_dataflash(path: str | Path, fields: Mapping[str, str]) -> LogSignals:
         for key, value in data.items():
             if isinstance(value, (int, float)):
                 cols.setdefault(key, []).append(float(value))
-    if reader.offset != reader.data_len:
-        raise ParameterError(f"{p}: the DataFlash log is truncated: "
-                             f"{reader.data_len - reader.offset} byte(s) at the end form no "
-                             "message")
     names = sorted(f.name for f in reader.formats.values())
     arrays = {m: {k: np.asarray(v, dtype=np.float64) for k, v in cols.items()}
               for m, cols in columns.items()}
@@ -476,10 +544,9 @@ _MAVLINK_CLOCKS = (("time_boot_ms", 1e-3), ("time_usec", 1e-6))
 _TLOG_TIME = "_time"
 
 
-def _tlog_frames_complete(p: Path) -> None:
+def _tlog_frames_complete(p: Path, raw: bytes) -> None:
     """Walk the ``.tlog`` framing (an 8-byte big-endian µs stamp, then one MAVLink v1 or
     v2 frame) and raise where it breaks or is cut."""
-    raw = p.read_bytes()
     pos, end = 0, len(raw)
     while pos < end:
         if pos + 10 > end:
@@ -530,12 +597,21 @@ def read_tlog(path: str | Path, fields: Mapping[str, str], *, system: int = 1,
     A 32-bit ``time_usec`` wraps after 71.6 minutes (a non-increasing time error).
     Messages with a bad checksum are skipped and counted.
 
+    The file is refused, before pymavlink reads it, if it is not a regular file
+    (``NotARegularFileError``), is larger than
+    :data:`~adaptive_hinf._input_files.MAX_LOG_BYTES` (512 MiB), or its framing breaks.
+    Every numeric field of every message of ``system`` is collected as a Python float
+    (32 bytes); a message takes at least 16 bytes of the file (the stamp and an empty
+    MAVLink v1 frame), so a log within the limit holds at most some 34 million.
+
     Raises
     ------
+    FileNotFoundError, IsADirectoryError, PermissionError
+        From opening it.
     ParameterError
-        pymavlink missing; a file that is not a telemetry log, or is truncated; no
-        message of ``system``; a message or field not in the log (the message lists those
-        there).
+        pymavlink missing; not a regular file, or too large; an empty file, one that is
+        not a telemetry log, or is truncated; no message of ``system``; a message or
+        field not in the log (the message lists those there).
     """
     try:
         from pymavlink import mavutil
@@ -543,9 +619,7 @@ def read_tlog(path: str | Path, fields: Mapping[str, str], *, system: int = 1,
         raise ParameterError("reading MAVLink telemetry logs needs pymavlink: pip install "
                              "'adaptive-hinf[ardupilot]'") from err
     p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"{p}: no such file")
-    _tlog_frames_complete(p)
+    _tlog_frames_complete(p, _read_flight_log(p, "MAVLink .tlog"))
     try:
         conn = mavutil.mavlink_connection(str(p), dialect="ardupilotmega")
     except Exception as err:  # pymavlink raises plain Exceptions
