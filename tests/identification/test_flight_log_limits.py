@@ -205,3 +205,33 @@ def test_dataflash_framing_errors_name_the_byte(tmp_path):
         path.write_bytes(raw)
         with pytest.raises(ParameterError, match=words.replace("(", r"\(").replace(")", r"\)")):
             read_dataflash(path, ARDUPILOT_YAW_FIELDS)
+
+
+def test_a_tlog_of_types_not_asked_for_is_not_kept(tmp_path):
+    """A MAVLink 2 frame drops its payload's trailing zeros: a 21-byte FILE_TRANSFER_
+    PROTOCOL frame decodes to 254 numbers. The reader kept every number of every type
+    (some 40 bytes each as a Python float, some 8 MB for these 1,000 frames of 21 kB);
+    a type not asked for now keeps its log time only. Oracle: the peak of traced memory
+    against that count, and the signal asked for read back exactly."""
+    pytest.importorskip("pymavlink")
+    import tracemalloc
+
+    from tlog_writer import write_tlog
+
+    rows = [(1.7e9 + 1e-3 * k, 1, 1, "file_transfer_protocol",
+             {"target_network": 0, "target_system": 0, "target_component": 0,
+              "payload": [0] * 251}) for k in range(1000)]
+    rows += [(1.7e9 + 2 + 1e-2 * k, 1, 1, "attitude",
+              {"time_boot_ms": 10 * k, "roll": 0.0, "pitch": 0.0, "yaw": 0.5 * k,
+               "rollspeed": 0.0, "pitchspeed": 0.0, "yawspeed": 0.0}) for k in range(10)]
+    path = write_tlog(tmp_path / "ftp.tlog", rows)
+    assert path.stat().st_size < 22_000
+    read_tlog(path, {"psi": "ATTITUDE.yaw"})  # pymavlink's imports and caches, once
+    tracemalloc.start()
+    try:
+        log = read_tlog(path, {"psi": "ATTITUDE.yaw"})
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert log.signals["psi"][1].tolist() == [0.5 * k for k in range(10)]
+    assert peak < 3 * 2**20, peak  # 254,000 floats kept would be over 8 MB

@@ -35,6 +35,8 @@ import csv
 import io
 import math
 import struct
+from array import array
+from collections import defaultdict
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -442,6 +444,12 @@ ARDUPILOT_YAW_FIELDS: dict[str, str] = {
 }
 
 
+def _float_columns() -> defaultdict[str, array[float]]:
+    """A message type's columns as a flight-log reader collects them: arrays of doubles,
+    8 bytes a value (a list of Python floats takes some 40)."""
+    return defaultdict(lambda: array("d"))
+
+
 _DF_HEAD, _DF_FMT, _DF_FMT_LENGTH = b"\xa3\x95", 0x80, 89
 
 
@@ -512,16 +520,18 @@ def read_dataflash(path: str | Path, fields: Mapping[str, str]) -> LogSignals:
     except Exception as err:  # pymavlink raises plain Exceptions and struct errors
         raise ParameterError(f"{p}: not a readable DataFlash log ({err})") from err
     wanted = {o.strip().partition(".")[0] for spec in fields.values() for o in spec.split("|")}
-    columns: dict[str, dict[str, list[float]]] = {}
+    columns: dict[str, defaultdict[str, array[float]]] = {}
     while True:
         msg = reader.recv_match(type=sorted(wanted))
         if msg is None:
             break
-        data = msg.to_dict()
-        cols = columns.setdefault(msg.get_type(), {})
-        for key, value in data.items():
+        kind = msg.get_type()
+        cols = columns.get(kind)
+        if cols is None:
+            cols = columns[kind] = _float_columns()
+        for key, value in msg.to_dict().items():
             if isinstance(value, (int, float)):
-                cols.setdefault(key, []).append(float(value))
+                cols[key].append(float(value))
     names = sorted(f.name for f in reader.formats.values())
     arrays = {m: {k: np.asarray(v, dtype=np.float64) for k, v in cols.items()}
               for m, cols in columns.items()}
@@ -624,8 +634,9 @@ def read_tlog(path: str | Path, fields: Mapping[str, str], *, system: int = 1,
         conn = mavutil.mavlink_connection(str(p), dialect="ardupilotmega")
     except Exception as err:  # pymavlink raises plain Exceptions
         raise ParameterError(f"{p}: not a readable MAVLink telemetry log ({err})") from err
-    columns: dict[str, dict[str, list[float]]] = {}
-    log_time: dict[str, list[float]] = {}
+    asked = {o.strip().partition(".")[0] for spec in fields.values() for o in spec.split("|")}
+    columns: dict[str, defaultdict[str, array[float]]] = {}
+    log_time: defaultdict[str, array[float]] = _float_columns()
     bad, systems = 0, set()
     try:
         while True:
@@ -640,15 +651,26 @@ def read_tlog(path: str | Path, fields: Mapping[str, str], *, system: int = 1,
             if msg.get_srcSystem() != system or (component is not None
                                                  and msg.get_srcComponent() != component):
                 continue
-            cols = columns.setdefault(kind, {})
-            for key, value in msg.to_dict().items():
+            cols = columns.get(kind)
+            if cols is None:
+                cols = columns[kind] = _float_columns()
+            data = msg.to_dict()
+            # A type not asked for keeps only its clock (for the offset): a MAVLink 2 frame
+            # of 21 bytes, its zeros truncated, may decode to 251 numbers.
+            if kind not in asked:
+                for key, _ in _MAVLINK_CLOCKS:
+                    if isinstance(data.get(key), int | float):
+                        cols[key].append(float(data[key]))
+                log_time[kind].append(float(msg._timestamp))
+                continue
+            for key, value in data.items():
                 if isinstance(value, bool | int | float):
-                    cols.setdefault(key, []).append(float(value))
+                    cols[key].append(float(value))
                 elif isinstance(value, list | tuple) and all(
                         isinstance(v, int | float) for v in value):
                     for i, v in enumerate(value):
-                        cols.setdefault(f"{key}[{i}]", []).append(float(v))
-            log_time.setdefault(kind, []).append(float(msg._timestamp))
+                        cols[f"{key}[{i}]"].append(float(v))
+            log_time[kind].append(float(msg._timestamp))
     finally:
         close = getattr(conn, "close", None)
         if close is not None:
@@ -682,7 +704,6 @@ def read_tlog(path: str | Path, fields: Mapping[str, str], *, system: int = 1,
               f"{system}" + (f" ({bad} with a bad checksum skipped)" if bad else ""))
     log = _pick_signals(p, fields, arrays, _LogKind(
         header=header, group="message", time_key=_TLOG_TIME, time_scale=1.0), names)
-    asked = {o.strip().partition(".")[0] for spec in fields.values() for o in spec.split("|")}
     notes = [f"{kind}: no vehicle clock; placed at its log time stamp minus the median "
              f"clock offset {offset:.6f} s" if offset is not None else
              f"{kind}: no vehicle clock in any message; on the log's time stamps"
