@@ -408,11 +408,12 @@ def read_ulog(path: str | Path, fields: Mapping[str, str], *, instance: int = 0
 
     Notes
     -----
-    The file is read whole, and pyulog keeps every data message of every topic in
-    memory (a topic's messages in one buffer, its fields NumPy views of it): about the
-    file's size. A sample takes at least 6 bytes of the file (a 3-byte header, a 2-byte
-    id, a field), so a log within the limit holds at most some 90 million samples; each
-    one read as a signal costs 16 bytes more (time and value as float64).
+    The file is read whole (once, checked), and pyulog keeps every data message of every
+    topic in memory (a topic's messages in one buffer, its fields NumPy views of it). A
+    sample takes at least 6 bytes of the file (a 3-byte header, a 2-byte id, a field), so
+    a log within the limit holds at most some 90 million; each one read as a signal costs
+    16 bytes more (time and value as float64). Measured on a synthetic flight: a peak of
+    3.2 times the file's size, 0.2 s a MiB (docs/identification.md).
     """
     try:
         from pyulog import ULog
@@ -503,10 +504,11 @@ def read_dataflash(path: str | Path, fields: Mapping[str, str]) -> LogSignals:
 
     Notes
     -----
-    pymavlink maps the file and indexes every message; the numeric fields of the
-    messages asked for are collected as Python floats (32 bytes each). A message takes
-    at least 4 bytes of the file (a 3-byte header and a field), so a log within the
-    limit holds at most some 130 million of them.
+    pymavlink maps the file and indexes every message (some 60 bytes and 20 µs each,
+    measured); the numbers of the message types asked for are kept as doubles (8 bytes,
+    each at least a byte of the file). A message takes at least 3 bytes, so a log within
+    the limit holds at most some 180 million. Measured on a synthetic flight: a peak of
+    8.2 times the file's size, 2.2 s a MiB (docs/identification.md).
     """
     try:
         from pymavlink import DFReader
@@ -610,9 +612,11 @@ def read_tlog(path: str | Path, fields: Mapping[str, str], *, system: int = 1,
     The file is refused, before pymavlink reads it, if it is not a regular file
     (``NotARegularFileError``), is larger than
     :data:`~adaptive_hinf._input_files.MAX_LOG_BYTES` (512 MiB), or its framing breaks.
-    Every numeric field of every message of ``system`` is collected as a Python float
-    (32 bytes); a message takes at least 16 bytes of the file (the stamp and an empty
-    MAVLink v1 frame), so a log within the limit holds at most some 34 million.
+    pymavlink decodes every frame; the numbers of the message types asked for are kept
+    as doubles (8 bytes), the other types' clock and log time only. A message takes at
+    least 16 bytes of the file (the stamp and an empty MAVLink v1 frame), so a log within
+    the limit holds at most some 34 million. Measured on a synthetic flight: a peak of
+    5.8 times the file's size, 2.1 s a MiB (docs/identification.md).
 
     Raises
     ------
