@@ -235,3 +235,29 @@ def test_a_tlog_of_types_not_asked_for_is_not_kept(tmp_path):
         tracemalloc.stop()
     assert log.signals["psi"][1].tolist() == [0.5 * k for k in range(10)]
     assert peak < 3 * 2**20, peak  # 254,000 floats kept would be over 8 MB
+
+
+def test_a_model_toml_goes_through_the_same_checks(tmp_path, monkeypatch):
+    """``identify --model MODEL.toml`` read the file with ``read_text``: a FIFO blocked
+    (the subprocess below timed out). Now a FIFO is exit 66 at once and a file over
+    ``MAX_MODEL_BYTES`` (made 50 here) a ParameterError before it is read."""
+    import adaptive_hinf.identification._pipeline as pipeline
+    from adaptive_hinf.identification import LogIdentificationSpec
+
+    os.mkfifo(tmp_path / "m.toml")
+    with pytest.raises(NotARegularFileError, match="not a model TOML file"), _deadline():
+        LogIdentificationSpec.from_toml(tmp_path / "m.toml")
+    data = tmp_path / "d.csv"
+    data.write_text("t,r,u\n0,0,0\n1,1,1\n")
+    proc = subprocess.run(
+        [sys.executable, "-c", "import sys; from adaptive_hinf.cli import main; "
+         "sys.exit(main())", "identify", str(data), "--model", str(tmp_path / "m.toml")],
+        capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 66 and proc.stderr.count("\n") == 1, proc.stderr
+    assert "FIFO" in proc.stderr and "Traceback" not in proc.stderr
+    big = tmp_path / "big.toml"
+    big.write_text("[model]\noutput = 'r'\nterms = ['r[k-1]']\n# " + "x" * 40 + "\n")
+    monkeypatch.setattr(pipeline, "MAX_MODEL_BYTES", 50)
+    with pytest.raises(ParameterError, match=f"{big.stat().st_size:,} bytes, more than the "
+                                             "50 a model TOML file may have"):
+        LogIdentificationSpec.from_toml(big)

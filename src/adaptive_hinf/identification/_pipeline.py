@@ -63,6 +63,8 @@ from ._regression_model import RegressionModel
 __all__ = ["LogIdentification", "LogIdentificationSpec", "identify_from_log"]
 
 _ULOG_SUFFIXES = (".ulg", ".ulog")
+#: Largest model TOML read (bytes): a model file is a few dozen lines.
+MAX_MODEL_BYTES = 2**20
 
 
 @dataclass(frozen=True)
@@ -131,12 +133,21 @@ class LogIdentificationSpec:
 
         Raises
         ------
+        FileNotFoundError, IsADirectoryError, PermissionError
+            From opening it.
+        UnicodeDecodeError
+            If it is not UTF-8.
         ParameterError
-            Bad TOML (line named), an unknown table or key, a missing ``[model]``.
+            Not a regular file (a FIFO, a device: refused without blocking) or larger than
+            ``MAX_MODEL_BYTES`` (1 MiB), before it is read; bad TOML (line named), an unknown
+            table or key, a missing ``[model]``.
         """
+        from .._input_files import read_input_bytes
+
         p = Path(path)
+        text = read_input_bytes(p, "model TOML", limit=MAX_MODEL_BYTES).decode("utf-8")
         try:
-            doc = tomllib.loads(p.read_text(encoding="utf-8"))
+            doc = tomllib.loads(text)
         except tomllib.TOMLDecodeError as err:
             raise ParameterError(f"{p}: {err}") from err
         unknown = set(doc) - {"data", "model", "identify", "plant"}
