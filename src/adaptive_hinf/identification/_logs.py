@@ -32,8 +32,11 @@ Common PX4 yaw fields (PX4 v1.12 to v1.15; see docs/identification.md): yaw rate
 from __future__ import annotations
 
 import csv
+import io
 import math
 import struct
+from array import array
+from collections import defaultdict
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -336,7 +339,7 @@ def _pick_signals(p: Path, fields: Mapping[str, str],
             raise ParameterError(
                 f"{p}: signal {name!r}: none of the {kind.group}(s) "
                 f"{', '.join(o.partition('.')[0] for o in options)}{kind.where} is in the "
-                f"log; {kind.group}s there: {', '.join(names)}")
+                f"log; {kind.group}s there: {', '.join(names) or 'none'}")
         opt, t, values = found
         keep = np.isfinite(values) & np.concatenate([[True], np.diff(t) > 0])
         if not keep.all():
@@ -351,9 +354,22 @@ def _pick_signals(p: Path, fields: Mapping[str, str],
     return LogSignals(signals, str(p), tuple(report))
 
 
-def _ulog_complete(p: Path) -> None:
-    """Raise if the file ends inside a message (a truncated download or a crash)."""
-    raw = p.read_bytes()
+def _read_flight_log(p: Path, what: str) -> bytes:
+    """The bytes of the flight log ``p``, through the one home of input limits
+    (:func:`~adaptive_hinf._input_files.read_input_bytes`): a regular file (a FIFO, a
+    device, ``/dev/zero`` or a link to one refused without blocking) of at most
+    :data:`~adaptive_hinf._input_files.MAX_LOG_BYTES`, checked before a byte is parsed."""
+    from .._input_files import MAX_LOG_BYTES, read_input_bytes
+
+    raw = read_input_bytes(p, what, limit=MAX_LOG_BYTES)
+    if not raw:
+        raise ParameterError(f"{p}: the file is empty (0 bytes), not a {what} file")
+    return raw
+
+
+def _ulog_complete(p: Path, raw: bytes) -> None:
+    """Raise if ``raw`` is not a ULog, or ends inside a message (a truncated download or
+    a crash)."""
     if len(raw) < 16 or raw[:7] != b"ULog\x01\x12\x35":
         raise ParameterError(f"{p}: not a ULog file (bad header)")
     pos, end = 16, len(raw)
@@ -382,9 +398,22 @@ def read_ulog(path: str | Path, fields: Mapping[str, str], *, instance: int = 0
 
     Raises
     ------
+    FileNotFoundError, IsADirectoryError, PermissionError
+        From opening it.
     ParameterError
-        pyulog missing; a truncated or unreadable file; a topic or field not in the log
-        (the message lists the topics, or the topic's fields).
+        pyulog missing; not a regular file (a FIFO, a device: ``NotARegularFileError``),
+        larger than :data:`~adaptive_hinf._input_files.MAX_LOG_BYTES` (512 MiB), each
+        refused before it is read; an empty, truncated or unreadable file; a topic or
+        field not in the log (the message lists the topics, or the topic's fields).
+
+    Notes
+    -----
+    The file is read whole (once, checked), and pyulog keeps every data message of every
+    topic in memory (a topic's messages in one buffer, its fields NumPy views of it). A
+    sample takes at least 6 bytes of the file (a 3-byte header, a 2-byte id, a field), so
+    a log within the limit holds at most some 90 million; each one read as a signal costs
+    16 bytes more (time and value as float64). Measured on a synthetic flight: a peak of
+    3.2 times the file's size, 0.2 s a MiB (docs/identification.md).
     """
     try:
         from pyulog import ULog
@@ -392,11 +421,10 @@ def read_ulog(path: str | Path, fields: Mapping[str, str], *, instance: int = 0
         raise ParameterError("reading ULog needs pyulog: pip install 'adaptive-hinf[ulog]'"
                              ) from err
     p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"{p}: no such file")
-    _ulog_complete(p)
+    raw = _read_flight_log(p, "ULog")
+    _ulog_complete(p, raw)
     try:
-        log = ULog(str(p))
+        log = ULog(io.BytesIO(raw))
     except Exception as err:  # pyulog raises ULogException, struct.error, ...
         raise ParameterError(f"{p}: not a readable ULog ({err})") from err
     if getattr(log, "file_corruption", False):
@@ -417,15 +445,70 @@ ARDUPILOT_YAW_FIELDS: dict[str, str] = {
 }
 
 
+def _float_columns() -> defaultdict[str, array[float]]:
+    """A message type's columns as a flight-log reader collects them: arrays of doubles,
+    8 bytes a value (a list of Python floats takes some 40)."""
+    return defaultdict(lambda: array("d"))
+
+
+_DF_HEAD, _DF_FMT, _DF_FMT_LENGTH = b"\xa3\x95", 0x80, 89
+
+
+def _dataflash_complete(p: Path, raw: bytes) -> None:
+    """Walk the DataFlash framing (``0xA3 0x95 type`` and the length its ``FMT`` message
+    gave the type) and raise where it breaks or is cut: pymavlink skips, byte by byte
+    and with a line on stderr each, what forms no message."""
+    if raw[:3] != _DF_HEAD + bytes([_DF_FMT]):
+        raise ParameterError(f"{p}: not a DataFlash log: it does not begin with a FMT "
+                             "message (0xA3 0x95 0x80)")
+    defined = {_DF_FMT: _DF_FMT_LENGTH}
+    length: dict[int, int] = {}  # as pymavlink: a type's length is fixed by its first message
+    pos, end = 0, len(raw)
+    while pos + 3 <= end:
+        kind = raw[pos + 2]
+        if raw[pos:pos + 2] != _DF_HEAD or kind not in defined:
+            what = "no message" if raw[pos:pos + 2] != _DF_HEAD else \
+                f"a message of type {kind} that no FMT message defines"
+            raise ParameterError(f"{p}: not a readable DataFlash log: {what} at byte {pos} "
+                                 "(a corrupt or foreign file)")
+        size = length.setdefault(kind, defined[kind])
+        if kind == _DF_FMT and pos + 5 <= end and raw[pos + 3] != _DF_FMT:
+            if raw[pos + 4] < 3:
+                raise ParameterError(f"{p}: not a readable DataFlash log: the FMT message "
+                                     f"at byte {pos} gives type {raw[pos + 3]} a length of "
+                                     f"{raw[pos + 4]}, less than its 3-byte header")
+            defined[raw[pos + 3]] = raw[pos + 4]
+        pos += size
+    if pos > end:
+        raise ParameterError(f"{p}: the DataFlash log is truncated: its last message ends "
+                             f"{pos - end} byte(s) past the end of the file")
+    if pos < end:
+        raise ParameterError(f"{p}: the DataFlash log is truncated: {end - pos} byte(s) at "
+                             "the end form no message")
+
+
 def read_dataflash(path: str | Path, fields: Mapping[str, str]) -> LogSignals:
     """Read ``name -> "MSG.Field"`` signals from an ArduPilot DataFlash ``.bin`` log (needs
     pymavlink); alternatives separated by ``|``; time from ``TimeUS``.
 
     Raises
     ------
+    FileNotFoundError, IsADirectoryError, PermissionError
+        From opening it.
     ParameterError
-        pymavlink missing; a truncated file (bytes left that form no message); a message or
-        field not in the log (the message lists those there).
+        pymavlink missing; not a regular file (``NotARegularFileError``) or larger than
+        :data:`~adaptive_hinf._input_files.MAX_LOG_BYTES` (512 MiB), refused before it is
+        read; an empty or foreign file, bytes that form no message (a corrupt or
+        truncated file), each found by walking the framing before pymavlink reads it; a
+        message or field not in the log (the message lists those there).
+
+    Notes
+    -----
+    pymavlink maps the file and indexes every message (some 60 bytes and 20 µs each,
+    measured); the numbers of the message types asked for are kept as doubles (8 bytes,
+    each at least a byte of the file). A message takes at least 3 bytes, so a log within
+    the limit holds at most some 180 million. Measured on a synthetic flight: a peak of
+    8.2 times the file's size, 2.2 s a MiB (docs/identification.md).
     """
     try:
         from pymavlink import DFReader
@@ -433,27 +516,24 @@ def read_dataflash(path: str | Path, fields: Mapping[str, str]) -> LogSignals:
         raise ParameterError("reading DataFlash needs pymavlink: pip install "
                              "'adaptive-hinf[ardupilot]'") from err
     p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"{p}: no such file")
+    _dataflash_complete(p, _read_flight_log(p, "DataFlash .bin"))
     try:
         reader = DFReader.DFReader_binary(str(p))
     except Exception as err:  # pymavlink raises plain Exceptions and struct errors
         raise ParameterError(f"{p}: not a readable DataFlash log ({err})") from err
     wanted = {o.strip().partition(".")[0] for spec in fields.values() for o in spec.split("|")}
-    columns: dict[str, dict[str, list[float]]] = {}
+    columns: dict[str, defaultdict[str, array[float]]] = {}
     while True:
         msg = reader.recv_match(type=sorted(wanted))
         if msg is None:
             break
-        data = msg.to_dict()
-        cols = columns.setdefault(msg.get_type(), {})
-        for key, value in data.items():
+        kind = msg.get_type()
+        cols = columns.get(kind)
+        if cols is None:
+            cols = columns[kind] = _float_columns()
+        for key, value in msg.to_dict().items():
             if isinstance(value, (int, float)):
-                cols.setdefault(key, []).append(float(value))
-    if reader.offset != reader.data_len:
-        raise ParameterError(f"{p}: the DataFlash log is truncated: "
-                             f"{reader.data_len - reader.offset} byte(s) at the end form no "
-                             "message")
+                cols[key].append(float(value))
     names = sorted(f.name for f in reader.formats.values())
     arrays = {m: {k: np.asarray(v, dtype=np.float64) for k, v in cols.items()}
               for m, cols in columns.items()}
@@ -476,10 +556,9 @@ _MAVLINK_CLOCKS = (("time_boot_ms", 1e-3), ("time_usec", 1e-6))
 _TLOG_TIME = "_time"
 
 
-def _tlog_frames_complete(p: Path) -> None:
+def _tlog_frames_complete(p: Path, raw: bytes) -> None:
     """Walk the ``.tlog`` framing (an 8-byte big-endian µs stamp, then one MAVLink v1 or
     v2 frame) and raise where it breaks or is cut."""
-    raw = p.read_bytes()
     pos, end = 0, len(raw)
     while pos < end:
         if pos + 10 > end:
@@ -530,12 +609,23 @@ def read_tlog(path: str | Path, fields: Mapping[str, str], *, system: int = 1,
     A 32-bit ``time_usec`` wraps after 71.6 minutes (a non-increasing time error).
     Messages with a bad checksum are skipped and counted.
 
+    The file is refused, before pymavlink reads it, if it is not a regular file
+    (``NotARegularFileError``), is larger than
+    :data:`~adaptive_hinf._input_files.MAX_LOG_BYTES` (512 MiB), or its framing breaks.
+    pymavlink decodes every frame; the numbers of the message types asked for are kept
+    as doubles (8 bytes), the other types' clock and log time only. A message takes at
+    least 16 bytes of the file (the stamp and an empty MAVLink v1 frame), so a log within
+    the limit holds at most some 34 million. Measured on a synthetic flight: a peak of
+    5.8 times the file's size, 2.1 s a MiB (docs/identification.md).
+
     Raises
     ------
+    FileNotFoundError, IsADirectoryError, PermissionError
+        From opening it.
     ParameterError
-        pymavlink missing; a file that is not a telemetry log, or is truncated; no
-        message of ``system``; a message or field not in the log (the message lists those
-        there).
+        pymavlink missing; not a regular file, or too large; an empty file, one that is
+        not a telemetry log, or is truncated; no message of ``system``; a message or
+        field not in the log (the message lists those there).
     """
     try:
         from pymavlink import mavutil
@@ -543,15 +633,14 @@ def read_tlog(path: str | Path, fields: Mapping[str, str], *, system: int = 1,
         raise ParameterError("reading MAVLink telemetry logs needs pymavlink: pip install "
                              "'adaptive-hinf[ardupilot]'") from err
     p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"{p}: no such file")
-    _tlog_frames_complete(p)
+    _tlog_frames_complete(p, _read_flight_log(p, "MAVLink .tlog"))
     try:
         conn = mavutil.mavlink_connection(str(p), dialect="ardupilotmega")
     except Exception as err:  # pymavlink raises plain Exceptions
         raise ParameterError(f"{p}: not a readable MAVLink telemetry log ({err})") from err
-    columns: dict[str, dict[str, list[float]]] = {}
-    log_time: dict[str, list[float]] = {}
+    asked = {o.strip().partition(".")[0] for spec in fields.values() for o in spec.split("|")}
+    columns: dict[str, defaultdict[str, array[float]]] = {}
+    log_time: defaultdict[str, array[float]] = _float_columns()
     bad, systems = 0, set()
     try:
         while True:
@@ -566,15 +655,26 @@ def read_tlog(path: str | Path, fields: Mapping[str, str], *, system: int = 1,
             if msg.get_srcSystem() != system or (component is not None
                                                  and msg.get_srcComponent() != component):
                 continue
-            cols = columns.setdefault(kind, {})
-            for key, value in msg.to_dict().items():
+            cols = columns.get(kind)
+            if cols is None:
+                cols = columns[kind] = _float_columns()
+            data = msg.to_dict()
+            # A type not asked for keeps only its clock (for the offset): a MAVLink 2 frame
+            # of 21 bytes, its zeros truncated, may decode to 251 numbers.
+            if kind not in asked:
+                for key, _ in _MAVLINK_CLOCKS:
+                    if isinstance(data.get(key), int | float):
+                        cols[key].append(float(data[key]))
+                log_time[kind].append(float(msg._timestamp))
+                continue
+            for key, value in data.items():
                 if isinstance(value, bool | int | float):
-                    cols.setdefault(key, []).append(float(value))
+                    cols[key].append(float(value))
                 elif isinstance(value, list | tuple) and all(
                         isinstance(v, int | float) for v in value):
                     for i, v in enumerate(value):
-                        cols.setdefault(f"{key}[{i}]", []).append(float(v))
-            log_time.setdefault(kind, []).append(float(msg._timestamp))
+                        cols[f"{key}[{i}]"].append(float(v))
+            log_time[kind].append(float(msg._timestamp))
     finally:
         close = getattr(conn, "close", None)
         if close is not None:
@@ -608,7 +708,6 @@ def read_tlog(path: str | Path, fields: Mapping[str, str], *, system: int = 1,
               f"{system}" + (f" ({bad} with a bad checksum skipped)" if bad else ""))
     log = _pick_signals(p, fields, arrays, _LogKind(
         header=header, group="message", time_key=_TLOG_TIME, time_scale=1.0), names)
-    asked = {o.strip().partition(".")[0] for spec in fields.values() for o in spec.split("|")}
     notes = [f"{kind}: no vehicle clock; placed at its log time stamp minus the median "
              f"clock offset {offset:.6f} s" if offset is not None else
              f"{kind}: no vehicle clock in any message; on the log's time stamps"
