@@ -124,3 +124,36 @@ def published_bisection():
     rec = ProgressRecorder()
     cert = certify_max_sample_time(design, **PUBLISHED_BISECTION, progress=rec)
     return design, dict(PUBLISHED_BISECTION), cert, tuple(rec.events)
+
+
+#: The xdist group of the tests marked ``kernel``: they run on one worker, which compiles
+#: the simulation kernel (about 55 s of CPU on an empty numba cache) once; the other workers
+#: never compile it. A test that runs the kernel without the mark is still correct: it only
+#: costs that worker a compile of its own when the cache is empty.
+KERNEL_GROUP = "simulation-kernel"
+#: Fixtures that run the kernel (tests/hostile/conftest.py: the tiny campaign's reference
+#: metrics, computed once per worker): their users join the group too.
+KERNEL_FIXTURES = frozenset({"reference_metrics"})
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    # `-n N` distributes with "load"; "loadgroup" is "load" that also honours xdist_group,
+    # so it changes nothing but the placement of the grouped tests (an explicit --dist
+    # other than load is left alone). A worker parses the command line again and would
+    # not send its groups: the controller tells it through workerinput.
+    if getattr(config.option, "dist", "no") == "load":
+        config.option.dist = "loadgroup"
+    if getattr(config, "workerinput", {}).get("adaptive_hinf_loadgroup"):
+        config.option.loadgroup = True
+
+
+@pytest.hookimpl(optionalhook=True)  # a pytest-xdist hook
+def pytest_configure_node(node) -> None:
+    node.workerinput["adaptive_hinf_loadgroup"] = node.config.option.dist == "loadgroup"
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        if (item.get_closest_marker("kernel") is not None
+                or KERNEL_FIXTURES.intersection(getattr(item, "fixturenames", ()))):
+            item.add_marker(pytest.mark.xdist_group(KERNEL_GROUP))

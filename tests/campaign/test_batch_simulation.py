@@ -28,6 +28,9 @@ from adaptive_hinf.simulation import (
 from adaptive_hinf.simulation._kernels import have_numba
 from adaptive_hinf.workflows import paper_design
 
+# They run the compiled simulation kernel: one xdist worker for all (tests/conftest.py).
+pytestmark = pytest.mark.kernel
+
 T_FINAL, DT = 4.0, 2e-3
 BACKENDS = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(
     not have_numba(), reason="numba is not installed"))]

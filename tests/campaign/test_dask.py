@@ -7,6 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+# They run the compiled simulation kernel: one xdist worker for all (tests/conftest.py).
+pytestmark = pytest.mark.kernel
+
 distributed = pytest.importorskip("distributed")
 
 

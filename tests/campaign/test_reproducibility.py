@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from adaptive_hinf.campaign import InProcessExecutor, load_campaign, load_results, run_campaign
 
@@ -21,6 +22,7 @@ def _same_metrics(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> None:
             np.testing.assert_array_equal(a[key], b[key], err_msg=key)
 
 
+@pytest.mark.kernel  # runs the compiled simulation kernel (tests/conftest.py)
 def test_results_do_not_depend_on_the_chunk_size(tmp_path: Path, small_local_results) -> None:
     """Oracle: the same campaign with chunk_size 5 (fixture) and 3 (here), bit for bit."""
     spec = load_campaign(write_campaign(tmp_path, SMALL_CAMPAIGN.replace("chunk_size = 5",

@@ -21,6 +21,9 @@ from adaptive_hinf.campaign import (
 from adaptive_hinf.simulation import LinearUncertainPlant, Scenario, Signal, simulate
 from adaptive_hinf.workflows import paper_design
 
+# They run the compiled simulation kernel: one xdist worker for all (tests/conftest.py).
+pytestmark = pytest.mark.kernel
+
 SEARCH = WorstCaseSpec(t_final=3.0, dt=5e-3, segments=3, disturbance_segments=3,
                        reference_segments=2, maxiter=3, popsize=2, seed=3)
 

@@ -71,6 +71,7 @@ def test_negative_layer_rejected():
         _law(-0.1)
 
 
+@pytest.mark.kernel  # runs the compiled simulation kernel (tests/conftest.py)
 def test_layer_removes_chattering_and_keeps_the_bound(design):
     # Measured (docs/results.md): with time-varying θ(t), after the transient (t > 5 s) the
     # exact law makes the yaw rate chatter with a peak-to-peak of 0.066 at dt = 1 ms and

@@ -33,6 +33,7 @@ def test_quickstart_keeps_the_readme_commands() -> None:
     assert "python3 -m pip install -e '.[test]' && python3 -m pytest -q" in text
 
 
+@pytest.mark.kernel  # runs the compiled simulation kernel (tests/conftest.py)
 def test_quickstart_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                          capsys: pytest.CaptureFixture[str]) -> None:
     monkeypatch.chdir(tmp_path)

@@ -123,6 +123,7 @@ def test_busy_out_names_the_holder(tmp_path: Path) -> None:
     assert not (out / "campaign.json").exists()
 
 
+@pytest.mark.kernel  # runs the compiled simulation kernel (tests/conftest.py)
 def test_full_disk_is_one_line_and_resumable(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                             monkeypatch: pytest.MonkeyPatch) -> None:
     """ENOSPC on the third chunk write (injected): exit 74, the written chunks kept, and the

@@ -30,6 +30,9 @@ from adaptive_hinf.simulation import DIVERGENCE_FACTOR, Scenario, SimulationStat
 from adaptive_hinf.simulation._kernels import have_numba
 from adaptive_hinf.workflows import paper_scenario
 
+# They run the compiled simulation kernel: one xdist worker for all (tests/conftest.py).
+pytestmark = pytest.mark.kernel
+
 BACKENDS = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(
     not have_numba(), reason="numba is not installed"))]
 K0 = np.array([PAPER_GAINS["K0"]])

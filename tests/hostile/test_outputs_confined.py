@@ -133,6 +133,7 @@ class _SwapMidRun:
             yield fn(*shared, *args)
 
 
+@pytest.mark.kernel  # runs the compiled simulation kernel (tests/conftest.py)
 def test_chunks_replaced_by_a_link_mid_run_is_refused(tmp_path: Path, reference_metrics):
     """Issue 19 (open item): links were checked only at start; ``chunks/`` swapped for a
     link to another directory after the first chunk sent the others there. Oracle: the
@@ -168,6 +169,7 @@ def test_chunks_replaced_by_a_link_mid_run_is_refused(tmp_path: Path, reference_
     assert_same_metrics(load_results(out).metrics, reference_metrics[1])
 
 
+@pytest.mark.kernel  # runs the compiled simulation kernel (tests/conftest.py)
 def test_a_chunk_name_preplaced_as_a_link_mid_run_is_replaced(tmp_path: Path):
     """A link put at the name of the next chunk's file is replaced by the file (rename
     onto a link replaces the link); its target keeps its bytes."""

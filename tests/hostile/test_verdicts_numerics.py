@@ -33,6 +33,9 @@ from adaptive_hinf.simulation._kernels import have_numba
 from adaptive_hinf.synthesis import frozen_sampled_check
 from adaptive_hinf.workflows import paper_design, paper_scenario
 
+# They run the compiled simulation kernel: one xdist worker for all (tests/conftest.py).
+pytestmark = pytest.mark.kernel
+
 BACKENDS = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(
     not have_numba(), reason="numba is not installed"))]
 

@@ -28,6 +28,7 @@ def test_readme_keeps_its_two_commands():
     assert "python3 -m pip install -e '.[test]' && python3 -m pytest -q -n 2" in text
 
 
+@pytest.mark.kernel  # runs the compiled simulation kernel (tests/conftest.py)
 def test_readme_library_example_runs(capsys):
     """Oracles: the design's own certificate (status, γ bound on the simulated L2 gain),
     integral action (y → r = 1 at 10 s, to 1e-2) and the margin table's presence."""

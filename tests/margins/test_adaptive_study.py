@@ -36,6 +36,7 @@ def small_study():
     return adaptive_study(settings=settings)
 
 
+@pytest.mark.kernel  # runs the compiled simulation kernel (tests/conftest.py)
 def test_certified_levels_are_ordered(small_study):
     """By construction: a fixed robust gain is a co-design point with K_i = 0, and Step 2
     on the Step 1 K0 is a co-design with K0 fixed; K_i = 0 is a Step 2 point; likewise

@@ -27,6 +27,9 @@ from adaptive_hinf.simulation._kernels import have_numba
 from adaptive_hinf.synthesis import evaluate_variable_gains
 from adaptive_hinf.workflows import paper_scenario
 
+# They run the compiled simulation kernel: one xdist worker for all (tests/conftest.py).
+pytestmark = pytest.mark.kernel
+
 HAVE_NUMBA = have_numba()
 needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba is not installed")
 BACKENDS = ["numpy", pytest.param("numba", marks=needs_numba)]

@@ -28,6 +28,9 @@ from adaptive_hinf.simulation import LinearUncertainPlant, Scenario, simulate, s
 from adaptive_hinf.simulation._kernels import have_numba
 from adaptive_hinf.workflows import paper_design
 
+# They run the compiled simulation kernel: one xdist worker for all (tests/conftest.py).
+pytestmark = pytest.mark.kernel
+
 T_FINAL, DT, TS = 3.0, 1e-3, 0.01
 NUMBA = pytest.mark.skipif(not have_numba(), reason="numba is not installed")
 METRICS = ("ise", "iae", "overshoot_percent", "settling_time", "steady_state_error",

@@ -16,6 +16,7 @@ MODULES = [
 ]
 
 
+@pytest.mark.kernel  # runs the compiled simulation kernel (tests/conftest.py)
 @pytest.mark.parametrize("name", MODULES)
 def test_examples_run(name):
     result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)

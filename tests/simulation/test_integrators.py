@@ -33,6 +33,9 @@ from adaptive_hinf.simulation.integrators import (
     registered_methods,
 )
 
+# They run the compiled simulation kernel: one xdist worker for all (tests/conftest.py).
+pytestmark = pytest.mark.kernel
+
 SYSTEM = UncertainAffineSystem(
     A0=[[0.0, 1.0], [-2.0, -0.5]], A=[[[0.0, 0.0], [-1.0, 0.0]]],
     B0=[[0.0], [1.0]], B=[[[0.0], [0.5]]], Bw0=[[0.0], [1.0]], C1=[[1.0, 0.0]])

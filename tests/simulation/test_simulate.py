@@ -24,6 +24,9 @@ from adaptive_hinf.simulation import (
 )
 from adaptive_hinf.workflows import paper_scenario
 
+# They run the compiled simulation kernel: one xdist worker for all (tests/conftest.py).
+pytestmark = pytest.mark.kernel
+
 # eq (22) coefficients; the nonlinear test model below leaves out the k4 Ω term
 # (the reading under which the linearisation has B0 = 72.32, see NOTES.md).
 K1, K2, K3, K5 = -1.38, 63.09, 11.65, -3.33

@@ -79,6 +79,7 @@ def test_the_old_message_callable_is_deprecated_but_told_the_stages():
     assert len(said) == 1 and "input gain" in said[0]
 
 
+@pytest.mark.kernel  # runs the compiled simulation kernel (tests/conftest.py)
 def test_reproduce_reports_its_stages():
     rec = Recorder()
     rep = reproduce_paper(ReproductionSettings(nonlinear=False, identification=False,

@@ -81,6 +81,7 @@ def test_default_settings_leave_the_slow_parts_off():
     assert not (s.sampled or s.robustness or s.study or s.saturation)
 
 
+@pytest.mark.kernel  # runs the compiled simulation kernel (tests/conftest.py)
 def test_default_report_has_no_optional_sections(short_reproduction, tmp_path):
     paths = write_reproduction(short_reproduction, tmp_path, plots=False)
     text = paths["report"].read_text(encoding="utf-8")
