@@ -47,6 +47,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._validation import FloatArray
+from ._method_base import MU_CAP, GainCondition
 
 __all__ = [
     "ConicSolution",
@@ -57,7 +58,7 @@ __all__ = [
     "svec",
     "svec_index",
     "unit_symmetric",
-    "with_gain_bound",
+    "with_gain_condition",
 ]
 
 _SQRT2 = float(np.sqrt(2.0))
@@ -360,29 +361,60 @@ def build_affine_family(
                      lmi_size=size)
 
 
-def with_gain_bound(family: LMIFamily, *, x_floor: float, bound: float) -> LMIFamily:
-    """Add ``X ≽ x_floor·I`` (instead of the strictness) and ``||Y_0||₂ <= bound``.
+def with_gain_condition(family: LMIFamily, cond: GainCondition) -> LMIFamily:
+    """Add the gain condition ``X ≽ μI`` (instead of the strictness), ``||Y_b||₂ <= κμ``.
 
-    ``Y_0`` is the first ``Y`` variable (``K0 X`` of a co-design); the norm bound is the
-    PSD cone ``[[bound·I_m, Y_0], [Y_0ᵀ, bound·I_n̄]] ≽ 0``. The ``X`` block must be the
-    last rows of ``family`` (as both builders here place it).
+    ``Y_b`` is ``Y_0`` (the first ``Y`` variable, ``K0 X`` of a co-design) or, with
+    ``cond.all_gains``, every ``Y`` variable stacked; the norm bound is the PSD cone
+    ``[[κμ·I, Y_b], [Y_bᵀ, κμ·I_n̄]] ≽ 0``. With ``cond.mu`` None, ``μ`` is a new last
+    variable, ``0 <= μ <= MU_CAP``, ``δ <= cond.delta_max`` and the objective is ``max μ``
+    (:class:`~._method_base.GainCondition`). The ``X`` block must be the last rows of
+    ``family`` (as both builders here place it).
     """
     nbar, m = family.n_states, family.n_inputs
     nx = nbar * (nbar + 1) // 2
+    n_rows0, n_var0 = family.A.shape
+    free_mu = cond.mu is None
+    n_var = n_var0 + int(free_mu)
     b = family.b.copy()
     diag_pos = np.array([k * (k + 1) // 2 + k for k in range(nbar)])
-    b[b.shape[0] - nx + diag_pos] = -x_floor
-    size = m + nbar
+    x_rows = n_rows0 - nx + diag_pos
+    rows_b = (family.n_params if cond.all_gains else 1) * m  # rows of Y_b
+    size = rows_b + nbar
     pos, _ = svec_index(size)
-    r, c = np.meshgrid(np.arange(m), np.arange(nbar), indexing="ij")
-    rows = pos[r, m + c].ravel()
-    cols = nx + (r * nbar + c).ravel()
-    extra = sp.csc_matrix((np.full(rows.size, -_SQRT2), (rows, cols)),
-                          shape=(size * (size + 1) // 2, family.n_var))
-    A = sp.vstack([family.A, extra], format="csc")
-    return LMIFamily(A=A, b=np.concatenate([b, svec(bound * np.eye(size))]), q=family.q,
-                     cones=[*family.cones, clarabel.PSDTriangleConeT(size)],
-                     n_states=nbar, n_inputs=m, n_params=family.n_params,
+    r, c = np.meshgrid(np.arange(rows_b), np.arange(nbar), indexing="ij")
+    rows = [pos[r, rows_b + c].ravel()]
+    cols = [nx + (r * nbar + c).ravel()]  # Y_b's row R, column c: variable nx + R n̄ + c
+    vals = [np.full(rows[0].size, -_SQRT2)]
+    blocks = [family.A]
+    cones = [*family.cones, clarabel.PSDTriangleConeT(size)]
+    if free_mu:
+        b[x_rows] = 0.0  # svec(X) - μ·svec(I): the coefficient +1 of μ below
+        d_diag = np.array([k * (k + 1) // 2 + k for k in range(size)])
+        rows.append(d_diag)
+        cols.append(np.full(size, n_var - 1))
+        vals.append(np.full(size, -float(cond.kappa)))
+        b_cone = np.zeros(size * (size + 1) // 2)
+        blocks = [sp.hstack([family.A, sp.csc_matrix(
+            (np.ones(nbar), (x_rows, np.full(nbar, 0))), shape=(n_rows0, 1))], format="csc")]
+        assert cond.delta_max is not None, "a variable μ needs delta_max"
+        i_delta = int(np.flatnonzero(family.q)[0])
+        caps = sp.csc_matrix(([1.0, 1.0], ([0, 1], [i_delta, n_var - 1])), shape=(2, n_var))
+        q = np.zeros(n_var)
+        q[-1] = -1.0
+        tail_b = np.array([float(cond.delta_max), MU_CAP])
+        cones.append(clarabel.NonnegativeConeT(2))
+    else:
+        assert cond.mu is not None
+        b[x_rows] = -cond.mu
+        b_cone = svec(cond.kappa * cond.mu * np.eye(size))
+        q = family.q
+    extra = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(size * (size + 1) // 2, n_var))
+    parts = [*blocks, extra] + ([caps] if free_mu else [])
+    b_all = [b, b_cone] + ([tail_b] if free_mu else [])
+    return LMIFamily(A=sp.vstack(parts, format="csc"), b=np.concatenate(b_all), q=q,
+                     cones=cones, n_states=nbar, n_inputs=m, n_params=family.n_params,
                      n_lmis=family.n_lmis, lmi_size=family.lmi_size)
 
 

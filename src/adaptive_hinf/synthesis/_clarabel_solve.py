@@ -8,9 +8,9 @@ import time
 from typing import TYPE_CHECKING, Any
 
 from .._validation import FloatArray
-from ._clarabel_backend import LMIFamily, solve_conic, with_gain_bound
+from ._clarabel_backend import LMIFamily, solve_conic, with_gain_condition
 from ._cvxpy_solve import solve_cvxpy
-from ._method_base import PreparedProblem, RawSolution, SynthesisBackend
+from ._method_base import GainCondition, PreparedProblem, RawSolution, SynthesisBackend
 from .result import DesignStatus
 
 if TYPE_CHECKING:
@@ -22,14 +22,13 @@ __all__ = ["CLARABEL", "solve_clarabel"]
 
 def solve_clarabel(problem: PreparedProblem, ellipsoid: Ellipsoid,
                    w: PerformanceWeights, k0: FloatArray | None, kk: FloatArray | None,
-                   mu: float | None = None) -> VariableGainDesign:
+                   gain: GainCondition | None = None) -> VariableGainDesign:
     """Build the conic data, solve, finish; fall back to the cvxpy diagnosis."""
     opts, method = problem.options, problem.method_spec
     t0 = time.perf_counter()
     family: LMIFamily = method.build("conic", problem, ellipsoid, w, k0, kk)
-    if mu is not None:
-        assert opts.gain_bound is not None
-        family = with_gain_bound(family, x_floor=mu, bound=opts.gain_bound * mu)
+    if gain is not None:
+        family = with_gain_condition(family, gain)
     t_built = time.perf_counter()
     sol = solve_conic(family, settings=opts.solver_options)
     info: dict[str, Any] = {
@@ -41,7 +40,7 @@ def solve_clarabel(problem: PreparedProblem, ellipsoid: Ellipsoid,
     }
     if not sol.solved:
         return _fallback(problem, ellipsoid, w, k0, kk, info, f"Clarabel ended {sol.status}",
-                         mu)
+                         gain)
     X, Yall, delta = family.unpack(sol.x)
     y0 = Yall[0] if k0 is None else None
     y = None if kk is not None else Yall[(1 if k0 is None else 0):]
@@ -49,13 +48,14 @@ def solve_clarabel(problem: PreparedProblem, ellipsoid: Ellipsoid,
                         info)
     if not d.success and opts.certify:
         return _fallback(problem, ellipsoid, w, k0, kk, info,
-                         "singular X" if d.certificate is None else "certificate failed", mu)
+                         "singular X" if d.certificate is None else "certificate failed",
+                         gain)
     return d
 
 
 def _fallback(problem: PreparedProblem, ellipsoid: Ellipsoid, w: PerformanceWeights,
               k0: FloatArray | None, kk: FloatArray | None, info: dict[str, Any], why: str,
-              mu: float | None = None) -> VariableGainDesign:
+              gain: GainCondition | None = None) -> VariableGainDesign:
     """The cvxpy formulation, for its diagnosis, when Clarabel has no certified answer."""
     info = {**info, "fallback": why}
     n_lmis = int(info.get("n_lmis", 0))
@@ -70,7 +70,7 @@ def _fallback(problem: PreparedProblem, ellipsoid: Ellipsoid, w: PerformanceWeig
             ellipsoid, w, k0, kk, DesignStatus.SOLVER_FAILED,
             f"the Clarabel back-end gave no certified design ({why}); method="
             f"{problem.method!r} has no cvxpy formulation to diagnose it", info, n_lmis)
-    return solve_cvxpy(problem, ellipsoid, w, k0, kk, mu, {"direct": info, "fallback": why})
+    return solve_cvxpy(problem, ellipsoid, w, k0, kk, gain, {"direct": info, "fallback": why})
 
 
 CLARABEL = SynthesisBackend(name="clarabel", formulation="conic", solve=solve_clarabel,

@@ -15,6 +15,7 @@ import numpy as np
 from .._validation import FloatArray
 from ..models import AugmentedSystem, PerformanceWeights
 from ._clarabel_backend import DEFAULT_SETTINGS
+from ._method_base import MU_CAP, GainCondition
 from .result import DesignStatus
 
 __all__ = [
@@ -148,15 +149,31 @@ class CvxpyLMIProblem:
     variables: dict[str, cp.Expression]
     lmi_size: int
 
-    def with_gain_bound(self, *, x_floor: float, bound: float) -> CvxpyLMIProblem:
-        """The problem with ``X ≽ x_floor·I`` (replacing the strictness floor, the first
-        constraint) and ``||Y0||₂ <= bound``."""
-        X, Y0 = self.variables["X"], self.variables["Y0"]
-        m, nbar = Y0.shape
-        cons = [X >> x_floor * np.eye(nbar),
-                cp.bmat([[bound * np.eye(m), Y0], [Y0.T, bound * np.eye(nbar)]]) >> 0,
-                *self.problem.constraints[1:]]
-        return CvxpyLMIProblem(problem=cp.Problem(self.problem.objective, cons),
+    def with_gain_condition(self, cond: GainCondition) -> CvxpyLMIProblem:
+        """The problem with the gain condition ``X ≽ μI`` (replacing the strictness floor,
+        the first constraint) and ``||Y_b||₂ <= κμ`` (:class:`~._method_base.GainCondition`:
+        ``Y_b`` is ``Y0`` or every ``Y`` stacked; with ``cond.mu`` None, ``μ`` is a
+        variable, ``δ <= cond.delta_max`` and the objective ``max μ``)."""
+        v = self.variables
+        X = v["X"]
+        ys = [v["Y0"]] + ([v[k] for k in sorted(v, key=_y_order)
+                           if k.startswith("Y") and k != "Y0"] if cond.all_gains else [])
+        yb = ys[0] if len(ys) == 1 else cp.vstack(ys)
+        rows, nbar = yb.shape
+        extra: list[cp.Constraint] = []
+        objective = self.problem.objective
+        if cond.mu is None:
+            assert cond.delta_max is not None, "a variable μ needs delta_max"
+            mu: cp.Expression = cp.Variable(name="mu")
+            extra = [v["delta"] <= cond.delta_max, mu <= MU_CAP]
+            objective = cp.Maximize(mu)
+        else:
+            mu = cp.Constant(cond.mu)
+        bound = cond.kappa * mu
+        cons = [X >> mu * np.eye(nbar),
+                cp.bmat([[bound * np.eye(rows), yb], [yb.T, bound * np.eye(nbar)]]) >> 0,
+                *extra, *self.problem.constraints[1:]]
+        return CvxpyLMIProblem(problem=cp.Problem(objective, cons),
                                lmis=self.lmis, variables=self.variables,
                                lmi_size=self.lmi_size)
 
@@ -169,6 +186,11 @@ class CvxpyLMIProblem:
         y = None if "Y1" not in v else np.stack(
             [np.asarray(v[f"Y{i + 1}"].value, dtype=np.float64) for i in range(n_params)])
         return 0.5 * (X + X.T), y0, y, value_of(v["delta"])
+
+
+def _y_order(name: str) -> int:
+    """``"Y3"`` -> 3 (the variables' order, not the dictionary's)."""
+    return int(name[1:])
 
 
 def lmi16_expression(

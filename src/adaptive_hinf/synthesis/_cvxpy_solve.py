@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from .._validation import FloatArray
 from ._cvxpy_backend import CvxpyLMIProblem, phase1_margin, solve_problem
-from ._method_base import PreparedProblem, RawSolution, SynthesisBackend
+from ._method_base import GainCondition, PreparedProblem, RawSolution, SynthesisBackend
 from .result import DesignStatus
 
 if TYPE_CHECKING:
@@ -20,15 +20,15 @@ __all__ = ["CVXPY", "solve_cvxpy"]
 
 
 def solve_cvxpy(problem: PreparedProblem, ellipsoid: Ellipsoid, w: PerformanceWeights,
-                k0: FloatArray | None, kk: FloatArray | None, mu: float | None = None,
+                k0: FloatArray | None, kk: FloatArray | None,
+                gain: GainCondition | None = None,
                 extra: dict[str, Any] | None = None) -> VariableGainDesign:
     """Build, solve, diagnose a failure; ``extra`` is merged into ``info``."""
     aug, opts, method = problem.aug, problem.options, problem.method_spec
     t0 = time.perf_counter()
     built: CvxpyLMIProblem = method.build("cvxpy", problem, ellipsoid, w, k0, kk)
-    if mu is not None:
-        assert opts.gain_bound is not None
-        built = built.with_gain_bound(x_floor=mu, bound=opts.gain_bound * mu)
+    if gain is not None:
+        built = built.with_gain_condition(gain)
     t_built = time.perf_counter()
     status, message, info = solve_problem(built.problem, opts.solver, opts.solver_options)
     n_lmis = len(built.lmis)

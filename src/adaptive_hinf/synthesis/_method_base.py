@@ -27,8 +27,8 @@ if TYPE_CHECKING:
     from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights, VertexSet
     from .result import DesignStatus, VariableGainDesign
 
-__all__ = ["Formulation", "PreparedProblem", "RawSolution", "SynthesisBackend",
-           "SynthesisMethod", "SynthesisOptions"]
+__all__ = ["Formulation", "GainCondition", "PreparedProblem", "RawSolution",
+           "SynthesisBackend", "SynthesisMethod", "SynthesisOptions"]
 
 
 class SynthesisOptions(Protocol):
@@ -80,12 +80,44 @@ Formulation = Callable[
     ["PreparedProblem", "Ellipsoid", "PerformanceWeights", "FloatArray | None",
      "FloatArray | None"], Any]
 
-#: Solves: ``(problem, ellipsoid, weights, K0, K, mu)``, ``mu`` the floor ``X ≽ μI`` of
-#: the gain-bound condition (None without one). Returns the problem's finished design
-#: (``problem._finish``) or its failed design (``problem._failed``).
+#: Solves: ``(problem, ellipsoid, weights, K0, K, gain)``, ``gain`` the gain condition
+#: added to the LMIs (:class:`GainCondition`; None without one). Returns the problem's
+#: finished design (``problem._finish``) or its failed design (``problem._failed``).
 Solver = Callable[
     ["PreparedProblem", "Ellipsoid", "PerformanceWeights", "FloatArray | None",
-     "FloatArray | None", "float | None"], "VariableGainDesign"]
+     "FloatArray | None", "GainCondition | None"], "VariableGainDesign"]
+
+#: Cap on ``μ`` when it is a variable (:class:`GainCondition` with ``mu=None``): the top of
+#: the ``μ`` grid of the gain bound, so that ``max μ`` stays bounded.
+MU_CAP = 1e3
+
+
+@dataclass(frozen=True)
+class GainCondition:
+    """The sufficient condition ``X ≽ μI``, ``||Y_b||₂ <= κμ`` on a co-designed gain
+    (so ``||K_b||₂ = ||Y_b X⁻¹||₂ <= κ``), added to Theorem 1's LMIs by a back-end.
+
+    Attributes
+    ----------
+    kappa : float
+        ``κ``.
+    mu : float, optional
+        A fixed floor ``μ`` (the gain bound's grid, objective ``min δ`` kept). None: ``μ``
+        is a decision variable (``0 <= μ <= MU_CAP``), the objective ``max μ`` and
+        ``δ <= delta_max``: the feasibility test of the least-gain stage (convex for fixed
+        ``κ``; its least ``κ`` is found by bisection).
+    delta_max : float, optional
+        ``δ = γ² <= delta_max`` (with ``mu=None``).
+    all_gains : bool
+        ``Y_b`` is ``Y0`` alone (False: ``VariableGainOptions.gain_bound``) or every ``Y``
+        variable stacked, ``[Y0; Y1; …]`` (True: the least-gain stage bounds ``K0`` and
+        the co-designed ``K1..KN`` together).
+    """
+
+    kappa: float
+    mu: float | None = None
+    delta_max: float | None = None
+    all_gains: bool = False
 
 
 @dataclass(frozen=True)

@@ -21,11 +21,21 @@ from .result import DesignStatus, NominalDesign
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["DEFAULT_SUBOPTIMALITY", "NominalHinfOptions", "nominal_hinf_lmi"]
+__all__ = ["DEFAULT_SUBOPTIMALITY", "NominalHinfOptions", "nominal_hinf_lmi",
+           "suboptimal_level"]
 
-#: Step 1's default distance above ``γ_min`` (issue 17: the minimum-γ gain is
-#: near-singular, ``||K|| ~ 1e5..1e10`` on the paper's plant and on a quadrotor yaw loop).
+#: The default distance above ``γ_min`` of Step 1 and of a co-designed ``K0``
+#: (``VariableGainOptions.suboptimality``) (issue 17: the minimum-γ gain is near-singular,
+#: ``||K|| ~ 1e5..1e10`` on the paper's plant and on a quadrotor yaw loop).
 DEFAULT_SUBOPTIMALITY = 0.05
+
+
+def suboptimal_level(gamma_min: float, suboptimality: float | None) -> float | None:
+    """The design level ``(1 + s) γ_min``, ``s`` :data:`DEFAULT_SUBOPTIMALITY` when None;
+    None for ``s = 0`` (the minimum-γ design itself). The one rule of Step 1 and of a
+    co-designed ``K0``."""
+    sub = DEFAULT_SUBOPTIMALITY if suboptimality is None else suboptimality
+    return None if sub == 0 else (1 + sub) * gamma_min
 
 
 @dataclass(frozen=True)
@@ -235,9 +245,8 @@ def nominal_hinf_lmi(
     gmin = float(np.sqrt(max(best[0], 0.0)))
     mu_best = best[1]
     info: dict[str, Any] = {"stage1": best[2], "mu": mu_best}
-    sub = DEFAULT_SUBOPTIMALITY if opts.suboptimality is None else opts.suboptimality
-    level = opts.gamma if opts.gamma is not None else (
-        None if sub == 0 else (1 + sub) * gmin)
+    level = (opts.gamma if opts.gamma is not None
+             else suboptimal_level(gmin, opts.suboptimality))
     info["level"] = level
     if level is None:
         # re-solve at the best μ to recover its X, Y

@@ -15,11 +15,12 @@ from numpy.typing import ArrayLike
 from .._exceptions import DimensionError, ParameterError
 from .._validation import FloatArray, as_matrix, as_matrix_stack, as_positive_scalar
 from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights, VertexSet
-from ._method_base import RawSolution, SynthesisBackend, SynthesisMethod
+from ._method_base import GainCondition, RawSolution, SynthesisBackend, SynthesisMethod
 from ._nominal_finish import gain_report
 from ._norms import is_hurwitz
 from ._registry import synthesis_backend, synthesis_method
 from ._vertex_method import lmi16_family
+from .nominal_lmi import DEFAULT_SUBOPTIMALITY, suboptimal_level
 from .certificate import (
     certify_variable_gains,
     collinear_groups,
@@ -92,9 +93,24 @@ class VariableGainOptions:
         Enforce ``||K0||₂ <= gain_bound`` on a co-designed ``K0`` (``K0=None``,
         :func:`robust_state_feedback`) through the sufficient condition ``X ≽ μI``,
         ``||Y0||₂ <= gain_bound·μ``, with ``μ`` searched on a log grid from 1e-6 to 1e3
-        (as ``NominalHinfOptions.gain_bound``; conservative). Without it the minimum-γ
+        (as ``NominalHinfOptions.gain_bound``; conservative). Exclusive with a positive
+        ``suboptimality``: with a bound, the design is the least γ under it.
+    suboptimality : float, optional
+        How a co-designed ``K0`` is sized when no ``gain_bound`` is given. The minimum-γ
         co-design of a plant whose output does not weigh ``u`` alone approaches its
-        infimum with unbounded gains (on the paper's problem ``||K0|| ≈ 1e8``).
+        infimum with unbounded gains (on the paper's problem ``||K0||₂ = 2.6e8``, a
+        nominal pole at 1.8e8 rad/s). So, as Step 1 does
+        (:func:`~adaptive_hinf.synthesis.nominal_lmi.suboptimal_level`), the design is
+        found in two stages: the minimum ``γ_min``, then, at ``γ <= (1 + suboptimality)
+        γ_min``, the least ``κ`` of the sufficient condition ``X ≽ μI``,
+        ``||[Y0; Y1; …]||₂ <= κμ`` (so ``||[K0; K1; …]||₂ <= κ``; ``μ`` a variable,
+        quasi-convex in ``κ``, bisected on ``log κ`` to 10 %, about ten more solves).
+        Default (None): :data:`~adaptive_hinf.synthesis.nominal_lmi.DEFAULT_SUBOPTIMALITY`
+        (5 %) without ``gain_bound``, 0 with one. ``0``: the minimum-γ design itself
+        (what earlier versions returned). ``info`` then holds ``gamma_min`` (the solver's
+        minimum), ``suboptimality``, ``level``, ``kappa`` and ``minimum_gamma_design``
+        (its ``gain_norm``, ``bandwidth``). A given ``K0`` is not affected (it is sized
+        in Step 1).
     scaling : {"auto", "balance", "none"}
         Diagonal state and input scaling inside the solver, ``x̄ = T x̃``, ``u = S ũ``
         (powers of 2): ``T`` balances the closed loop ``|Ā0 + B̄0K0|`` (``|Ā0| + |B̄0|``
@@ -125,6 +141,7 @@ class VariableGainOptions:
     solver: str = "CLARABEL"
     solver_options: dict[str, Any] = field(default_factory=dict)
     gain_bound: float | None = None
+    suboptimality: float | None = None
     vertices: VertexSet = "box"
     scaling: Literal["auto", "balance", "none"] = "auto"
 
@@ -138,6 +155,20 @@ class VariableGainOptions:
         as_positive_scalar(self.certificate_rtol, "certificate_rtol")
         if self.gain_bound is not None:
             as_positive_scalar(self.gain_bound, "gain_bound")
+        if self.suboptimality is not None:
+            as_positive_scalar(self.suboptimality, "suboptimality", allow_zero=True)
+            if self.gain_bound is not None and self.suboptimality > 0:
+                raise ParameterError(
+                    "give either gain_bound or a positive suboptimality for a co-designed "
+                    "K0, not both (with gain_bound the design is the least γ under it)")
+
+    @property
+    def co_design_suboptimality(self) -> float:
+        """The ``suboptimality`` a co-designed ``K0`` is designed at (its default
+        resolved: :data:`DEFAULT_SUBOPTIMALITY` without ``gain_bound``, 0 with one)."""
+        if self.suboptimality is not None:
+            return self.suboptimality
+        return 0.0 if self.gain_bound is not None else DEFAULT_SUBOPTIMALITY
 
 
 def _check_inputs(
@@ -334,11 +365,29 @@ class VariableGainProblem:
                     f"no K0 with ||K0||₂ ≤ {self._opts.gain_bound:g} satisfies the LMIs for "
                     "any μ of the grid (X ≽ μI, ||Y0|| ≤ κμ is sufficient only); raise the "
                     "gain bound or shrink Σ", {"method": self.method}, 0)
+        d = self._solve_min_gamma(ellipsoid, w, k0, kk, mu)
+        if mu is not None:
+            d.info["mu"] = mu
+        sub = self._opts.co_design_suboptimality
+        if k0 is None and sub > 0 and d.success:
+            d = self._least_gain(ellipsoid, w, kk, d, sub)
+        for text in d.info.get("warnings", ()) if k0 is None else ():
+            logger.warning("co-designed K0: %s", text)
+        d.info["time_total"] = time.perf_counter() - t_start
+        return d
+
+    def _solve_min_gamma(self, ellipsoid: Ellipsoid, w: PerformanceWeights,
+                         k0: FloatArray | None, kk: FloatArray | None, mu: float | None
+                         ) -> VariableGainDesign:
+        """``min γ`` (under the gain bound's floor ``mu``), retried in scaled coordinates
+        when the solver fails (``VariableGainOptions.scaling``)."""
+        gain = None if mu is None else GainCondition(
+            kappa=float(self._opts.gain_bound or 0.0), mu=mu)
         scale = self._opts.scaling if mu is None else "none"
         if scale == "balance":
             d = self._solve_scaled(ellipsoid, w, k0, kk)
         else:
-            d = self._backend_spec.solve(self, ellipsoid, w, k0, kk, mu)
+            d = self._backend_spec.solve(self, ellipsoid, w, k0, kk, gain)
         if scale == "auto" and d.status in (DesignStatus.SOLVER_FAILED,
                                             DesignStatus.CERTIFICATE_FAILED):
             scaled = self._solve_scaled(ellipsoid, w, k0, kk)
@@ -351,10 +400,63 @@ class VariableGainProblem:
                 d = replace(d, message=d.message + "; the retry with state/input scaling "
                             f"(T = {scaled.info.get('scaling_T')}) also failed: "
                             + scaled.message)
-        if mu is not None:
-            d.info["mu"] = mu
-        d.info["time_total"] = time.perf_counter() - t_start
         return d
+
+    def _least_gain(self, ellipsoid: Ellipsoid, w: PerformanceWeights,
+                    kk: FloatArray | None, d_min: VariableGainDesign, sub: float,
+                    rtol: float = 0.1) -> VariableGainDesign:
+        """The least-gain stage of a co-designed ``K0`` (``VariableGainOptions.
+        suboptimality``): at ``γ <= (1 + sub) γ_min`` the least ``κ`` (to ``rtol``) with
+        ``X ≽ μI``, ``||[Y0; Y1; …]||₂ <= κμ`` feasible, by bisection on ``log κ`` over
+        twelve decades below the minimum-γ design's own ``κ``; certified like any design.
+        Falls back to ``d_min`` (said in its message) when no ``κ`` of the search is."""
+        aug = self._aug
+        gmin = d_min.gamma_solver
+        level = suboptimal_level(gmin, sub)
+        assert level is not None
+
+        def stacked(K0: FloatArray, K: FloatArray) -> FloatArray:
+            return K0 if kk is not None else np.concatenate([K0, *K], axis=0)
+
+        x_floor = float(np.linalg.eigvalsh(d_min.X)[0])
+        k_min = stacked(d_min.K0, d_min.K)
+        kappa_min = (float(np.linalg.norm(k_min @ d_min.X, 2)) / x_floor if x_floor > 0
+                     else float("inf"))
+        hi = kappa_min if np.isfinite(kappa_min) else 1e12
+        lo = hi * 1e-12
+        quick = VariableGainProblem(aug, method=self.method, backend=self.backend,
+                                    options=replace(self._opts, certify=False,
+                                                    diagnose=False, scaling="none"))
+        best: tuple[float, VariableGainDesign] | None = None
+        n_solves = 0
+        while hi / lo > 1 + rtol:
+            kappa = float(np.sqrt(hi * lo))
+            n_solves += 1
+            d = quick._backend_spec.solve(quick, ellipsoid, w, None, kk, GainCondition(
+                kappa=kappa, delta_max=level**2, all_gains=True))
+            # feasible: solved, and the gains meet the bound (checked in NumPy)
+            if d.success and np.linalg.norm(stacked(d.K0, d.K), 2) <= kappa * (1 + 1e-6):
+                hi, best = kappa, (kappa, d)
+            else:
+                lo = kappa
+        minimum = {"gain_norm": d_min.info.get("gain_norm"),
+                   "bandwidth": d_min.info.get("bandwidth"), "gamma": d_min.gamma}
+        info = {"gamma_min": gmin, "suboptimality": sub, "level": level,
+                "minimum_gamma_design": minimum, "least_gain_solves": n_solves}
+        why = f"no κ of the search ({lo:.3g} .. {kappa_min:.3g}) was feasible"
+        if best is not None:
+            kappa, q = best
+            raw = RawSolution(q.X, q.K0 @ q.X, None if kk is not None else q.K @ q.X,
+                              q.gamma_solver ** 2)
+            d = self._finish(ellipsoid, w, None, kk, raw,
+                             {**q.info, **info, "kappa": kappa})
+            if d.success or not self._opts.certify:
+                return d
+            why = f"its design failed: {d.message}"
+        d_min.info.update(info, least_gain_failed=why)
+        return replace(d_min, message=d_min.message + f"; the least-gain stage at γ <= "
+                       f"{level:.6g} ({100 * sub:g} % above γ_min) failed ({why}), so this "
+                       "is the minimum-γ design")
 
     def _solve_scaled(self, ellipsoid: Ellipsoid, w: PerformanceWeights,
                       k0: FloatArray | None, kk: FloatArray | None) -> VariableGainDesign:
@@ -393,7 +495,8 @@ class VariableGainProblem:
                                                     diagnose=False))
         best: tuple[float, float] | None = None
         for mu in np.logspace(-6, 3, 28):
-            d = quick._backend_spec.solve(quick, ellipsoid, w, None, kk, float(mu))
+            d = quick._backend_spec.solve(quick, ellipsoid, w, None, kk, GainCondition(
+                kappa=float(self._opts.gain_bound or 0.0), mu=float(mu)))
             if d.success and (best is None or d.gamma_solver < best[0]):
                 best = (d.gamma_solver, float(mu))
         return None if best is None else best[1]
@@ -458,17 +561,20 @@ class VariableGainProblem:
                 f"too fast for a {1 / REFERENCE_SAMPLE_TIME:g} Hz controller (ω_max h = "
                 f"{wmax * REFERENCE_SAMPLE_TIME:.3g} > 1; it needs about "
                 f"{wmax / 0.2 / (2 * np.pi):.4g} Hz and a simulation dt below "
-                f"{2 / wmax:.3g} s): bound it, VariableGainOptions(gain_bound=...) "
-                "(the Step 1 gain's norm is a natural bound), or design Step 2 on a Step 1 K0"]
+                f"{2 / wmax:.3g} s): raise VariableGainOptions(suboptimality=...), bound "
+                "it, VariableGainOptions(gain_bound=...) (the Step 1 gain's norm is a "
+                "natural bound), or design Step 2 on a Step 1 K0"]
             info.update(gain_norm=knorm, bandwidth=wmax, warnings=warns)
             tail = (f"; ||K0||₂ = {knorm:.4g}, fastest nominal closed-loop pole "
                     f"{wmax:.4g} rad/s" + "".join("; WARNING: co-designed K0: " + x
                                                   for x in warns))
-            if warns:
-                logger.warning("co-designed K0: %s", warns[0])
         return VariableGainDesign(
             status=DesignStatus.OPTIMAL, gamma=cert.gamma_certified, certificate=cert,
-            message=(f"certified γ = {cert.gamma_certified:.6g} at all {cert.n_pairs} "
+            message=(f"certified γ = {cert.gamma_certified:.6g}"
+                     + ("" if "kappa" not in info else
+                        f" ({100 * info['suboptimality']:g} % above the minimum γ_min = "
+                        f"{info['gamma_min']:.6g}, least-gain stage)")
+                     + f" at all {cert.n_pairs} "
                      + ("corner" if opts.vertices == "box" else "polytope vertex")
                      + f" pairs ({n_lmis} {what})" + tail), **common)
 
