@@ -6,7 +6,9 @@ follows from feasibility: every feasible point of Step 2 with a fixed K0 (``Y0 =
 and of the robust gain (``Y_i = 0``) is feasible for the co-design, so
 γ(co-design) ≤ γ(fixed K0) and γ(co-design) ≤ γ(robust). The certified γ of each is the
 level its solver's X proves; with the solvers' gap and feasibility tolerances at 1e-9 the
-ordering is asserted to ``ORDER_RTOL = 1e-6`` relative.
+ordering is asserted to ``ORDER_RTOL = 1e-6`` relative. The ordering holds for the
+minimum-γ designs (``suboptimality=0``); the default co-design (issue 17 item 3: the least
+gain at ``(1 + s) γ_min``) is checked against them at the end of the file.
 """
 
 from __future__ import annotations
@@ -23,8 +25,11 @@ from adaptive_hinf.synthesis import (
     robust_state_feedback,
     variable_gain_synthesis,
 )
+from adaptive_hinf.synthesis.nominal_lmi import DEFAULT_SUBOPTIMALITY
 
 ORDER_RTOL = 1e-6
+#: The minimum-γ co-design (what the ordering oracle is about).
+MIN = VariableGainOptions(suboptimality=0)
 
 
 def _assert_certified(d):
@@ -43,9 +48,9 @@ def _assert_certified(d):
 def paper_designs(paper_problem, published_gains):
     aug, ell, w = paper_problem
     return {
-        "co": variable_gain_synthesis(aug, ell, w, None),
+        "co": variable_gain_synthesis(aug, ell, w, None, options=MIN),
         "fixed": variable_gain_synthesis(aug, ell, w, published_gains[0]),
-        "robust": robust_state_feedback(aug, ell, w),
+        "robust": robust_state_feedback(aug, ell, w, options=MIN),
     }
 
 
@@ -71,7 +76,7 @@ def test_paper_robust_gain_is_a_fixed_gain(paper_designs, paper_problem, pc_hinf
 
 def test_codesign_through_the_cvxpy_backend_is_certified(paper_problem, paper_designs):
     aug, ell, w = paper_problem
-    d = variable_gain_synthesis(aug, ell, w, None, backend="cvxpy")
+    d = variable_gain_synthesis(aug, ell, w, None, backend="cvxpy", options=MIN)
     _assert_certified(d)
     assert d.info["backend"] == "cvxpy"
     assert d.gamma <= paper_designs["fixed"].gamma * (1 + ORDER_RTOL)
@@ -87,9 +92,9 @@ def test_random_plants_ordering(seed, make_random_plant, make_weights):
     w = make_weights(aug.n_states, aug.n_inputs).checked_for(aug)
     ell = Ellipsoid(rng.uniform(0.2, 0.5, 2))
     k0 = nominal_hinf_riccati(aug, w, suboptimality=0.3).K
-    co = variable_gain_synthesis(aug, ell, w, None)
+    co = variable_gain_synthesis(aug, ell, w, None, options=MIN)
     fixed = variable_gain_synthesis(aug, ell, w, k0)
-    robust = robust_state_feedback(aug, ell, w)
+    robust = robust_state_feedback(aug, ell, w, options=MIN)
     _assert_certified(co)
     if fixed.success:
         _assert_certified(fixed)
@@ -103,7 +108,7 @@ def test_random_plants_ordering(seed, make_random_plant, make_weights):
 def test_codesign_with_the_scaled_method(paper_problem, paper_designs):
     # The relaxation is sufficient: its certified γ is no better than the vertex co-design's.
     aug, ell, w = paper_problem
-    d = variable_gain_synthesis(aug, ell, w, None, method="scaled")
+    d = variable_gain_synthesis(aug, ell, w, None, method="scaled", options=MIN)
     _assert_certified(d)
     assert d.gamma >= paper_designs["co"].gamma * (1 - ORDER_RTOL)
 
@@ -139,10 +144,10 @@ def test_gain_bound_needs_a_codesigned_k0(paper_problem, published_gains):
 
 def test_codesigned_gain_reports_its_size_and_speed(paper_designs, bounded_designs):
     # Oracle: ||K0||₂ and the largest |eig(Ā0 + B̄0 K0)| computed here from the returned
-    # gain. Unbounded, the paper's co-design and robust gain are near-singular (||K0|| ~1e8,
-    # a pole far beyond what a 1 kHz controller runs): the result says so. Bounded at 100
-    # the loop is slower than 1000 rad/s (checked here) and nothing is said. A given K0 is
-    # not reported on (it is the user's, reported by Step 1).
+    # gain. At the minimum γ, the paper's co-design and robust gain are near-singular
+    # (||K0|| ~1e8, a pole far beyond what a 1 kHz controller runs): the result says so.
+    # Bounded at 100 the loop is slower than 1000 rad/s (checked here) and nothing is said.
+    # A given K0 is not reported on (it is the user's, reported by Step 1).
     for d in (paper_designs["co"], paper_designs["robust"], *bounded_designs):
         a_cl = d.aug.A0 + d.aug.B0 @ d.K0
         wmax = float(np.max(np.abs(np.linalg.eigvals(a_cl))))
@@ -150,8 +155,60 @@ def test_codesigned_gain_reports_its_size_and_speed(paper_designs, bounded_desig
         assert d.bandwidth == pytest.approx(wmax, rel=1e-12)
         assert f"||K0||₂ = {d.gain_norm:.4g}" in d.message
         assert bool(d.warnings) == (wmax * 1e-3 > 1.0), (wmax, d.warnings)
-    assert paper_designs["robust"].warnings and "gain_bound" in paper_designs["robust"].warnings[0]
+    warning = paper_designs["robust"].warnings[0]
+    assert "gain_bound" in warning and "suboptimality" in warning
     assert "WARNING" in paper_designs["co"].message
     assert not any(d.warnings for d in bounded_designs)
     fixed = paper_designs["fixed"]
     assert np.isnan(fixed.gain_norm) and fixed.warnings == ()
+
+
+# ------------------------------------------------- the default: sane gains (issue 17 item 3)
+@pytest.fixture(scope="module")
+def default_designs(paper_problem):
+    aug, ell, w = paper_problem
+    return {"co": variable_gain_synthesis(aug, ell, w, None),
+            "robust": robust_state_feedback(aug, ell, w)}
+
+
+@pytest.mark.parametrize("name", ["co", "robust"])
+def test_default_codesign_has_a_sane_gain(default_designs, paper_designs, name):
+    """Oracles: the NumPy certificate re-run on the returned matrices; ``γ <= (1 + s)
+    γ_min`` with ``γ_min`` the minimum-γ design's (``suboptimality=0``, its own solve) to
+    1e-6 relative; ``||K0||₂`` and ``||[K0; K1; …]||₂`` from numpy.linalg: within the
+    stage's ``κ`` and below 1e-5 times the minimum-γ gain's (measured: 17.9 and 18.7
+    against 1.64e8 and 2.62e8); the nominal closed-loop poles from numpy.linalg, slow
+    enough for 1 kHz (no warning)."""
+    d, d_min = default_designs[name], paper_designs[name]
+    _assert_certified(d)
+    s = DEFAULT_SUBOPTIMALITY
+    assert d.info["suboptimality"] == s
+    # the first stage is the suboptimality=0 design itself (the same deterministic solve)
+    assert d.info["gamma_min"] == d_min.gamma_solver
+    assert d.info["minimum_gamma_design"]["gain_norm"] == d_min.gain_norm
+    assert d_min.gamma * (1 - ORDER_RTOL) <= d.gamma <= (1 + s) * d_min.gamma * (1 + 1e-6)
+    k_all = d.K0 if name == "robust" else np.concatenate([d.K0, *d.K])
+    assert np.linalg.norm(k_all, 2) <= d.info["kappa"] * (1 + 1e-6)
+    assert np.linalg.norm(d.K0, 2) <= 1e-5 * np.linalg.norm(d_min.K0, 2)
+    wmax = float(np.max(np.abs(np.linalg.eigvals(d.aug.A0 + d.aug.B0 @ d.K0))))
+    assert d.bandwidth == pytest.approx(wmax, rel=1e-12)
+    assert wmax * 1e-3 < 1.0 and d.warnings == ()
+    assert f"({100 * s:g} % above the minimum γ_min = {d_min.gamma_solver:.6g}" in d.message
+
+
+def test_suboptimality_option(paper_problem):
+    """A larger suboptimality buys a smaller gain (measured: ||K0|| 2.25 at 20 %); the
+    option is validated, and exclusive with a gain bound."""
+    aug, ell, w = paper_problem
+    d = variable_gain_synthesis(aug, ell, w, None,
+                                options=VariableGainOptions(suboptimality=0.2))
+    _assert_certified(d)
+    assert d.gamma <= 1.2 * d.info["gamma_min"] * (1 + 1e-6)
+    assert np.linalg.norm(d.K0, 2) <= np.linalg.norm(np.concatenate([d.K0, *d.K]), 2)
+    assert np.linalg.norm(np.concatenate([d.K0, *d.K]), 2) <= d.info["kappa"] * (1 + 1e-6)
+    assert VariableGainOptions().co_design_suboptimality == DEFAULT_SUBOPTIMALITY
+    assert VariableGainOptions(gain_bound=10.0).co_design_suboptimality == 0.0
+    with pytest.raises(ParameterError, match="suboptimality"):
+        VariableGainOptions(suboptimality=-0.1)
+    with pytest.raises(ParameterError, match="either gain_bound or a positive"):
+        VariableGainOptions(gain_bound=10.0, suboptimality=0.05)

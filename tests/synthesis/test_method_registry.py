@@ -34,6 +34,9 @@ from adaptive_hinf.synthesis._vertex_method import VERTEX
 #: The solvers' gap and feasibility tolerances are 1e-9; orderings between problems are
 #: asserted to this relative slack.
 GAMMA_RTOL = 1e-6
+#: One solve per design (the minimum-γ co-design, without the least-gain stage), so that
+#: the calls the toys record are one per design.
+MIN = VariableGainOptions(suboptimality=0)
 
 
 @pytest.fixture
@@ -57,9 +60,9 @@ def toy_method():
 def toy_backend():
     calls = []
 
-    def solve(problem, ellipsoid, w, k0, kk, mu):
+    def solve(problem, ellipsoid, w, k0, kk, gain):
         calls.append(problem.method)
-        return solve_clarabel(problem, ellipsoid, w, k0, kk, mu)
+        return solve_clarabel(problem, ellipsoid, w, k0, kk, gain)
 
     backend = register_backend(SynthesisBackend(name="toy-clarabel", formulation="conic",
                                                 solve=solve))
@@ -73,8 +76,10 @@ def test_a_registered_method_is_dispatched_and_equals_what_it_wraps(paper_proble
                                                                      toy_method):
     aug, ell, w = paper_problem
     _, calls = toy_method
-    toy = variable_gain_synthesis(aug, ell, w, None, method="toy-vertex", backend="cvxpy")
-    ref = variable_gain_synthesis(aug, ell, w, None, method="vertex", backend="cvxpy")
+    toy = variable_gain_synthesis(aug, ell, w, None, method="toy-vertex", backend="cvxpy",
+                                  options=MIN)
+    ref = variable_gain_synthesis(aug, ell, w, None, method="vertex", backend="cvxpy",
+                                  options=MIN)
     assert calls == [(True, True)]
     assert toy.success, toy.message
     assert toy.info["method"] == "toy-vertex"
@@ -101,8 +106,8 @@ def test_a_registered_method_refuses_what_it_does_not_declare(paper_problem, toy
 def test_a_registered_backend_is_dispatched(paper_problem, toy_backend):
     aug, ell, w = paper_problem
     _, calls = toy_backend
-    toy = variable_gain_synthesis(aug, ell, w, None, backend="toy-clarabel")
-    ref = variable_gain_synthesis(aug, ell, w, None)
+    toy = variable_gain_synthesis(aug, ell, w, None, backend="toy-clarabel", options=MIN)
+    ref = variable_gain_synthesis(aug, ell, w, None, options=MIN)
     assert calls == ["vertex"]
     assert toy.success and toy.gamma == ref.gamma
     np.testing.assert_array_equal(toy.K, ref.K)

@@ -156,8 +156,8 @@ class CvxpyLMIProblem:
         variable, ``δ <= cond.delta_max`` and the objective ``max μ``)."""
         v = self.variables
         X = v["X"]
-        ys = [v["Y0"]] + ([v[k] for k in sorted(v, key=_y_order)
-                           if k.startswith("Y") and k != "Y0"] if cond.all_gains else [])
+        names = sorted((k for k in v if k[0] == "Y" and k[1:].isdigit()), key=_y_order)
+        ys = [v[k] for k in (names if cond.all_gains else ["Y0"])]
         yb = ys[0] if len(ys) == 1 else cp.vstack(ys)
         rows, nbar = yb.shape
         extra: list[cp.Constraint] = []
