@@ -217,10 +217,38 @@ def test_servo_certified_at_1khz(servo_designs):
     assert cert.gamma_certified == pytest.approx(d.gamma, rel=1e-2)
 
 
-def test_robust_state_feedback_gain_is_reported(servo_designs):
+@pytest.mark.parametrize("backend", ["clarabel", "cvxpy"])
+@pytest.mark.parametrize("which", ["robust", "co-design"])
+def test_servo_codesigned_gain_is_sane_by_default(servo_designs, which, backend):
+    """Issue 17 item 3 on a plant that is not the paper's. Oracles: the NumPy certificate
+    of the returned matrices; γ <= 1.05 γ_min (the minimum-γ design's solver γ, to 1e-6
+    relative); ||K0||₂ and the nominal poles from numpy.linalg: the minimum-γ gains
+    (suboptimality=0) are near-singular (measured 2.5e6 robust, 5.3e7 co-designed, poles
+    above 8e5 rad/s, warned at 1 kHz), the default ones below 10 (measured 4.4 and 3.6,
+    poles below 10 rad/s) with no warning."""
+    from adaptive_hinf.synthesis import certify_variable_gains
+
     aug, ell, w = servo_designs
-    r = robust_state_feedback(aug, ell, w)
-    assert r.success and np.linalg.norm(r.K0, 2) > 0
+
+    def design(options=None):
+        if which == "robust":
+            return robust_state_feedback(aug, ell, w, backend=backend, options=options)
+        return variable_gain_synthesis(aug, ell, w, None, backend=backend, options=options)
+
+    d_min, d = design(VariableGainOptions(suboptimality=0)), design()
+    assert d_min.success and d.success, (d_min.message, d.message)
+    again = certify_variable_gains(aug, ell, w, d.K0, d.K, d.X)
+    assert again.success and again.gamma_certified == pytest.approx(d.gamma, rel=1e-12)
+    assert d.gamma <= 1.05 * d_min.gamma_solver * (1 + 1e-6)
+    assert np.linalg.norm(d_min.K0, 2) > 1e6 and d_min.warnings
+
+    def wmax(k0):
+        return float(np.max(np.abs(np.linalg.eigvals(aug.A0 + aug.B0 @ k0))))
+
+    assert wmax(d_min.K0) * 1e-3 > 1
+    assert np.linalg.norm(d.K0, 2) < 10 and np.linalg.norm(d.K, axis=(1, 2)).max() < 10
+    assert wmax(d.K0) < 10 and not d.warnings
+    assert d.gain_norm == pytest.approx(np.linalg.norm(d.K0, 2), rel=1e-12)
 
 
 def test_sampled_options_reject_unknown_vertex_sets():

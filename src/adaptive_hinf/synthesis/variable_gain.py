@@ -408,7 +408,7 @@ class VariableGainProblem:
         """The least-gain stage of a co-designed ``K0`` (``VariableGainOptions.
         suboptimality``): at ``γ <= (1 + sub) γ_min`` the least ``κ`` (to ``rtol``) with
         ``X ≽ μI``, ``||[Y0; Y1; …]||₂ <= κμ`` feasible, by bisection on ``log κ`` over
-        twelve decades below the minimum-γ design's own ``κ``; certified like any design.
+        twelve decades below the minimum-γ design's own ``κ``, each step certified.
         Falls back to ``d_min`` (said in its message) when no ``κ`` of the search is."""
         aug = self._aug
         gmin = d_min.gamma_solver
@@ -424,9 +424,11 @@ class VariableGainProblem:
                      else float("inf"))
         hi = kappa_min if np.isfinite(kappa_min) else 1e12
         lo = hi * 1e-12
+        # each step certified (unless the user turned certificates off): a solver point
+        # at an extreme κ can fail the certificate, and must then count as infeasible
         quick = VariableGainProblem(aug, method=self.method, backend=self.backend,
-                                    options=replace(self._opts, certify=False,
-                                                    diagnose=False, scaling="none"))
+                                    options=replace(self._opts, diagnose=False,
+                                                    scaling="none"))
         best: tuple[float, VariableGainDesign] | None = None
         n_solves = 0
         while hi / lo > 1 + rtol:
@@ -434,7 +436,7 @@ class VariableGainProblem:
             n_solves += 1
             d = quick._backend_spec.solve(quick, ellipsoid, w, None, kk, GainCondition(
                 kappa=kappa, delta_max=level**2, all_gains=True))
-            # feasible: solved, and the gains meet the bound (checked in NumPy)
+            # feasible: solved (and certified), the gains meet the bound (checked in NumPy)
             if d.success and np.linalg.norm(stacked(d.K0, d.K), 2) <= kappa * (1 + 1e-6):
                 hi, best = kappa, (kappa, d)
             else:
