@@ -64,12 +64,15 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--input-weight", type=comma_floats, default=None, metavar="RHO,..",
                    help="weights of the inputs in z, > 0 (default 0.1 each)")
     p.add_argument("--suboptimality", type=float, default=None,
-                   help="Step 1 level as a fraction above gamma_min (default 0.05)")
+                   help="design level as a fraction above gamma_min: of Step 1, or with "
+                        "--k0 codesign of the co-designed K0, sized at the least gain "
+                        "(default 0.05; 0: the minimum-gamma design, near-singular)")
     p.add_argument("--k0", choices=("nominal", "codesign"), default="nominal",
                    help="K0 from Step 1 (the paper's method, default) or co-designed with "
                         "K1..KN")
     p.add_argument("--gain-bound", type=float, default=None, metavar="G",
-                   help="with --k0 codesign: ||K0||_2 <= G (also bounds the compared "
+                   help="with --k0 codesign: ||K0||_2 <= G instead of the default sizing "
+                        "(exclusive with --suboptimality; also bounds the compared "
                         "co-design and robust gain)")
     p.add_argument("--vertices", choices=("box", "polytope"), default="box",
                    help="vertex set of Theorem 1: the box around the ellipsoid (the "
@@ -77,8 +80,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--no-compare", action="store_true",
                    help="skip the co-designed K0 and the best fixed gain (two SDPs)")
     p.add_argument("--sample-time", type=float, default=None, metavar="H",
-                   help="the controller's sample time (s): Step 1 warns when its loop is too "
-                        "fast for it, and design.json's deployment block states it")
+                   help="the controller's sample time (s): Step 1 (or the co-designed K0) "
+                        "warns when its loop is too fast for it, and design.json's "
+                        "deployment block states it")
     add_common_options(p)
     p.set_defaults(func=run)
     return p
@@ -113,7 +117,9 @@ def run(args: argparse.Namespace) -> int:
     settings = PlantDesignSettings(
         step1=NominalHinfOptions(suboptimality=args.suboptimality,
                                  sample_time=args.sample_time),
-        step2=VariableGainOptions(vertices=args.vertices, gain_bound=args.gain_bound),
+        step2=VariableGainOptions(
+            vertices=args.vertices, gain_bound=args.gain_bound, sample_time=args.sample_time,
+            suboptimality=args.suboptimality if args.k0 == "codesign" else None),
         k0=args.k0, compare=not args.no_compare)
 
     res = design_plant(system, ellipsoid, weights, settings=settings,

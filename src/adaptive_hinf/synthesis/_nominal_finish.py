@@ -15,18 +15,25 @@ from .certificate import certify_nominal
 from .regions import PoleRegion
 from .result import DesignStatus, NominalDesign
 
-__all__ = ["finish_nominal", "gain_report"]
+__all__ = ["STEP1_ADVICE", "finish_nominal", "gain_report"]
 
 logger = logging.getLogger("adaptive_hinf.synthesis.nominal_lmi")  # the name users filter
 
 
-def gain_report(A_cl: FloatArray, K: FloatArray, sample_time: float | None = None
-                ) -> tuple[float, float, list[str]]:
+#: What Step 1's warning of a loop too fast for its sample time advises.
+STEP1_ADVICE = ("raise the suboptimality, bound the gain (gain_bound) or add a pole region "
+                "(Disk)")
+
+
+def gain_report(A_cl: FloatArray, K: FloatArray, sample_time: float | None = None,
+                advice: str = STEP1_ADVICE) -> tuple[float, float, list[str]]:
     """``(||K||₂, ω_max, warnings)`` of a closed loop ``A_cl`` with gain ``K``.
 
     ``ω_max`` is the largest closed-loop pole modulus (rad/s): a sampled implementation
     needs ``ω_max h`` well below 1 and a fixed-step simulation ``dt`` below ``~2/ω_max``.
-    A warning is given when ``ω_max h > 1`` for the given ``sample_time``.
+    A warning, ending with ``advice``, is given when ``ω_max h > 1`` for the given
+    ``sample_time`` (the one home of that test and its text: Step 1 and a co-designed
+    ``K0`` of Step 2).
     """
     knorm = float(np.linalg.norm(K, 2))
     poles = np.linalg.eigvals(A_cl)
@@ -37,8 +44,7 @@ def gain_report(A_cl: FloatArray, K: FloatArray, sample_time: float | None = Non
             f"the closed loop has a pole at {wmax:.4g} rad/s, too fast for h = "
             f"{sample_time:.4g} s (ω_max h = {wmax * sample_time:.3g} > 1; a sampled "
             f"controller needs about {wmax / 0.2 / (2 * np.pi):.4g} Hz and a simulation "
-            f"dt below {2 / wmax:.3g} s): raise the suboptimality, bound the gain "
-            "(gain_bound) or add a pole region (Disk)")
+            f"dt below {2 / wmax:.3g} s): " + advice)
     return knorm, wmax, warns
 
 

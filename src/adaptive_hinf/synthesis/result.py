@@ -276,7 +276,8 @@ class VariableGainDesign:
 
     @property
     def warnings(self) -> tuple[str, ...]:
-        """Warnings of the design (a co-designed ``K0`` too fast for a 1 kHz controller)."""
+        """Warnings of the design (a co-designed ``K0`` too fast for
+        ``VariableGainOptions.sample_time``, default 1 ms)."""
         return tuple(self.info.get("warnings", ()))
 
     def gain(self, theta_hat: FloatArray) -> FloatArray:

@@ -33,8 +33,9 @@ from .result import DesignStatus, VariableGainDesign
 
 logger = logging.getLogger("adaptive_hinf.synthesis.variable_gain")
 
-#: Sample time against which a co-designed ``K0`` is judged when the user gave none: the
-#: fastest servo rate of the airframes this package is for (1 kHz).
+#: Sample time against which a co-designed ``K0`` is judged when the user gave none
+#: (``VariableGainOptions.sample_time``): the fastest servo rate of the airframes this
+#: package is for (1 kHz).
 REFERENCE_SAMPLE_TIME = 1e-3
 
 __all__ = [
@@ -121,6 +122,11 @@ class VariableGainOptions:
         (the paper's figures are unchanged); ``"balance"`` always scales; ``"none"``
         never. Plants whose time scales differ by 10³ (a 5 ms actuator beside a 1 s mode)
         or whose inputs are in small units need it. Not applied with ``gain_bound``.
+    sample_time : float, optional
+        The period (s) the controller will run at: a co-designed ``K0`` warns (``info[
+        "warnings"]``, the message and the log) when its nominal closed loop is too fast
+        for it, ``ω_max h > 1`` (as ``NominalHinfOptions.sample_time``). Default:
+        :data:`REFERENCE_SAMPLE_TIME` (1 ms).
     vertices : {"box", "polytope"}
         The polytope containing Δ whose vertex pairs carry LMI (16): ``"box"`` (default,
         Remark 2, the paper's 4^N corner pairs) or ``"polytope"``, the tighter
@@ -142,6 +148,7 @@ class VariableGainOptions:
     solver_options: dict[str, Any] = field(default_factory=dict)
     gain_bound: float | None = None
     suboptimality: float | None = None
+    sample_time: float | None = None
     vertices: VertexSet = "box"
     scaling: Literal["auto", "balance", "none"] = "auto"
 
@@ -155,6 +162,8 @@ class VariableGainOptions:
         as_positive_scalar(self.certificate_rtol, "certificate_rtol")
         if self.gain_bound is not None:
             as_positive_scalar(self.gain_bound, "gain_bound")
+        if self.sample_time is not None:
+            as_positive_scalar(self.sample_time, "sample_time")
         if self.suboptimality is not None:
             as_positive_scalar(self.suboptimality, "suboptimality", allow_zero=True)
             if self.gain_bound is not None and self.suboptimality > 0:
@@ -557,15 +566,12 @@ class VariableGainProblem:
                 if self._method_spec.relaxation else "LMIs solved")
         tail = ""
         if k0 is None:  # a co-designed K0: its size and speed, said (as Step 1 does)
-            knorm, wmax, _ = gain_report(aug.A0 + aug.B0 @ k0v, k0v)
-            warns = [] if wmax * REFERENCE_SAMPLE_TIME <= 1.0 else [
-                f"||K0||₂ = {knorm:.4g} puts a nominal closed-loop pole at {wmax:.4g} rad/s, "
-                f"too fast for a {1 / REFERENCE_SAMPLE_TIME:g} Hz controller (ω_max h = "
-                f"{wmax * REFERENCE_SAMPLE_TIME:.3g} > 1; it needs about "
-                f"{wmax / 0.2 / (2 * np.pi):.4g} Hz and a simulation dt below "
-                f"{2 / wmax:.3g} s): raise VariableGainOptions(suboptimality=...), bound "
-                "it, VariableGainOptions(gain_bound=...) (the Step 1 gain's norm is a "
-                "natural bound), or design Step 2 on a Step 1 K0"]
+            h = REFERENCE_SAMPLE_TIME if opts.sample_time is None else opts.sample_time
+            knorm, wmax, warns = gain_report(
+                aug.A0 + aug.B0 @ k0v, k0v, h,
+                advice="raise VariableGainOptions(suboptimality=...), bound the gain, "
+                "VariableGainOptions(gain_bound=...) (the Step 1 gain's norm is a natural "
+                "bound), or design Step 2 on a Step 1 K0")
             info.update(gain_norm=knorm, bandwidth=wmax, warnings=warns)
             tail = (f"; ||K0||₂ = {knorm:.4g}, fastest nominal closed-loop pole "
                     f"{wmax:.4g} rad/s" + "".join("; WARNING: co-designed K0: " + x
@@ -803,10 +809,12 @@ def compare_designs(
     Theorem 1 with ``K0`` fixed can be much worse than the best fixed robust gain or than
     co-designing ``K0`` (issue 17: on a quadrotor yaw loop 8.70 against 2.79). This solves
     the three and picks the least certified γ among those whose ``||K0||₂`` stays below
-    ``gain_limit`` (default ``100·max(1, ||K0||₂)`` of the given ``K0``: the minimum-γ
-    co-design and robust gain are often near-singular, ``||K0|| ~ 1e8..1e10``, which no
-    sampled controller runs; bound them with ``VariableGainOptions(gain_bound=...)``, which
-    applies to the two co-designed ones).
+    ``gain_limit`` (default ``100·max(1, ||K0||₂)`` of the given ``K0``). The two
+    co-designed ones are sized as ``options`` says: by default 5 % above their minimum γ
+    at the least gain (``VariableGainOptions.suboptimality``; on the paper's plant
+    ``||K0||₂`` 17.9 and 18.7 at γ = 2.333, where the minimum-γ ones, ``suboptimality=0``,
+    are near-singular, 1.6e8 and 2.6e8 at γ = 2.222), or with ``||K0||₂`` bounded by
+    ``VariableGainOptions(gain_bound=...)``.
 
     Returns
     -------

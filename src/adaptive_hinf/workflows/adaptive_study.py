@@ -17,11 +17,13 @@ and beside them the empirical L2 gains ``‖z‖₂/‖ω_a‖₂`` of a small M
 ``θ`` on the boundary of ``αΔ`` and a time-varying ``θ(t)`` inside it) for the three
 controllers that can be run: the fixed robust gain, Step 1 + Step 2 and the co-design.
 
-The minimum-``γ`` designs with ``K0`` free have gains of order 1e8 (like the minimum-``γ``
-Step 1 gain); they are not implementable and a fixed-step simulation of them diverges. The
-*simulated* fixed robust gain and co-design are therefore the designs with a bounded
-``‖K0‖₂ <= gain_bound`` (``VariableGainOptions.gain_bound``), whose certified ``γ`` are
-reported too.
+The ``γ`` compared are the minimum ones (``VariableGainOptions(suboptimality=0)``, not the
+library's default of 5 % above the minimum for a co-designed ``K0``), so that the designs
+are compared at their infima. The minimum-``γ`` designs with ``K0`` free have gains of
+order 1e8 (like the minimum-``γ`` Step 1 gain); they are not implementable and a
+fixed-step simulation of them diverges. The *simulated* fixed robust gain and co-design
+are therefore the designs with a bounded ``‖K0‖₂ <= gain_bound``
+(``VariableGainOptions.gain_bound``), whose certified ``γ`` are reported too.
 
 Data only: :mod:`adaptive_hinf.report.study_plots` draws and tabulates it.
 """
@@ -464,7 +466,7 @@ def adaptive_study(
     # default options: the diagnosis fallback (cvxpy) rescues Clarabel-back-end failures
     # at feasible points, which would otherwise break the bisection (measured: co-design
     # on the A terms at α = 1).
-    quick = VariableGainOptions()
+    quick = VariableGainOptions(suboptimality=0)  # the minimum γ (see the module's notes)
     for structure in cfg.structures:
         prog.start(total=len(cfg.alphas), done=0,
                    label=f"adaptive study, {structure.name}: feasibility limits, then α")
@@ -492,8 +494,8 @@ def adaptive_study(
             notes: list[str] = []
             ell = Ellipsoid(alpha * sig[list(structure.coordinates)])
             zero_k = np.zeros((aug.n_params, aug.n_inputs, aug.n_states))
-            fixed = robust_state_feedback(aug, ell, w)
-            codesign = variable_gain_synthesis(aug, ell, w, None)
+            fixed = robust_state_feedback(aug, ell, w, options=quick)
+            codesign = variable_gain_synthesis(aug, ell, w, None, options=quick)
             step12 = (variable_gain_synthesis(aug, ell, w, step1.K) if step1.success
                       else None)
             k0_alone = (evaluate_variable_gains(aug, ell, w, step1.K, zero_k)

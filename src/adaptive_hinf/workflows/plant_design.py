@@ -97,15 +97,18 @@ class PlantDesignSettings:
         fast for it, and the design run law (17) in the sampled loop on frozen plants at
         it (:func:`~adaptive_hinf.synthesis.law_frozen_check`), warning when one diverges.
     step2 : VariableGainOptions
-        Theorem 1 (``vertices``, ``gain_bound`` of a co-designed ``K0``, ...).
+        Theorem 1 (``vertices``, ``suboptimality`` or ``gain_bound`` of a co-designed
+        ``K0``, ...).
     k0 : {"nominal", "codesign"}
         ``K0`` from Step 1 (the paper's method) or co-designed with ``K1..KN``
-        (``variable_gain_synthesis(..., K0=None)``; bound it with ``step2.gain_bound``).
+        (``variable_gain_synthesis(..., K0=None)``: by default 5 % above its minimum γ at
+        the least gain, ``step2.suboptimality``; or bounded, ``step2.gain_bound``). Its
+        loop is judged against ``step1.sample_time`` when ``step2.sample_time`` is unset.
     compare : bool
         With ``k0="nominal"``: also solve the co-design and the best fixed robust gain
         (:func:`~adaptive_hinf.synthesis.compare_designs`, two more SDPs), both with
         ``||K0||₂`` bounded by ``step2.gain_bound`` or, without one, by the nominal
-        ``K0``'s (unbounded, both are near-singular), and warn when Theorem 1 on the
+        ``K0``'s (a comparison at equal gain size), and warn when Theorem 1 on the
         nominal ``K0`` is more than ``worse_factor`` times worse.
     worse_factor : float
     """
@@ -230,9 +233,13 @@ def _design(plant: UncertainAffineSystem, ellipsoid: Ellipsoid, weights: Perform
     warns: list[str] = []
     if cfg.k0 == "codesign":
         say("Theorem 1 with K0 co-designed")
-        d = variable_gain_synthesis(aug, ellipsoid, w, None, options=cfg.step2)
+        step2 = (cfg.step2 if cfg.step2.sample_time is not None or cfg.step1.sample_time
+                 is None else replace(cfg.step2, sample_time=cfg.step1.sample_time))
+        d = variable_gain_synthesis(aug, ellipsoid, w, None, options=step2)
+        warns.extend(d.warnings)  # its loop too fast for the sample time
+        warns.extend(_sampled_warnings(d, cfg.step1.sample_time, say))
         return PlantDesign(aug=aug, weights=w, step1=None, design=d, comparison=None,
-                           warnings=tuple(_sampled_warnings(d, cfg.step1.sample_time, say)),
+                           warnings=tuple(warns),
                            message=f"Theorem 1, K0 co-designed: {d.message}")
     say("Step 1: nominal H∞ gain K0")
     s1 = nominal_hinf_lmi(aug, w, options=cfg.step1)
@@ -244,12 +251,11 @@ def _design(plant: UncertainAffineSystem, ellipsoid: Ellipsoid, weights: Perform
     if cfg.compare:
         say("Step 2: Theorem 1 on K0, beside the co-designed K0 and the best fixed gain")
         # The alternatives with gains no larger than the nominal K0's (unless a bound is
-        # given): unbounded, they are near-singular (||K0|| ~ 1e8..1e10), which no sampled
-        # controller runs, and compare_designs would set them aside.
+        # given): compared at equal gain size, and each is one command away (the advice).
         bound = (cfg.step2.gain_bound if cfg.step2.gain_bound is not None
                  else float(np.linalg.norm(s1.K, 2)))
-        cmp = compare_designs(aug, ellipsoid, w, s1.K,
-                              options=replace(cfg.step2, gain_bound=bound))
+        cmp = compare_designs(aug, ellipsoid, w, s1.K, options=replace(
+            cfg.step2, gain_bound=bound, suboptimality=None))
         d = cmp.designs["given K0"]
         warns.extend(_comparison_warnings(d, cmp, cfg.worse_factor, bound))
     else:
