@@ -86,6 +86,34 @@ def test_codesign_respects_the_gain_bound(plant_file, tmp_path, capsys):
     assert "K0 co-designed" in capsys.readouterr().out
 
 
+def test_codesign_is_sized_by_default_and_warns_when_too_fast(plant_file, tmp_path, capsys):
+    """Issue 17 item 3: --k0 codesign without a bound is 5 % above its minimum γ at the
+    least gain; --suboptimality 0 gives the minimum-γ K0, whose loop is too fast for
+    --sample-time (the warning on stderr). Oracles: ||K0||₂ and the poles of Ā0 + B̄0K0
+    from numpy.linalg on the written gains; the certified γ of the files."""
+    from adaptive_hinf import load_design
+
+    def design(*extra):
+        out = tmp_path / f"c{len(extra)}"
+        assert main(["-q", "design", str(plant_file), "--out", str(out), "--k0", "codesign",
+                     "--sample-time", "0.001", *extra]) == 0
+        d = load_design(out / "design.json")
+        wmax = float(np.max(np.abs(np.linalg.eigvals(d.aug.A0 + d.aug.B0 @ d.K0))))
+        return d, wmax, capsys.readouterr()
+
+    capsys.readouterr()
+    sane, w_sane, io_sane = design()
+    low, w_low, io_low = design("--suboptimality", "0")
+    assert sane.gamma <= 1.05 * low.gamma * (1 + 1e-6)
+    assert np.linalg.norm(sane.K0, 2) <= 1e-3 * np.linalg.norm(low.K0, 2)
+    assert w_sane * 1e-3 < 1 and "too fast" not in io_sane.err
+    assert w_low * 1e-3 > 1 and "too fast for h = 0.001" in io_low.err
+    assert "above the minimum γ_min" in io_sane.out
+    assert main(["-q", "design", str(plant_file), "--out", str(tmp_path / "x"), "--k0",
+                 "codesign", "--gain-bound", "50", "--suboptimality", "0.1"]) == 2
+    assert "either gain_bound or a positive suboptimality" in capsys.readouterr().err
+
+
 def test_a_design_that_does_not_certify_exits_1_and_writes_nothing(plant_file, tmp_path,
                                                                    capsys):
     """An input gain whose ellipsoid reaches through zero (Σ_b = 100 × b0): the plant is not
