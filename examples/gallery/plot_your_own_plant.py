@@ -36,8 +36,9 @@ step1 = ah.nominal_hinf_lmi(aug, weights, options=ah.NominalHinfOptions(suboptim
 design = ah.variable_gain_synthesis(aug, delta, weights, step1.K)
 cert = design.certificate
 print(design.status.value, f"γ = {design.gamma:.4f}", f"checked at {cert.n_pairs} corner pairs")
-fixed = ah.robust_state_feedback(aug, delta, weights)
-print(f"best single robust gain over Δ: γ = {fixed.gamma:.4f}")
+fixed = ah.robust_state_feedback(aug, delta, weights)  # 5 % above its γ_min, least gain
+print(f"best single robust gain over Δ: γ = {fixed.gamma:.4f} (its γ_min = "
+      f"{fixed.info['gamma_min']:.4f}), ||K0||₂ = {fixed.gain_norm:.3g}")
 
 # %%
 # Margins

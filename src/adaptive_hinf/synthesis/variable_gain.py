@@ -20,7 +20,6 @@ from ._nominal_finish import gain_report
 from ._norms import is_hurwitz
 from ._registry import synthesis_backend, synthesis_method
 from ._vertex_method import lmi16_family
-from .nominal_lmi import DEFAULT_SUBOPTIMALITY, suboptimal_level
 from .certificate import (
     certify_variable_gains,
     collinear_groups,
@@ -29,6 +28,7 @@ from .certificate import (
     relevant_coordinates,
     vertex_pairs,
 )
+from .nominal_lmi import DEFAULT_SUBOPTIMALITY, suboptimal_level
 from .result import DesignStatus, VariableGainDesign
 
 logger = logging.getLogger("adaptive_hinf.synthesis.variable_gain")
