@@ -212,3 +212,32 @@ def test_suboptimality_option(paper_problem):
         VariableGainOptions(suboptimality=-0.1)
     with pytest.raises(ParameterError, match="either gain_bound or a positive"):
         VariableGainOptions(gain_bound=10.0, suboptimality=0.05)
+
+
+def test_a_failed_least_gain_stage_returns_the_minimum_gamma_design(paper_problem,
+                                                                     paper_designs):
+    """A back-end that solves the minimum-γ problem but no least-gain step: the result is
+    the minimum-γ design (bit for bit the suboptimality=0 one), said in its message, with
+    its warning kept."""
+    from adaptive_hinf.synthesis._clarabel_solve import solve_clarabel
+    from adaptive_hinf.synthesis._method_base import SynthesisBackend
+    from adaptive_hinf.synthesis._registry import BACKENDS, register_backend
+
+    def solve(problem, ellipsoid, w, k0, kk, gain):
+        if gain is not None and gain.mu is None:
+            return problem._failed(ellipsoid, w, k0, kk, DesignStatus.SOLVER_FAILED,
+                                   "refused", {}, 0)
+        return solve_clarabel(problem, ellipsoid, w, k0, kk, gain)
+
+    register_backend(SynthesisBackend(name="no-least-gain", formulation="conic",
+                                      solve=solve))
+    try:
+        aug, ell, w = paper_problem
+        d = variable_gain_synthesis(aug, ell, w, None, backend="no-least-gain")
+    finally:
+        BACKENDS.pop("no-least-gain")
+    ref = paper_designs["co"]
+    assert d.success and d.gamma == ref.gamma
+    np.testing.assert_array_equal(d.K0, ref.K0)
+    assert "so this is the minimum-γ design" in d.message and d.warnings
+    assert "least_gain_failed" in d.info and d.info["least_gain_solves"] >= 8
