@@ -241,3 +241,26 @@ def test_simulation_is_eq_1_with_the_pitch_held():
         x = sol.y[:, -1]
         np.testing.assert_allclose(x, [s["phi"][k + 1], s["r"][k + 1]], rtol=1e-9,
                                    atol=1e-11, err_msg=f"step {k}")
+
+
+def test_design_says_which_design_it_wrote(example, tmp_path):
+    """With the input weight 1 the comparison's least γ is not Theorem 1 on Step 1's K0;
+    the design written still is, and the output says so (it printed "Chosen: co-designed
+    K0" above a design.json of the given K0). Oracle: design.json's γ against the
+    comparison's given-K0 γ as printed."""
+    from adaptive_hinf.cli import main
+
+    out_dir = tmp_path / "w1"
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = main(["-q", "design", str(example["dir"] / "plant.json"), "--out",
+                     str(out_dir), "--input-weight", "1"])
+    text = buf.getvalue()
+    assert code == 0, text
+    best = re.search(r"Best within the gain limit: ([\w -]+?K0|best fixed gain)", text)
+    assert best is not None, text
+    given = _number(r"compared: given K0: γ = ([-+.\deE]+),", text)
+    written = json.loads((out_dir / "design.json").read_text())["gamma"]
+    assert written == pytest.approx(given, rel=RTOL)
+    assert best.group(1) == "co-designed K0"  # 2.05 against 2.31 (measured)
+    assert "written: Theorem 1 on the nominal K0, not the co-designed K0" in text

@@ -130,6 +130,9 @@ def run(args: argparse.Namespace) -> int:
     print(res.message)
     if res.comparison is not None:
         print(f"compared: {res.comparison.message}")
+        if res.comparison.best != "given K0":  # what is written is Theorem 1 on Step 1's K0
+            print(f"written: Theorem 1 on the nominal K0, not the {res.comparison.best} "
+                  "(--k0 codesign designs K0 and its gains together)")
     for w in res.warnings:
         print(f"{PROG}: warning: {w}", file=sys.stderr)
     d = res.design

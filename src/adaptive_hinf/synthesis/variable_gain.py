@@ -841,7 +841,7 @@ def compare_designs(
                      + ("" if ok else f" (above the gain limit {limit:.3g})"))
         if ok and d.gamma < best_g:
             best, best_g = name, d.gamma
-    message = "; ".join(parts) + f". Chosen: {best}"
+    message = "; ".join(parts) + f". Best within the gain limit: {best}"
     given = designs["given K0"]
     if best != "given K0" and given.success:
         message += (f" (Theorem 1 on the given K0 certifies {given.gamma:.6g}, "
