@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from obe_helpers import METHODS, make_identifier, random_problem
 
@@ -39,6 +39,9 @@ def _radius_tols(shapes, base):
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**31), m=st.integers(1, 5), n=st.integers(1, 120),
        at_bound=st.booleans(), per_sample=st.booleans())
+# fewer samples than parameters, the centre not a witness: the consistency check refused it
+# with smallest_noise_bound's DimensionError (found by hypothesis)
+@example(seed=268, m=5, n=3, at_bound=False, per_sample=True)
 def test_true_parameter_in_every_ellipsoid(method, seed, m, n, at_bound, per_sample):
     rng = np.random.default_rng(seed)
     theta, Phi, y, g = random_problem(rng, m, n, at_bound=at_bound, per_sample=per_sample)

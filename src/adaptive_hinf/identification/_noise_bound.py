@@ -162,5 +162,10 @@ def consistency_ratio(Phi: FloatArray, y: FloatArray, gamma: FloatArray,
         return math.nan, None
     if witness is not None and is_consistent(Phi, y, gamma, witness):
         return math.nan, witness
+    if Phi.shape[0] < Phi.shape[1]:  # fewer samples than parameters so far: one small LP
+        # (smallest_noise_bound refuses such a regression from a user; an identifier that
+        # has seen only a few samples still asks whether they are consistent)
+        t, theta = _lp(Phi, y, gamma)
+        return t, theta
     nb = smallest_noise_bound(Phi, y, weights=gamma)
     return nb.gamma_star, nb.theta
