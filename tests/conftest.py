@@ -131,9 +131,14 @@ def published_bisection():
 #: never compile it. A test that runs the kernel without the mark is still correct: it only
 #: costs that worker a compile of its own when the cache is empty.
 KERNEL_GROUP = "simulation-kernel"
-#: Fixtures that run the kernel (tests/hostile/conftest.py: the tiny campaign's reference
-#: metrics, computed once per worker): their users join the group too.
-KERNEL_FIXTURES = frozenset({"reference_metrics"})
+#: Fixtures that run the kernel, computed once per worker (found by tracing the kernel's
+#: callers through a fast-tier run): their users join the group too.
+KERNEL_FIXTURES = frozenset({
+    "reference_metrics",  # tests/hostile/conftest.py: the tiny campaign's metrics
+    "small_local_results",  # tests/campaign/conftest.py: the small campaign
+    "small_study",  # tests/margins/test_adaptive_study.py (and a namesake in workflows)
+    "short_reproduction",  # tests/workflows/test_reproduce_options.py
+})
 
 
 def pytest_configure(config: pytest.Config) -> None:
