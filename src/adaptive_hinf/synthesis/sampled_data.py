@@ -128,6 +128,10 @@ DIRECT_SOLVER_DEFAULTS: dict[str, Any] = {"iterative_refinement_enable": False,
 #: The SDP back-ends of the sampled-data certificate (:class:`SampledDataOptions`).
 SampledBackend = Literal["clarabel", "cvxpy"]
 _SAMPLED_BACKENDS: tuple[str, ...] = ("clarabel", "cvxpy")
+#: The coordinates of the sampled-data SDPs (``SampledDataOptions.scaling``).
+_SCALINGS: tuple[str, ...] = ("auto", "balance", "lyapunov", "none")
+#: ``info["retry"]`` of a certificate solved in :func:`_lyapunov_scaling`'s coordinates.
+_LYAPUNOV_RETRY = "the law's P coordinates, time in samples"
 
 
 @dataclass(frozen=True)
@@ -157,9 +161,11 @@ class SampledDataOptions:
     certificate_rtol : float
         The assembled LMIs are checked at ``γ_checked = γ_certified (1 + certificate_rtol)``.
     eig_margin : float
-        Every assembled LMI block must have ``λ_max < -eig_margin · max(1, ‖F‖₂)`` (a
-        margin against rounding in the check, ~25 times the eigenvalue error bound
-        ``dim·ε·‖F‖`` of a symmetric eigensolver), and ``P, U`` ``λ_min > eig_margin·‖·‖``.
+        Every assembled LMI block, equilibrated by an exact power-of-2 diagonal congruence
+        ``D F D`` (diagonal near -1; the inertia is that of ``F``), must have
+        ``λ_max < -eig_margin · max(1, ‖DFD‖₂)`` (a margin against rounding in the check,
+        ~25 times the eigenvalue error bound ``dim·ε·‖DFD‖`` of a symmetric eigensolver),
+        and ``P, U`` (equilibrated alike) ``λ_min > eig_margin·‖·‖``.
     recenter : float
         If the minimum-γ solution fails the check (it sits on the boundary of the LMIs), γ
         is raised by this relative amount and the LMI margin maximised instead (default
@@ -175,18 +181,22 @@ class SampledDataOptions:
         ``"polytope"`` of
         :meth:`~adaptive_hinf.models.Ellipsoid.circumscribing_vertices` (the LMIs are
         bi-affine in ``(θ, θ̂)``, so any polytope containing Δ is sound).
-    scaling : {"auto", "balance", "none"}
+    scaling : {"auto", "balance", "lyapunov", "none"}
         ``"auto"`` (default): use the coordinates ``x̄ = T x̃`` with ``T`` the diagonal
         balancing of ``|Ā0 + B̄0K0|`` (powers of 2), a similarity under which the LMIs are
-        congruent, and Clarabel's static regularisation at 1e-7 (its KKT factorisation is
-        what fails on plants with fast actuators or high gains). ``backend="clarabel"``
-        solves in the balanced coordinates first, then (on a failure) in the user's, then
-        balanced and regularised; ``backend="cvxpy"`` in the user's first, then
-        regularised, then balanced. The answer is mapped back and checked in the user's
-        coordinates (:func:`check_sampled_variables`); ``info["scaling_T"]`` and
-        ``info["retry"]`` say which solve it came from. ``"none"``: one solve, in the
-        user's coordinates. ``"balance"``: the balanced coordinates only (the bisection of
-        :func:`certify_max_sample_time`). When the direct form fails (not proved
+        congruent, the coordinates of the law's ``P`` with time measured in samples
+        (``T ≈ diag(P_law⁻¹)^(1/2)`` and ``t' = t/h``, also exact; see ``_Coordinates``),
+        and Clarabel's static regularisation at 1e-7 (its KKT factorisation is what fails
+        on plants with fast actuators or high gains). ``backend="clarabel"`` solves in the
+        balanced coordinates first, then (on a failure) in the law's P coordinates, in
+        the user's, then balanced and regularised; ``backend="cvxpy"`` in the user's
+        first, then regularised, balanced, the law's P coordinates. The answer is mapped
+        back and checked in the user's coordinates (:func:`check_sampled_variables`);
+        ``info["scaling_T"]``, ``info["time_scale"]`` and ``info["retry"]`` say which
+        solve it came from. ``"none"``: one solve, in the user's coordinates.
+        ``"balance"``: the balanced coordinates only; ``"lyapunov"``: the law's P
+        coordinates only (the bisection of :func:`certify_max_sample_time` uses the one
+        that certified its shortest interval). When the direct form fails (not proved
         infeasible) in every coordinates tried, the cvxpy form is tried last (``"auto"``
         and ``"balance"``), as Theorem 1 falls back to it.
     diagnose : bool
@@ -206,7 +216,7 @@ class SampledDataOptions:
     recenter: float = 1e-3
     solver_options: dict[str, Any] = field(default_factory=lambda: dict(SAMPLED_SOLVER_DEFAULTS))
     vertices: VertexSet | None = None
-    scaling: Literal["auto", "balance", "none"] = "auto"
+    scaling: Literal["auto", "balance", "lyapunov", "none"] = "auto"
     diagnose: bool = True
 
     def __post_init__(self) -> None:
@@ -215,9 +225,9 @@ class SampledDataOptions:
         if self.backend not in _SAMPLED_BACKENDS:
             raise ParameterError(
                 f"backend must be one of {_SAMPLED_BACKENDS}; got {self.backend!r}")
-        if self.scaling not in ("auto", "balance", "none"):
+        if self.scaling not in _SCALINGS:
             raise ParameterError(
-                f"scaling must be 'auto', 'balance' or 'none'; got {self.scaling!r}")
+                f"scaling must be one of {_SCALINGS}; got {self.scaling!r}")
         as_positive_scalar(self.boundary_layer, "boundary_layer", allow_zero=True)
         if self.hold_tol is not None:
             as_positive_scalar(self.hold_tol, "hold_tol", allow_zero=True)
@@ -512,8 +522,32 @@ def _variables(nb: int, dz: int, adaptive: bool) -> dict[str, Any]:
     return out
 
 
+def _equilibrated(F: FloatArray, keep: slice | None = None) -> FloatArray:
+    """``D F D`` with ``D`` diagonal, ``D_ii`` the power of 2 nearest ``|F_ii|^(-1/2)`` (1 where
+    ``F_ii`` is 0, and on the rows of ``keep``): a congruence, so the inertia is that of ``F``
+    (Sylvester), and exact in floating point (powers of 2 only move exponents).
+
+    Why: in badly scaled coordinates (a 5 ms actuator in mN m beside an integral state) the
+    diagonal of an LMI block spans twelve orders of magnitude, and the eigenvalues of ``F``
+    itself are known only to ``dim·ε·‖F‖``, which hides a negative definite direction of
+    size ``|F_ii|``. Those of ``D F D`` (diagonal near -1) are resolved; a componentwise
+    rounding error of ``F``'s entries is scaled with them, so the test is no weaker.
+    """
+    dg = np.abs(np.diag(F))
+    ok = (dg > 0) & np.isfinite(dg)
+    d = np.ones_like(dg)
+    d[ok] = np.exp2(np.round(-0.5 * np.log2(dg[ok])))
+    if keep is not None:
+        d[keep] = 1.0
+    return d[:, None] * F * d[None, :]
+
+
 def _delta_min(F: FloatArray, w_idx: slice, delta_used: float) -> float:
-    """Least ``δ`` with ``F(δ) ≺ 0`` given ``F`` assembled at ``delta_used`` (Schur on ω)."""
+    """Least ``δ`` with ``F(δ) ≺ 0`` given ``F`` assembled at ``delta_used`` (Schur on ω).
+
+    Computed on :func:`_equilibrated` ``F`` with the ``ω`` rows unscaled: the Schur
+    complement on ``ω`` is invariant under a congruence of the other rows."""
+    F = _equilibrated(F, keep=w_idx)
     n = F.shape[0]
     rest = np.r_[0:w_idx.start, w_idx.stop:n]
     frr = F[np.ix_(rest, rest)]
@@ -543,16 +577,22 @@ def check_sampled_variables(
 ) -> tuple[float, float, FloatArray, list[str]]:
     """Verify numerical LMI variables at all corner pairs (NumPy only).
 
+    Every matrix is tested through its :func:`_equilibrated` form ``D F D`` (a power-of-2
+    diagonal congruence computed from ``F`` alone, so nothing of the solver enters): ``P, U``
+    need ``λ_min(DPD) > eig_margin·max(1, λ_max(DPD))``, each LMI block
+    ``λ_max(DFD) < -eig_margin·max(1, ‖DFD‖₂)``.
+
     Returns
     -------
     gamma_certified, gamma_checked, lmi_max_eig (n_pairs, 2), messages
+        ``lmi_max_eig`` holds ``λ_max(DFD)`` (its sign is that of ``λ_max(F)``).
     """
     msgs: list[str] = []
     nb = loop.Ac.shape[1]
     la = loop.Bw.shape[2]
     w_idx = slice(3 * nb, 3 * nb + la)
     for key in ("P", "U"):
-        ev = np.linalg.eigvalsh(values[key])
+        ev = np.linalg.eigvalsh(_equilibrated(values[key]))
         if not ev[0] > eig_margin * max(1.0, ev[-1]):
             msgs.append(f"{key} is not positive definite (λ_min = {ev[0]:.3g})")
     if values["sigma"] < 0:
@@ -575,7 +615,7 @@ def check_sampled_variables(
     lmax = np.empty((loop.n_pairs, 2))
     for p in range(loop.n_pairs):
         for j, F in enumerate(sampled_lmi_blocks(loop, p, sample_time, checked)):
-            ev = np.linalg.eigvalsh(F)
+            ev = np.linalg.eigvalsh(_equilibrated(F))
             lmax[p, j] = ev[-1]
             if not ev[-1] < -eig_margin * max(1.0, float(np.max(np.abs(ev)))):
                 msgs.append(
@@ -693,53 +733,65 @@ def certify_sampled(
                       f"the sampled-data LMIs on the {opts.vertices} vertices cannot hold at "
                       f"h = {h:.6g} s ({1 / h:.4g} Hz): {lmi_frozen.describe()}. "
                       + deployed_text())
-    t_bal = _sampled_scaling(design) if opts.scaling != "none" else None
-    if t_bal is not None and np.all(t_bal == 1.0):
-        t_bal = None
+    user = _Coordinates()
+    balanced = user
+    lyapunov = _Coordinates(alpha=h)
+    if opts.scaling != "none":
+        t_bal = _sampled_scaling(design)
+        if not np.all(t_bal == 1.0):
+            balanced = _Coordinates(t=t_bal)
+        t_lyap = _lyapunov_scaling(design)
+        lyapunov = _Coordinates(t=None if np.all(t_lyap == 1.0) else t_lyap, alpha=h)
     regularised = opts
     if (opts.backend == "clarabel" or opts.solver.upper() == "CLARABEL") and (
             "static_regularization_constant" not in opts.solver_options):
         regularised = replace(opts, solver_options={
             **opts.solver_options, "static_regularization_constant": 1e-7})
-    retries: list[tuple[str, SampledDataOptions, FloatArray | None]] = []
-    first: FloatArray | None
+    # The coordinates of the law's P with time in samples (_lyapunov_scaling, _Coordinates):
+    # what certifies the airframes with a fast actuator (a 5 ms motor beside an integral
+    # state), where the balanced coordinates leave the KKT system singular.
+    in_lyapunov = (_LYAPUNOV_RETRY, opts, lyapunov)
+    retries: list[tuple[str, SampledDataOptions, _Coordinates]] = []
     # the earlier formulation, the last resort of the direct one (as for Theorem 1)
-    as_cvxpy = ("the cvxpy form", replace(opts, backend="cvxpy"), None)
-    if opts.scaling == "balance":
+    as_cvxpy = ("the cvxpy form", replace(opts, backend="cvxpy"), user)
+    if opts.scaling == "none":
+        first = user
+    elif opts.scaling == "balance":
         # the bisection of certify_max_sample_time: balanced, then the cvxpy form
-        first = t_bal
+        first = balanced
         if opts.backend == "clarabel":
             retries.append(as_cvxpy)
-    elif opts.backend == "clarabel" and t_bal is not None:
+    elif opts.scaling == "lyapunov":
+        first = lyapunov
+    elif opts.backend == "clarabel" and balanced.t is not None:
         # The direct form is solved in the balanced coordinates first (its KKT system is
         # badly scaled in the user's on plants whose states differ by orders of magnitude,
-        # the paper's among them); then in the user's, then regularised, then as cvxpy.
-        first = t_bal
-        retries += [("the user's coordinates", opts, None),
-                    ("Clarabel static regularisation 1e-7", regularised, t_bal), as_cvxpy]
+        # the paper's among them); then in the law's P coordinates with time in samples,
+        # in the user's, balanced and regularised, then as cvxpy.
+        first = balanced
+        retries += [in_lyapunov, ("the user's coordinates", opts, user),
+                    ("Clarabel static regularisation 1e-7", regularised, balanced), as_cvxpy]
     else:
         # Retries when the solver fails: Clarabel's static regularisation raised (its KKT
-        # factorisation is what breaks on these SDPs), then the balanced coordinates.
-        first = None
-        if opts.scaling != "none":
-            if regularised is not opts:
-                retries.append(("Clarabel static regularisation 1e-7", regularised, None))
-            retries.append(("balanced state scaling", regularised, _sampled_scaling(design)))
-    status, message, info, values, checked = _sampled_sdp(
-        loop if first is None else _scaled_loop(loop, first), loop, h, opts, first)
-    if first is not None:
-        info = {**info, "scaling_T": first.tolist()}
+        # factorisation is what breaks on these SDPs), then the balanced coordinates, then
+        # the law's P coordinates with time in samples.
+        first = user
+        if regularised is not opts:
+            retries.append(("Clarabel static regularisation 1e-7", regularised, user))
+        if balanced.t is not None:
+            retries.append(("balanced state scaling", regularised, balanced))
+        retries.append(in_lyapunov)
+    status, message, info, values, checked = _sampled_sdp(loop, h, opts, first)
     tried: list[str] = []
-    for what, o2, t in retries:
+    for what, o2, coords in retries:
         if status is None or status is DesignStatus.INFEASIBLE:
             break  # solved, or infeasibility proved by the solver: nothing to retry
-        src = loop if t is None else _scaled_loop(loop, t)
-        status_r, message_r, info_r, values_r, checked_r = _sampled_sdp(src, loop, h, o2, t)
-        tried.append(what + ("" if t is None else f" T = {t.tolist()}"))
-        if status_r is None or status_r is DesignStatus.CERTIFICATE_FAILED:
+        status_r, message_r, info_r, values_r, checked_r = _sampled_sdp(loop, h, o2, coords)
+        where = coords.describe()
+        tried.append(what + (f" ({where})" if where else ""))
+        if (status_r is None or status_r is DesignStatus.CERTIFICATE_FAILED
+                or status_r is DesignStatus.INFEASIBLE):
             info_r = {**info_r, "retry": what, "first_attempt": message}
-            if t is not None:
-                info_r["scaling_T"] = t.tolist()
             status, message, info, values, checked = (status_r, message_r, info_r,
                                                       values_r, checked_r)
     if status is not None and tried:
@@ -781,6 +833,66 @@ def _sampled_scaling(design: Any) -> FloatArray:
     _, (t, _perm) = sla.matrix_balance(np.abs(aug.A0 + aug.B0 @ k0), permute=False,
                                        separate=True)
     return np.asarray(t, dtype=np.float64)
+
+
+def _lyapunov_scaling(design: Any) -> FloatArray:
+    """Diagonal state scaling (powers of 2) ``T ≈ diag(X)^(1/2)``, ``X = P_law⁻¹``: in
+    ``x̄ = T x̃`` the design's Lyapunov matrix ``T P_law T`` has a diagonal near 1/diag(X̃)
+    with ``X̃ = T⁻¹XT⁻¹`` of unit diagonal (the coordinates Theorem 1's certificate sees
+    as round)."""
+    _, _, _, _, _, p_law = _design_parts(design)
+    x = np.linalg.inv(p_law)
+    dx = np.abs(np.diag(x))
+    if not (np.all(np.isfinite(dx)) and np.all(dx > 0)):
+        return np.ones(p_law.shape[0])
+    return np.exp2(np.round(0.5 * np.log2(dx)))
+
+
+@dataclass(frozen=True, eq=False)
+class _Coordinates:
+    """Where a sampled-data SDP is solved: ``x̄ = diag(t) x̃`` and time in units of ``α``
+    (``t' = t/α``, so ``h' = h/α``).
+
+    Both are exact. The state change is a similarity (the LMIs congruent). The time change
+    maps ``A_c, A_d, B̄ω`` to ``α A_c, α A_d, α B̄ω`` and ``h`` to ``h/α`` with ``C``, ``Γ``,
+    ``Q`` and γ unchanged; the LMIs of the two problems are congruent by
+    ``blockdiag(I, αI, αI, I)`` on ``ζ = [x̄; dx̄/dt; v; ω_a]`` (and ``α`` on the ``N``
+    column of the ``τ = h`` block), so a solution maps back by ``P = αP̃``, ``U = α²Ũ``,
+    ``P2 = αP̃2``, ``P3 = α²P̃3``, ``N = α·blockdiag(I, αI, αI, I) Ñ``, ``σ``, ``δ`` unchanged
+    (:meth:`back`). Measuring time in samples (``α = h``) puts the derivative blocks
+    on the scale of the state blocks, which the solver's KKT system needs on plants with a
+    fast actuator.
+    """
+
+    t: FloatArray | None = None
+    alpha: float = 1.0
+
+    def loop(self, loop: SampledLoopData) -> SampledLoopData:
+        scaled = loop if self.t is None else _scaled_loop(loop, self.t)
+        if self.alpha == 1.0:
+            return scaled
+        a = self.alpha
+        return replace(scaled, Ac=a * scaled.Ac, Ad=a * scaled.Ad, Bw=a * scaled.Bw)
+
+    def sample_time(self, h: float) -> float:
+        return h / self.alpha
+
+    def back(self, values: dict[str, Any], nb: int, la: int) -> dict[str, Any]:
+        """The solution in the user's coordinates and time."""
+        out = dict(values)
+        a = self.alpha
+        if a != 1.0:
+            n = np.asarray(values["N"])
+            out.update(P=a * values["P"], U=a * a * values["U"], P2=a * values["P2"],
+                       P3=a * a * values["P3"],
+                       N=np.concatenate([a * n[:nb], a * a * n[nb:3 * nb], a * n[3 * nb:]]))
+        return out if self.t is None else _unscale_values(out, self.t, la)
+
+    def describe(self) -> str:
+        parts = [] if self.t is None else [f"T = {self.t.tolist()}"]
+        if self.alpha != 1.0:
+            parts.append(f"time in units of {self.alpha:.6g} s")
+        return ", ".join(parts)
 
 
 def _scaled_loop(loop: SampledLoopData, t: FloatArray) -> SampledLoopData:
@@ -893,19 +1005,24 @@ _SDP_BACKENDS: dict[str, Callable[[SampledLoopData, float, SampledDataOptions],
     "clarabel": _sdp_clarabel, "cvxpy": _sdp_cvxpy}
 
 
-def _sampled_sdp(loop: SampledLoopData, user: SampledLoopData, h: float,
-                 opts: SampledDataOptions, t: FloatArray | None
+def _sampled_sdp(user: SampledLoopData, h: float, opts: SampledDataOptions,
+                 coords: _Coordinates
                  ) -> tuple[DesignStatus | None, str, dict[str, Any], dict[str, Any] | None,
                             tuple[float, float, FloatArray, list[str]] | None]:
-    """Solve the sampled-data SDP on ``loop`` (scaled by ``t`` when given) and check the
-    answer, mapped back, on the user's ``user`` loop. Returns ``(status, message, info,
+    """Solve the sampled-data SDP of the user's loop ``user`` in the coordinates ``coords``
+    and check the answer, mapped back, on ``user``. Returns ``(status, message, info,
     values, (γ_cert, γ_checked, λ_max, messages))``; ``status`` None: solved."""
-    la = loop.Bw.shape[2]
+    nb, la = user.Ac.shape[1], user.Bw.shape[2]
 
     def back(vals: dict[str, Any]) -> dict[str, Any]:
-        return vals if t is None else _unscale_values(vals, t, la)
+        return coords.back(vals, nb, la)
 
-    status, message, info, raw, recenter = _SDP_BACKENDS[opts.backend](loop, h, opts)
+    status, message, info, raw, recenter = _SDP_BACKENDS[opts.backend](
+        coords.loop(user), coords.sample_time(h), opts)
+    if coords.t is not None:
+        info = {**info, "scaling_T": coords.t.tolist()}
+    if coords.alpha != 1.0:
+        info = {**info, "time_scale": coords.alpha}
     if status is not None or raw is None:
         return status or DesignStatus.SOLVER_FAILED, message, info, None, None
     values = back(raw)
@@ -1397,8 +1514,9 @@ def certify_max_sample_time(
         # certificate at h_min needed one (near h₁ the SDP is at the edge of feasibility
         # and fails often; retrying there would triple the cost for nothing).
         base = options or SampledDataOptions()
-        inner: Literal["auto", "balance", "none"] = (
-            base.scaling if "retry" in best.info
+        inner: Literal["auto", "balance", "lyapunov", "none"] = (
+            "lyapunov" if best.info.get("retry") == _LYAPUNOV_RETRY
+            else base.scaling if "retry" in best.info
             else "balance" if "scaling_T" in best.info else "none")
         quiet = replace(base, diagnose=False, scaling=inner)
         top = certify_sampled(design, h_hi, options=quiet)
