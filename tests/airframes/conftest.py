@@ -3,7 +3,10 @@
 Quadrotor yaw: :func:`adaptive_hinf.plants.quadrotor_yaw.quadrotor_yaw` (rotorpy's
 Hummingbird at hover, its one home, shared with the rotorpy flights). Servo:
 ``G = 10/(s(0.1 s + 1))``, gain ±30 %. Navion pitch: :func:`navion_pitch`. The helicopter's
-yaw-rate model identified from its ULog: :func:`identified_helicopter_yaw`.
+yaw-rate model identified from its ULog: :func:`identified_helicopter_yaw`. The paper's
+helicopter with its tail servo as a state: :func:`helicopter_tail_servo` (the plant
+``examples/gallery/plot_helicopter_tail_servo.py`` builds inline, to stay a standalone
+script).
 """
 
 from __future__ import annotations
@@ -21,8 +24,8 @@ from adaptive_hinf.models import (
 from adaptive_hinf.models.parameter_ranges import RangeModel
 from adaptive_hinf.plants.quadrotor_yaw import quadrotor_yaw
 
-__all__ = ["HELICOPTER_LOG", "NAVION", "NAVION_RANGES", "identified_helicopter_yaw",
-           "navion_pitch", "quadrotor_yaw", "servo"]
+__all__ = ["HELICOPTER_LOG", "NAVION", "NAVION_RANGES", "helicopter_tail_servo",
+           "identified_helicopter_yaw", "navion_pitch", "quadrotor_yaw", "servo"]
 
 
 def servo():
@@ -95,3 +98,27 @@ def identified_helicopter_yaw():
     li = identify_from_log(HELICOPTER_LOG, spec)
     assert li.plant is not None
     return li.plant.system, li.plant.ellipsoid
+
+
+#: Bandwidth of the tail servo ``θ̇_tr = ω_s (θ_cmd − θ_tr)`` (rad/s), a hobby servo's.
+TAIL_SERVO_OMEGA = 20.0
+
+
+def helicopter_tail_servo() -> tuple[UncertainAffineSystem, Ellipsoid, PerformanceWeights]:
+    """``(plant, ellipsoid, weights)``: the paper's yaw model (eq 7) with the tail servo as a
+    third state, the uncertain input gain ``72.32 (1 + θ3)`` moved into ``A`` (the entry from
+    ``θ_tr`` to ``ṙ``); Σ of the paper; weights ``[∫e, φ, r, θ_tr] → (4, 1, 1, 0.1)``, ``D = 1``.
+    """
+    from adaptive_hinf.models import augment_with_integrator
+    from adaptive_hinf.plants import paper_yaw_ellipsoid
+    from adaptive_hinf.workflows import tracking_weights
+
+    ws = TAIL_SERVO_OMEGA
+    a0 = np.array([[0.0, 1.0, 0.0], [-3.33, -1.38, 72.32], [0.0, 0.0, -ws]])
+    a = np.zeros((3, 3, 3))
+    a[0, 1, 0], a[1, 1, 1], a[2, 1, 2] = -3.33, -1.38, 72.32  # δk5, δk1, δgain
+    plant = UncertainAffineSystem(a0, a, [[0.0], [0.0], [ws]], [[0.0], [1.0], [0.0]],
+                                  [[1.0, 0.0, 0.0]], B=np.zeros((3, 3, 1)))
+    weights = tracking_weights(augment_with_integrator(plant), state=[4.0, 1.0, 1.0, 0.1],
+                               input=1.0)
+    return plant, paper_yaw_ellipsoid(), weights

@@ -15,6 +15,7 @@ import pytest
 
 from adaptive_hinf.models import Ellipsoid, augment_with_integrator
 from adaptive_hinf.synthesis import (
+    DesignStatus,
     NominalHinfOptions,
     SampledDataOptions,
     VariableGainOptions,
@@ -30,6 +31,7 @@ from adaptive_hinf.synthesis import (
 from .conftest import (
     NAVION,
     NAVION_RANGES,
+    helicopter_tail_servo,
     identified_helicopter_yaw,
     navion_pitch,
     quadrotor_yaw,
@@ -170,21 +172,67 @@ def test_motor_lag_steps_1_and_2_certify(quad3):
     assert step2.certificate.success and step2.certificate.n_pairs == 16
 
 
-@pytest.mark.slow  # every sampled-data SDP form and scaling is tried and fails: 49 s loaded
-@pytest.mark.xfail(strict=True, reason="issue 17, open: Clarabel fails on the sampled-data "
-                   "SDP of the motor-lag airframe, in the cvxpy form and in the direct form "
-                   "(issue 20: NumericalError in T- and √T-balanced coordinates, "
-                   "AlmostSolved answers with P or U indefinite when regularised); no "
-                   "unstable pair that law (17) reaches exists at 500 Hz")
+@pytest.mark.slow  # the balanced solve fails (NumericalError), then the retry: 27 s loaded
 def test_motor_lag_sampled_at_500hz(quad3):
+    """Issue 17: certified at 500 Hz, solved in the law's P coordinates with time in samples
+    (the balanced ones span 2^16 and Clarabel stops on a NumericalError there). Oracle: the
+    NumPy check in the user's coordinates at all 16 box pairs, both LMIs (``λ_max < 0`` of
+    every block, equilibrated, with the margin 1e-13·‖DFD‖; γ checked at 1 + 1e-6)."""
     cert = certify_sampled(quad3[4], 1 / 500)
-    assert cert.success
+    assert cert.success, cert.message
+    assert cert.status is DesignStatus.OPTIMAL and cert.lmi_max_eig.shape == (16, 2)
+    assert np.all(cert.lmi_max_eig < 0) and cert.p_min_eig > 0 and cert.u_min_eig > 0
+    assert math.isfinite(cert.gamma_certified) and cert.gamma_certified > 0
+    assert "500 Hz" in cert.message
 
 
 def test_motor_lag_at_500hz_names_no_unstable_reachable_pair(quad3):
     design = quad3[4]
     assert not frozen_sampled_check(design, 1 / 500, pairs="reachable").unstable
     assert not law_frozen_check(design, 1 / 500).unstable
+
+
+# ---------------------------------------------------------------- helicopter + tail servo
+@pytest.fixture(scope="module")
+def heli_servo():
+    plant, ell, w = helicopter_tail_servo()
+    aug = augment_with_integrator(plant)
+    step1 = nominal_hinf_lmi(aug, w, options=NominalHinfOptions(sample_time=1 / 50))
+    return variable_gain_synthesis(aug, ell, w, step1.K)
+
+
+def test_tail_servo_theorem_1_and_law_at_50hz(heli_servo):
+    """Gallery 6(c): Theorem 1 certified at the 64 box pairs (NumPy), γ = 2.3172 (measured,
+    rel 1e-3); law (17) in the loop on the frozen plants stable at 50 Hz (growth < 1) and
+    diverging at 20 Hz (a counterexample there)."""
+    d = heli_servo
+    assert d.success and d.certificate.success and d.certificate.n_pairs == 64
+    assert d.gamma == pytest.approx(2.3172, rel=1e-3)
+    assert not law_frozen_check(d, 1 / 50).unstable
+    assert law_frozen_check(d, 1 / 20).unstable
+
+
+@pytest.mark.slow  # one sampled-data SDP per coordinates tried, law (17) in the loop: ~20 s
+def test_tail_servo_at_50hz_is_infeasible_not_a_crash(heli_servo):
+    """At 50 Hz the sampled-data LMIs have no solution for these gains: the solver proves it
+    (a status, INFEASIBLE, not a solver failure), and the message says law (17) in the loop
+    is not shown unstable there (the input-delay certificate is sufficient only)."""
+    cert = certify_sampled(heli_servo, 1 / 50)
+    assert not cert.success and cert.status is DesignStatus.INFEASIBLE
+    assert cert.info["solver_status"] in ("PrimalInfeasible", "AlmostPrimalInfeasible")
+    assert "infeasible at h = 0.02 s" in cert.message and "not shown unstable" in cert.message
+    assert cert.law_frozen is not None and not cert.law_frozen.unstable
+
+
+@pytest.mark.slow  # one sampled-data SDP with its retries: ~30 s loaded
+def test_tail_servo_certified_at_its_longest_interval(heli_servo):
+    """The longest interval certified (h₁ from certify_max_sample_time, 2 % bisection,
+    measured): certified there, the NumPy check in the user's coordinates at all 64 box
+    pairs (every block's λ_max < 0)."""
+    cert = certify_sampled(heli_servo, H1_TAIL_SERVO)
+    assert cert.success, cert.message
+    assert np.all(cert.lmi_max_eig < 0) and cert.lmi_max_eig.shape == (64, 2)
+    assert math.isfinite(cert.gamma_certified)
 
 
 # ---------------------------------------------------------------- servo

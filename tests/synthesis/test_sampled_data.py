@@ -265,3 +265,75 @@ def test_law_inequality_behind_the_switching_cost(published, beta, rng):
         th = ell.boundary_point(ell.sigma @ g if rng.random() < 0.7 else rng.normal(size=3))
         worst = max(worst, (g @ th - g @ th_hat) / (xb @ xb))
     assert worst <= c + 1e-12 * law.switching_scale
+
+
+# ---------------------------------------------------------------- coordinates of the solve
+def _random_values(rng, nb, la):
+    dz = 3 * nb + la
+    sym = rng.normal(size=(2, nb, nb))
+    return {"P": sym[0] + sym[0].T + 10 * np.eye(nb), "U": sym[1] @ sym[1].T + np.eye(nb),
+            "P2": rng.normal(size=(nb, nb)), "P3": rng.normal(size=(nb, nb)),
+            "N": rng.normal(size=(dz, nb)), "sigma": 0.7, "delta": 5.0}
+
+
+@pytest.mark.parametrize("alpha", [1.0, 0.01, 37.0])
+def test_solve_coordinates_are_a_congruence(published, rng, alpha):
+    """The state scaling ``x̄ = T x̃`` and the time unit ``α`` of ``_Coordinates``: variables
+    ``ṽ`` at ``h/α`` in the scaled loop, mapped back, give the user's LMIs
+    ``F = E F̃ E`` with ``E = blockdiag(T⁻¹, αT⁻¹, αT⁻¹, I, I)`` (and ``αT⁻¹`` on the ``N``
+    column of the τ = h block), which is what makes the mapped answer a certificate.
+    Oracle: the two assemblies of sampled_lmi_blocks, rel 1e-12 of ‖F‖."""
+    from adaptive_hinf.synthesis.sampled_data import (
+        _Coordinates,
+        _lyapunov_scaling,
+        sampled_lmi_blocks,
+        sampled_loop_data,
+    )
+
+    loop = sampled_loop_data(published)
+    nb, la, q = loop.Ac.shape[1], loop.Bw.shape[2], loop.Cc.shape[0]
+    t = _lyapunov_scaling(published)
+    assert np.all(np.log2(t) == np.round(np.log2(t)))  # powers of 2
+    coords = _Coordinates(t=t, alpha=alpha)
+    h = 0.01
+    tv = _random_values(rng, nb, la)
+    uv = coords.back(tv, nb, la)
+    ti = np.diag(1 / t)
+    e = sla_block_diag(ti, alpha * ti, alpha * ti, np.eye(la), np.eye(q))
+    for p in (0, 17, 63):
+        f0s, fhs = sampled_lmi_blocks(coords.loop(loop), p, coords.sample_time(h), tv)
+        f0, fh = sampled_lmi_blocks(loop, p, h, uv)
+        np.testing.assert_allclose(f0, e @ f0s @ e, rtol=0, atol=1e-12 * np.abs(f0).max())
+        eh = sla_block_diag(e, alpha * ti)
+        np.testing.assert_allclose(fh, eh @ fhs @ eh, rtol=0, atol=1e-12 * np.abs(fh).max())
+
+
+def sla_block_diag(*blocks):
+    from scipy.linalg import block_diag
+
+    return block_diag(*blocks)
+
+
+def test_equilibrated_check_resolves_a_badly_scaled_block():
+    """A negative definite block in badly scaled coordinates (``F = S M S``, ``M`` with
+    eigenvalues in [-2, -1], ``S`` spanning 1e-6..1e6): the eigenvalues of ``F`` itself are
+    known to ``dim·ε·‖F‖`` only (its λ_max, about -1e-12, is far below that), those of the
+    power-of-2 congruence ``D F D`` are in [-8, -1/8] (the diagonal within a factor 2 of
+    -1), with the same inertia. Oracle: Sylvester's law and the construction of M."""
+    from adaptive_hinf.synthesis.sampled_data import _equilibrated
+
+    rng = np.random.default_rng(3)
+    q, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+    m = -q @ np.diag(np.linspace(1.0, 2.0, 6)) @ q.T
+    s = np.diag(np.logspace(-6, 6, 6))
+    f = s @ m @ s
+    ev = np.linalg.eigvalsh(f)
+    # the unequilibrated test (margin 1e-13·‖F‖) cannot pass: λ_max is lost in rounding
+    assert not ev[-1] < -1e-13 * np.abs(ev).max()
+    evd = np.linalg.eigvalsh(_equilibrated(f))
+    assert evd[0] >= -8 and evd[-1] <= -1 / 8
+    d = np.diag(_equilibrated(f))
+    assert np.all((d <= -0.5) & (d >= -2.0))
+    # the ω rows kept as they are (the Schur complement on them is invariant)
+    kept = _equilibrated(f, keep=slice(4, 6))
+    np.testing.assert_array_equal(kept[4:, 4:], f[4:, 4:])

@@ -188,8 +188,8 @@ class SampledDataOptions:
         (``T ≈ diag(P_law⁻¹)^(1/2)`` and ``t' = t/h``, also exact; see ``_Coordinates``),
         and Clarabel's static regularisation at 1e-7 (its KKT factorisation is what fails
         on plants with fast actuators or high gains). ``backend="clarabel"`` solves in the
-        balanced coordinates first, then (on a failure) in the law's P coordinates, in
-        the user's, then balanced and regularised; ``backend="cvxpy"`` in the user's
+        balanced coordinates first, then (on a failure) in the user's, in the law's P
+        coordinates, then balanced and regularised; ``backend="cvxpy"`` in the user's
         first, then regularised, balanced, the law's P coordinates. The answer is mapped
         back and checked in the user's coordinates (:func:`check_sampled_variables`);
         ``info["scaling_T"]``, ``info["time_scale"]`` and ``info["retry"]`` say which
@@ -766,10 +766,11 @@ def certify_sampled(
     elif opts.backend == "clarabel" and balanced.t is not None:
         # The direct form is solved in the balanced coordinates first (its KKT system is
         # badly scaled in the user's on plants whose states differ by orders of magnitude,
-        # the paper's among them); then in the law's P coordinates with time in samples,
-        # in the user's, balanced and regularised, then as cvxpy.
+        # the paper's among them); then in the user's, in the law's P coordinates with
+        # time in samples, balanced and regularised, then as cvxpy (the law's P
+        # coordinates after the user's: the paper's certificates keep their figures).
         first = balanced
-        retries += [in_lyapunov, ("the user's coordinates", opts, user),
+        retries += [("the user's coordinates", opts, user), in_lyapunov,
                     ("Clarabel static regularisation 1e-7", regularised, balanced), as_cvxpy]
     else:
         # Retries when the solver fails: Clarabel's static regularisation raised (its KKT
@@ -1026,20 +1027,46 @@ def _sampled_sdp(user: SampledLoopData, h: float, opts: SampledDataOptions,
     if status is not None or raw is None:
         return status or DesignStatus.SOLVER_FAILED, message, info, None, None
     values = back(raw)
-    gcert, gchk, lmax, msgs = check_sampled_variables(
-        user, h, values, rtol=opts.certificate_rtol, eig_margin=opts.eig_margin)
+    checked = check_sampled_variables(user, h, values, rtol=opts.certificate_rtol,
+                                      eig_margin=opts.eig_margin)
     info["gamma_solver"] = math.sqrt(max(float(raw["delta"]), 0.0))
-    if msgs and opts.recenter > 0:
+    if opts.recenter > 0 and (checked[3] or not _margin_resolved_unequilibrated(
+            user, h, values, checked[1], opts.eig_margin)):
         # The minimum-γ point sits on the boundary of the LMIs: back γ off by a relative
-        # ``recenter`` and maximise the margin t (F ≼ -tI) instead.
+        # ``recenter`` and maximise the margin t (F ≼ -tI) instead. Tried whenever the
+        # margin is not resolved without the check's equilibration (the criterion of the
+        # check before it equilibrated, so that certificates keep their figures); the
+        # recentred answer is kept unless it fails where the minimum-γ one passed.
         info["recentered"] = True
         centred = recenter((info["gamma_solver"] * (1 + opts.recenter)) ** 2)
         if centred is not None:
-            values = back(centred)
-            gcert, gchk, lmax, msgs = check_sampled_variables(
-                user, h, values, rtol=opts.certificate_rtol, eig_margin=opts.eig_margin)
-    status_out = DesignStatus.CERTIFICATE_FAILED if msgs else None
-    return status_out, "", info, values, (gcert, gchk, lmax, msgs)
+            c_values = back(centred)
+            c_checked = check_sampled_variables(
+                user, h, c_values, rtol=opts.certificate_rtol, eig_margin=opts.eig_margin)
+            if checked[3] or not c_checked[3]:
+                values, checked = c_values, c_checked
+    status_out = DesignStatus.CERTIFICATE_FAILED if checked[3] else None
+    return status_out, "", info, values, checked
+
+
+def _margin_resolved_unequilibrated(loop: SampledLoopData, h: float, values: dict[str, Any],
+                                    gamma_checked: float, eig_margin: float) -> bool:
+    """Whether ``P, U`` and every LMI block at ``γ_checked`` pass the margins of
+    :func:`check_sampled_variables` *without* its equilibration (``‖F‖`` for ``‖DFD‖``):
+    only :func:`_sampled_sdp`'s choice to recenter reads it, never the verdict."""
+    if not math.isfinite(gamma_checked):
+        return False
+    for key in ("P", "U"):
+        ev = np.linalg.eigvalsh(values[key])
+        if not ev[0] > eig_margin * max(1.0, ev[-1]):
+            return False
+    at = dict(values, delta=gamma_checked**2)
+    for p in range(loop.n_pairs):
+        for F in sampled_lmi_blocks(loop, p, h, at):
+            ev = np.linalg.eigvalsh(F)
+            if not ev[-1] < -eig_margin * max(1.0, float(np.max(np.abs(ev)))):
+                return False
+    return True
 
 
 def continuous_limit_gamma(design: Any, *, options: SampledDataOptions | None = None
