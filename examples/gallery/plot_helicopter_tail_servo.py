@@ -13,10 +13,12 @@ its certificate, beside the co-designed ``K0`` and the best fixed gain. Then law
 the sampled loop on frozen plants (:func:`adaptive_hinf.synthesis.law_frozen_check`, the
 exact ZOH discretisation) at 50 Hz and, for contrast, at 20 Hz.
 
-Not run here: ``certify_sampled(design, 0.02)`` does not pass on this plant (Clarabel
-fails on the sampled-data SDP plain, regularised and balanced; measured once, 166 s, on a
-loaded machine), so 50 Hz is shown stable on the frozen plants law (17) reaches, which is
-necessary, not certified.
+Not run here (about a minute each on a loaded machine, see docs/airframes.md):
+``certify_sampled(design, 0.02)`` returns ``INFEASIBLE``, the solver proving the
+sampled-data LMIs infeasible at 50 Hz for these gains, so 50 Hz is shown stable on the
+frozen plants law (17) reaches, which is necessary, not certified; the longest interval
+certified is 14.8 ms (67 Hz, ``certify_max_sample_time``), where γ_h is large (the edge
+of feasibility).
 """
 
 # %%

@@ -172,7 +172,7 @@ def test_motor_lag_steps_1_and_2_certify(quad3):
     assert step2.certificate.success and step2.certificate.n_pairs == 16
 
 
-@pytest.mark.slow  # the balanced solve fails (NumericalError), then the retry: 27 s loaded
+@pytest.mark.slow  # two failed solves (NumericalError), then the retry: 27-157 s loaded
 def test_motor_lag_sampled_at_500hz(quad3):
     """Issue 17: certified at 500 Hz, solved in the law's P coordinates with time in samples
     (the balanced ones span 2^16 and Clarabel stops on a NumericalError there). Oracle: the
@@ -212,7 +212,7 @@ def test_tail_servo_theorem_1_and_law_at_50hz(heli_servo):
     assert law_frozen_check(d, 1 / 20).unstable
 
 
-@pytest.mark.slow  # one sampled-data SDP per coordinates tried, law (17) in the loop: ~20 s
+@pytest.mark.slow  # three sampled-data SDPs (the coordinates tried), law (17): 61 s loaded
 def test_tail_servo_at_50hz_is_infeasible_not_a_crash(heli_servo):
     """At 50 Hz the sampled-data LMIs have no solution for these gains: the solver proves it
     (a status, INFEASIBLE, not a solver failure), and the message says law (17) in the loop

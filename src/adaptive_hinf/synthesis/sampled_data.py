@@ -167,9 +167,10 @@ class SampledDataOptions:
         ~25 times the eigenvalue error bound ``dim·ε·‖DFD‖`` of a symmetric eigensolver),
         and ``P, U`` (equilibrated alike) ``λ_min > eig_margin·‖·‖``.
     recenter : float
-        If the minimum-γ solution fails the check (it sits on the boundary of the LMIs), γ
-        is raised by this relative amount and the LMI margin maximised instead (default
-        1e-3; 0 disables).
+        If the minimum-γ solution fails the check, or passes it only thanks to the
+        equilibration (it sits on the boundary of the LMIs), γ is raised by this relative
+        amount and the LMI margin maximised instead, and that answer is kept unless it
+        fails where the minimum-γ one passed (default 1e-3; 0 disables).
     solver_options : dict
         Clarabel settings (default :data:`SAMPLED_SOLVER_DEFAULTS`), passed to
         ``cvxpy.Problem.solve`` with ``backend="cvxpy"``.
