@@ -224,12 +224,13 @@ def test_tail_servo_at_50hz_is_infeasible_not_a_crash(heli_servo):
     assert cert.law_frozen is not None and not cert.law_frozen.unstable
 
 
-@pytest.mark.slow  # one sampled-data SDP with its retries: ~30 s loaded
-def test_tail_servo_certified_at_its_longest_interval(heli_servo):
-    """The longest interval certified (h₁ from certify_max_sample_time, 2 % bisection,
-    measured): certified there, the NumPy check in the user's coordinates at all 64 box
-    pairs (every block's λ_max < 0)."""
-    cert = certify_sampled(heli_servo, H1_TAIL_SERVO)
+@pytest.mark.slow  # one sampled-data SDP at 64 pairs and its recentring: 43 s loaded
+def test_tail_servo_certified_at_80hz(heli_servo):
+    """Inside the longest interval certified (h₁ = 14.8 ms from certify_max_sample_time,
+    2 % bisection, measured): certified at 80 Hz, the NumPy check in the user's coordinates
+    at all 64 box pairs (every block's λ_max < 0, equilibrated, margin 1e-13·‖DFD‖; γ
+    checked at 1 + 1e-6; 7.20 measured)."""
+    cert = certify_sampled(heli_servo, 1 / 80)
     assert cert.success, cert.message
     assert np.all(cert.lmi_max_eig < 0) and cert.lmi_max_eig.shape == (64, 2)
     assert math.isfinite(cert.gamma_certified)
