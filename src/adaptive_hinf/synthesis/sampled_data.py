@@ -839,9 +839,9 @@ def _sampled_scaling(design: Any) -> FloatArray:
 
 def _lyapunov_scaling(design: Any) -> FloatArray:
     """Diagonal state scaling (powers of 2) ``T ≈ diag(X)^(1/2)``, ``X = P_law⁻¹``: in
-    ``x̄ = T x̃`` the design's Lyapunov matrix ``T P_law T`` has a diagonal near 1/diag(X̃)
-    with ``X̃ = T⁻¹XT⁻¹`` of unit diagonal (the coordinates Theorem 1's certificate sees
-    as round)."""
+    ``x̄ = T x̃`` Theorem 1's ``X`` becomes ``T⁻¹XT⁻¹``, whose diagonal is within a factor 2
+    of 1 (the state scaled by the size of the design's invariant ellipsoid on each axis).
+    Ones if ``X`` has a diagonal entry that is not finite and positive."""
     _, _, _, _, _, p_law = _design_parts(design)
     x = np.linalg.inv(p_law)
     dx = np.abs(np.diag(x))
