@@ -337,3 +337,9 @@ def test_equilibrated_check_resolves_a_badly_scaled_block():
     # the ω rows kept as they are (the Schur complement on them is invariant)
     kept = _equilibrated(f, keep=slice(4, 6))
     np.testing.assert_array_equal(kept[4:, 4:], f[4:, 4:])
+
+
+def test_unknown_scaling_is_rejected():
+    with pytest.raises(ParameterError, match="'lyapunov'"):
+        SampledDataOptions(scaling="diagonal")  # type: ignore[arg-type]
+    assert SampledDataOptions(scaling="lyapunov").scaling == "lyapunov"
