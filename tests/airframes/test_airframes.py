@@ -172,7 +172,7 @@ def test_motor_lag_steps_1_and_2_certify(quad3):
     assert step2.certificate.success and step2.certificate.n_pairs == 16
 
 
-@pytest.mark.slow  # two failed solves (NumericalError), then the retry: 27-157 s loaded
+@pytest.mark.slow  # two failed solves (NumericalError), then the retry: 121-157 s loaded
 def test_motor_lag_sampled_at_500hz(quad3):
     """Issue 17: certified at 500 Hz, solved in the law's P coordinates with time in samples
     (the balanced ones span 2^16 and Clarabel stops on a NumericalError there). Oracle: the
