@@ -236,6 +236,28 @@ def test_tail_servo_certified_at_80hz(heli_servo):
     assert math.isfinite(cert.gamma_certified)
 
 
+@pytest.mark.slow  # Step 1 + Step 2 for h (descriptor LMIs) and two certificates: 25 s loaded
+def test_tail_servo_designed_for_50hz_is_certified():
+    """Gallery 6(c) at its real rate: gains designed for h = 20 ms
+    (``design_for_sample_time``) are certified there. Oracles: the design's own
+    certificate, and an independent ``certify_sampled`` of its gains at 50 Hz (the NumPy
+    check at all 64 box pairs, every equilibrated block's λ_max < 0); Theorem 1's
+    continuous certificate of the same gains; law (17) in the sampled loop stable at 50 Hz.
+    γ_h = 2.73177 measured (rel 1e-3)."""
+    from adaptive_hinf.synthesis import design_for_sample_time
+
+    plant, ell, w = helicopter_tail_servo()
+    sd = design_for_sample_time(augment_with_integrator(plant), ell, w, 1 / 50)
+    assert sd.status is DesignStatus.OPTIMAL, sd.message
+    assert sd.certificate is not None and sd.certificate.success
+    assert sd.design.certificate.success
+    again = certify_sampled(sd.design, 1 / 50)
+    assert again.success, again.message
+    assert np.all(again.lmi_max_eig < 0) and again.lmi_max_eig.shape[0] == 64
+    assert again.gamma_certified == pytest.approx(2.73177, rel=1e-3)
+    assert not law_frozen_check(sd.design, 1 / 50).unstable
+
+
 # ---------------------------------------------------------------- servo
 @pytest.fixture(scope="module")
 def servo_designs():
