@@ -40,3 +40,33 @@ def test_scheduler_run_is_identical_to_the_local_run(
     for name, wc in local.worst_cases.items():
         assert remote.worst_cases[name].gain == wc.gain
         np.testing.assert_array_equal(remote.worst_cases[name].x, wc.x)
+
+
+@pytest.mark.slow  # a local cluster of two worker processes, in a subprocess
+def test_a_busy_port_8787_does_not_reach_the_terminal(tmp_path: Path,
+                                                      small_campaign_file: Path) -> None:
+    """The local cluster serves no dashboard; its scheduler's HTTP routes used to take
+    port 8787 and, when another cluster or campaign held it, Dask's "Port 8787 is already
+    in use" warning reached the user's terminal (it broke the Ctrl-C test's one-line
+    check while another campaign ran). Oracle: the CLI's stderr with 8787 held here."""
+    import socket
+    import subprocess
+    import sys
+
+    holder = socket.socket()
+    holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        holder.bind(("0.0.0.0", 8787))
+        holder.listen()
+    except OSError:  # held already: the condition of the test
+        pass
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-m", "adaptive_hinf", "campaign", str(small_campaign_file),
+             "--out", str(tmp_path / "out"), "--workers", "2", "--quiet", "--no-report",
+             "--no-worst-case"],
+            capture_output=True, text=True, timeout=600, check=False)
+    finally:
+        holder.close()
+    assert proc.returncode == 0, proc.stderr
+    assert "8787" not in proc.stderr and "Traceback" not in proc.stderr, proc.stderr

@@ -278,8 +278,13 @@ def open_executor(*, scheduler: str | None = None, n_workers: int | None = None
     try:
         with dask.config.set({"distributed.worker.profile.enabled": False}), \
                 _workers_ignore_sigint():
+            # No dashboard. The scheduler still serves its HTTP routes (health, metrics)
+            # and, given no address, takes 8787, warning "Port 8787 is already in use"
+            # on the terminal when another cluster or campaign holds it: a free port on
+            # the loopback instead.
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   host="127.0.0.1", dashboard_address=None, env=single,
+                                   host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                                   scheduler_kwargs={"dashboard": False}, env=single,
                                    silence_logs=logging.WARNING if verbose else logging.ERROR)
         client = Client(cluster, set_as_default=False)
         try:
