@@ -21,7 +21,7 @@ from .._progress import Progress
 from .._validation import FloatArray
 from ..control import StateFeedbackLaw
 from . import _kernels
-from ._run import Flown, Problem, signal_block
+from ._run import Flown, Problem, signal_block, signal_parts
 from .engine import DIVERGENCE_FACTOR, SimulationStatus, TimeGrid, running_scale
 from .options import SimulationOptions
 from .plant import LinearUncertainPlant, PlantModel
@@ -113,13 +113,15 @@ def _radius(sc: Scenario, times: FloatArray, theta: FloatArray,
     if id(ell) not in inverses:
         inverses[id(ell)] = np.asarray(np.linalg.inv(ell.sigma), dtype=np.float64)
     inv = inverses[id(ell)]
+    columns = np.ascontiguousarray(theta.T)  # θ_j as contiguous rows
     r2 = np.zeros(theta.shape[0])
-    for i in range(inv.shape[0]):
-        v = theta[:, 0] * inv[i, 0]
+    v, term = np.empty_like(r2), np.empty_like(r2)
+    for i in range(inv.shape[0]):  # r2 += (Σ_j θ_j Σ⁻¹_ij)², in that order, no temporaries
+        np.multiply(columns[0], inv[i, 0], out=v)
         for j in range(1, inv.shape[1]):
-            v = v + theta[:, j] * inv[i, j]
-        r2 += v * v
-    radius = np.sqrt(r2)
+            np.add(v, np.multiply(columns[j], inv[i, j], out=term), out=v)
+        r2 += np.multiply(v, v, out=term)
+    radius = np.sqrt(r2, out=r2)
     worst = float(np.max(radius))
     if worst > 1.0 + 1e-9:
         bad = np.nonzero(radius > 1.0 + 1e-9)[0]
@@ -130,6 +132,18 @@ def _radius(sc: Scenario, times: FloatArray, theta: FloatArray,
             "θ ∈ Δ only; pass ellipsoid=None to the Scenario to simulate outside the set on "
             "purpose.")
     return worst
+
+
+def _grid_magnitude(parts: tuple[FloatArray | None, ...], n_slot: int, out: FloatArray) -> None:
+    """``out[i] = max_c |v_c|`` over the channels of every signal of ``parts`` (``None``:
+    absent, zero) at the rows ``i·n_slot`` (a table's grid samples); what
+    :func:`~adaptive_hinf.simulation.engine.running_scale` reduces the block to (a largest
+    value of largest values: the same bits)."""
+    out[:] = 0.0
+    for values in parts:
+        if values is not None:
+            for c in range(values.shape[1]):
+                np.maximum(out, np.abs(values[::n_slot, c]), out=out)
 
 
 def _compiled_batch(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
@@ -232,14 +246,19 @@ def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
             slots[:, 1:] = mid_times[k0:k0 + n_int]
         times = np.concatenate([slots.ravel(), t[k0 + n_int:k0 + n_int + 1]])
         sig = table[:, :times.shape[0]]
+        magnitude = np.empty((n_b, n_int + 1, 1))  # max(|r|, |ω|) at the block's grid samples
         for b, sc in enumerate(scenarios):
-            signal_block(sc, times, sizes, out=sig[b])
-            radius[b] = max(radius[b], _radius(sc, times, sig[b, :, p + l:], inverses))
+            # the samples themselves (contiguous), not the table's strided columns, are read
+            # for the radius and the scale: the same values, fewer passes over memory
+            parts = signal_parts(sc, times)
+            signal_block(sc, times, sizes, out=sig[b], parts=parts)
+            theta = sig[b, :, p + l:] if parts[2] is None else parts[2]
+            radius[b] = max(radius[b], _radius(sc, times, theta, inverses))
+            _grid_magnitude(parts[:2], n_slot, magnitude[b, :, 0])
         if k0 == 0:
             end = [signal_block(sc, t[-1:], sizes)[0, :p] for sc in scenarios]
             r_final = np.ascontiguousarray(np.array(end).reshape(n_b, p))
-        on_grid = sig[:, ::n_slot]
-        run_scale = running_scale(scale, on_grid[:, :, :p + l])  # r and ω at once
+        run_scale = running_scale(scale, magnitude)  # r and ω at once
         scale = run_scale[:, -1]
         bound = np.ascontiguousarray(DIVERGENCE_FACTOR * run_scale)
         for law_t, (y_all, mem, div, sums, over, lastout, esum, recs, held) in per_law:

@@ -27,7 +27,8 @@ from .scenario import Scenario
 from .signals import Signal
 
 __all__ = ["UNSTABLE_TO_THE_END", "EngineBackend", "Flown", "Problem", "RawRun", "RunGrid",
-           "Setup", "assemble", "diverged_message", "prepare", "signal_block"]
+           "Setup", "assemble", "diverged_message", "prepare", "signal_block",
+           "signal_parts"]
 
 logger = logging.getLogger(__name__)
 
@@ -192,22 +193,31 @@ def assemble(setup: Setup, grid: RunGrid, run: RawRun, opts: SimulationOptions
                             saturated_fraction=saturated_fraction)
 
 
+def signal_parts(sc: Scenario, times: FloatArray
+                 ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
+    """``r``, ``ω`` and ``θ`` of one scenario at ``times``, shapes ``(T, p)``, ``(T, l)``,
+    ``(T, N)`` (``None`` for an absent signal, zero); the columns of :func:`signal_block`."""
+    return (sc.reference.sample(times, name="reference"),
+            None if sc.disturbance is None else sc.disturbance.sample(times,
+                                                                       name="disturbance"),
+            None if sc.theta is None else sc.theta.sample(times, name="theta"))
+
+
 def signal_block(sc: Scenario, times: FloatArray, sizes: tuple[int, int, int],
-                 out: FloatArray | None = None) -> FloatArray:
+                 out: FloatArray | None = None,
+                 parts: tuple[FloatArray, FloatArray | None, FloatArray | None] | None = None
+                 ) -> FloatArray:
     """``[r; ω; θ]`` of one scenario at ``times``, shape ``(T, p + l + N)`` (written into
-    ``out`` when given: one table per group of runs, reused block after block)."""
+    ``out`` when given: one table per group of runs, reused block after block; from
+    ``parts``, the scenario's :func:`signal_parts` at ``times``, when given)."""
     p, l, big_n = sizes
     if out is None:
         out = np.empty((times.shape[0], p + l + big_n))
-    out[:, :p] = sc.reference.sample(times, name="reference")
-    if sc.disturbance is not None:
-        out[:, p:p + l] = sc.disturbance.sample(times, name="disturbance")
-    else:
-        out[:, p:p + l] = 0.0
-    if sc.theta is not None:
-        out[:, p + l:] = sc.theta.sample(times, name="theta")
-    else:
-        out[:, p + l:] = 0.0
+    # column by column: a strided 1-D copy each, about twice as fast as a (T, k) block
+    for start, values, size in zip((0, p, p + l), signal_parts(sc, times) if parts is None
+                                   else parts, sizes, strict=True):
+        for c in range(size):
+            out[:, start + c] = 0.0 if values is None else values[:, c]
     return out
 
 
