@@ -52,8 +52,10 @@ pre { background: #f7f7f7; padding: 0.8em; overflow-x: auto; font-size: 0.85em; 
 
 
 def _svg(fig: Figure) -> str:
+    # Every figure is laid out by tight_layout before it comes here; bbox_inches="tight"
+    # would draw it once more to crop (about half the report's time for 10,000 runs).
     buf = io.StringIO()
-    fig.savefig(buf, format="svg", bbox_inches="tight")
+    fig.savefig(buf, format="svg")
     text = buf.getvalue()
     start = text.find("<svg")
     return re.sub(r"<!--.*?-->", "", text[start:], flags=re.S)
@@ -196,6 +198,7 @@ def _gain_histogram(results: CampaignResults) -> _Block:
     ax.set_xlabel("empirical L2 gain ‖z‖₂ / ‖ω_a‖₂")
     ax.set_ylabel("runs")
     ax.legend(fontsize=7, ncols=2)
+    fig.tight_layout()
     return _figure(fig, "Empirical L2 gains of all runs per controller, with the certified γ "
                         "(dashed) and the gain of the worst-case search (dotted).")
 
