@@ -1,13 +1,16 @@
 r"""The compiled back-end: the closed loop "linear plant (7) + law (17)" for many runs.
 
-One fused loop per run and block of time steps, parallel over runs (``prange``): the law
-(:func:`~adaptive_hinf.control.evaluate_variable_gain_law`, compiled as it is), the
+One fused loop per group of eight runs (one per SIMD lane, :data:`_LANES`) and block of
+time steps, the groups one after the other (the caller runs slices of the runs on threads,
+:func:`kernel_threads`; the kernel releases the GIL): the law
+(:func:`~adaptive_hinf.control.evaluate_variable_gain_law`: its common path for all lanes
+at once in its order of operations, the function itself for a lane off that path), the
 explicit Runge-Kutta step of a :class:`~adaptive_hinf.simulation.ButcherTableau` (the law
 evaluated at every stage with the memory of the start of the step, as the NumPy core
 does), the divergence bound of :mod:`~adaptive_hinf.simulation.engine`, and the running
-sums of :func:`~adaptive_hinf.simulation.tracking_metrics` on the grid. Each run is
-computed by the same scalar code whatever its position in the batch, so its result does
-not depend on the batch it is in.
+sums of :func:`~adaptive_hinf.simulation.tracking_metrics` on the grid. Each lane computes
+exactly the operations its run alone would, so a run's result does not depend on its lane
+or on the batch it is in.
 
 Nothing is compiled at import: :func:`compiled_kernel` compiles on first use, with numba's
 on-disk cache when a cache directory is writable and without it otherwise (one warning),
@@ -19,21 +22,22 @@ numba's cache or, when it is not there, for compiling it.
 
 from __future__ import annotations
 
-import os
+import math
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from .._jit import cached_on_disk, compile_once, have_numba, is_built, njit
-from ..control.adaptive_law import evaluate_variable_gain_law
+from ..control.adaptive_law import _SAFE_HIGH, _SAFE_LOW, evaluate_variable_gain_law
 
 __all__ = ["BREAK_EVEN_STEPS", "COMPILE_SECONDS", "LOAD_BREAK_EVEN_STEPS", "auto_compiles",
-           "compiled_kernel", "have_numba", "kernel_cached"]
+           "compiled_kernel", "have_numba", "kernel_cached", "kernel_threads"]
 
 _KEY = "simulation kernel"
-#: CPU seconds numba takes to compile the kernel on an empty cache (2-core machine;
-#: docs/performance.md, "Cold start"), for the compile notice.
+#: CPU seconds numba takes to compile the kernel on an empty cache (2-core machine; 47 s
+#: measured on the loaded machine against 51 s for the one-run loop compiled with numba's
+#: parallel pipeline before it; docs/performance.md, "Cold start"), for the compile notice.
 COMPILE_SECONDS = 55.0
 #: Run-steps (runs x time steps) the NumPy back-end does in about the time of that compile
 #: (about 52 µs of CPU per RK4 step of the paper's loop with the adaptive law): the
@@ -48,273 +52,514 @@ _NUMPY_STEPS = [0]  # run-steps "auto" sent to NumPy in this process, kernel not
 _law: Callable[..., Any] = evaluate_variable_gain_law
 
 
-def _error(y, sig, at, C1, p, n, i):
-    """Tracking error ``e_i = r_i - (C1 x)_i`` of ``y = [ξ; x]`` with ``r = sig[at, :p]``."""
-    acc = sig[at, i]
+#: Runs advanced together, one per lane: every array of the loop is ``(..., _LANES)``, the
+#: lane index innermost, so each scalar operation of a run is one of eight independent
+#: operations (SIMD across runs, and no chain of dependent additions per core). A lane
+#: computes exactly what the same run would compute alone, in the same order: its result
+#: does not depend on its lane or on the other runs of the batch.
+_LANES = 8
+
+
+def _law_lanes(x, prev, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg, wk, x1, p1,
+               t1, u1, g1, sg1):
+    """Law (17) for every lane: the arithmetic of
+    :func:`~adaptive_hinf.control.evaluate_variable_gain_law` on its common path (finite
+    ``x̄`` with ``1e-100 < ‖x̄‖² < 1e100`` and a finite ``‖Σg‖²``), operation for operation
+    in its order, for all lanes at once; a lane off that path (``x̄ = 0``, a huge or tiny
+    or non-finite state) is then evaluated by that function itself on the lane's own
+    numbers, so every lane gets its bits. ``wk`` is a ``(6, _LANES)`` work array; ``x1``
+    .. ``sg1`` are one lane's arrays for the call."""
+    nbar, big_n, m = x.shape[0], prev.shape[0], u.shape[0]
+    for i in range(big_n):
+        for q in range(_LANES):
+            th[i, q] = prev[i, q]
+    off_path = False
+    if adaptive:
+        for q in range(_LANES):
+            wk[0, q] = 0.0
+        for j in range(nbar):
+            for q in range(_LANES):
+                wk[0, q] += x[j, q] * x[j, q]
+        for i in range(big_n):  # g_i = Σ_j (G x̄)_{i n̄ + j} x̄_j
+            for q in range(_LANES):
+                g[i, q] = 0.0
+            for j in range(nbar):
+                for q in range(_LANES):
+                    wk[1, q] = 0.0
+                for c in range(nbar):
+                    gc = G[i * nbar + j, c]
+                    for q in range(_LANES):
+                        wk[1, q] += gc * x[c, q]
+                for q in range(_LANES):
+                    g[i, q] += wk[1, q] * x[j, q]
+        for q in range(_LANES):
+            wk[2, q] = 0.0
+        for i in range(big_n):
+            for q in range(_LANES):
+                sg[i, q] = 0.0
+            for c in range(big_n):
+                s_ic = sigma[i, c]
+                for q in range(_LANES):
+                    sg[i, q] += s_ic * g[c, q]
+            for q in range(_LANES):
+                wk[2, q] += sg[i, q] * sg[i, q]
+        for q in range(_LANES):  # wk[3]: the divisor; wk[4] = 1 keeps prev; wk[5] = 1 off path
+            xx, ss = wk[0, q], wk[2, q]
+            off = not (_SAFE_LOW < xx < _SAFE_HIGH and ss < math.inf)
+            threshold = hold * xx
+            keep = off or ss <= threshold * threshold
+            wk[3, q] = 1.0 if keep else max(math.sqrt(ss), layer * xx)
+            wk[4, q] = 1.0 if keep else 0.0
+            wk[5, q] = 1.0 if off else 0.0
+            off_path = off_path or off
+        for i in range(big_n):  # θ̂ = Σ (Σg) / denom
+            for q in range(_LANES):
+                wk[0, q] = 0.0
+            for c in range(big_n):
+                s_ic = sigma[i, c]
+                for q in range(_LANES):
+                    wk[0, q] += s_ic * sg[c, q]
+            for q in range(_LANES):
+                v = wk[0, q] / wk[3, q]
+                th[i, q] = prev[i, q] if wk[4, q] != 0.0 else v
+    for r in range(m):  # u = K0 x̄ + Σ θ̂_i K_i x̄
+        for q in range(_LANES):
+            u[r, q] = 0.0
+        for c in range(nbar):
+            k_rc = Kall[r, c]
+            for q in range(_LANES):
+                u[r, q] += k_rc * x[c, q]
+        if adaptive:
+            for i in range(big_n):
+                for q in range(_LANES):
+                    wk[1, q] = 0.0
+                for c in range(nbar):
+                    k_rc = Kall[m + i * m + r, c]
+                    for q in range(_LANES):
+                        wk[1, q] += k_rc * x[c, q]
+                for q in range(_LANES):
+                    u[r, q] += th[i, q] * wk[1, q]
+    if off_path:
+        for q in range(_LANES):
+            if wk[5, q] != 0.0:
+                for j in range(nbar):
+                    x1[j] = x[j, q]
+                for i in range(big_n):
+                    p1[i] = prev[i, q]
+                _law(x1, p1, adaptive, G, Kall, sigma, hold, layer, t1, u1, g1, sg1)
+                for i in range(big_n):
+                    th[i, q] = t1[i]
+                for r in range(m):
+                    u[r, q] = u1[r]
+
+
+def _gather(sig, lane_run, row, n_slot, count, sv):
+    """``sv[s, :, q]`` = the signal row ``row·n_slot + s`` of lane ``q``'s run for
+    ``s < count`` (``s = 0``: grid sample ``row``; ``1 .. n_slot - 1``: its interior stage
+    nodes; ``n_slot``: grid sample ``row + 1``)."""
+    for s in range(count):
+        at = row * n_slot + s
+        for i in range(sig.shape[2]):
+            for q in range(_LANES):
+                sv[s, i, q] = sig[lane_run[q], at, i]
+
+
+def _error_lanes(y, sv, slot, C1, p, n, i, out):
+    """``out[q] = r_i - (C1 x)_i`` for every lane (``sv[slot]`` holds ``[r; ω; θ]``)."""
+    for q in range(_LANES):
+        out[q] = sv[slot, i, q]
     for j in range(n):
-        acc -= C1[i, j] * y[p + j]
-    return acc
+        c_ij = C1[i, j]
+        for q in range(_LANES):
+            out[q] -= c_ij * y[p + j, q]
 
 
-def _derivative(y, u, sig, at, F0, fd_idx, fd_val, C1, p, n, m, l, out, jo):
-    """``out[jo] = [r - C1 x; (F0 + Σ θ_k F_k) [x; u; ω]]`` with ``sig[at] = [r; ω; θ]``;
-    the directions ``F_k`` as their non-zero entries ``(k, i, j) -> fd_val``. Rows are
-    passed as (array, index), never as views: a view costs two atomic reference-count
-    updates, which at four stages per step dominated the step."""
+def _derivative(y, u, sv, slot, F0, fd_idx, fd_val, C1, p, n, m, l, out, jo):
+    """``out[jo] = [r - C1 x; (F0 + Σ θ_k F_k) [x; u; ω]]`` for every lane, with
+    ``sv[slot] = [r; ω; θ]``; the directions ``F_k`` as their non-zero entries
+    ``(k, i, j) -> fd_val``."""
     for i in range(p):
-        out[jo, i] = _error(y, sig, at, C1, p, n, i)
-    for i in range(n):
-        acc = 0.0
+        for q in range(_LANES):
+            out[jo, i, q] = sv[slot, i, q]
         for j in range(n):
-            acc += F0[i, j] * y[p + j]
+            c_ij = C1[i, j]
+            for q in range(_LANES):
+                out[jo, i, q] -= c_ij * y[p + j, q]
+    for i in range(n):
+        for q in range(_LANES):
+            out[jo, p + i, q] = 0.0
+        for j in range(n):
+            f = F0[i, j]
+            for q in range(_LANES):
+                out[jo, p + i, q] += f * y[p + j, q]
         for j in range(m):
-            acc += F0[i, n + j] * u[j]
+            f = F0[i, n + j]
+            for q in range(_LANES):
+                out[jo, p + i, q] += f * u[j, q]
         for j in range(l):
-            acc += F0[i, n + m + j] * sig[at, p + j]
-        out[jo, p + i] = acc
+            f = F0[i, n + m + j]
+            for q in range(_LANES):
+                out[jo, p + i, q] += f * sv[slot, p + j, q]
     for e in range(fd_val.shape[0]):
         k, i, j = fd_idx[e, 0], fd_idx[e, 1], fd_idx[e, 2]
+        fv = fd_val[e]
         if j < n:
-            v = y[p + j]
+            for q in range(_LANES):
+                out[jo, p + i, q] += (sv[slot, p + l + k, q] * fv) * y[p + j, q]
         elif j < n + m:
-            v = u[j - n]
+            for q in range(_LANES):
+                out[jo, p + i, q] += (sv[slot, p + l + k, q] * fv) * u[j - n, q]
         else:
-            v = sig[at, p + j - n - m]
-        out[jo, p + i] += (sig[at, p + l + k] * fd_val[e]) * v
+            for q in range(_LANES):
+                out[jo, p + i, q] += (sv[slot, p + l + k, q] * fv) * sv[slot, p + j - n - m, q]
 
 
-def _rk_step(y, y_next, mem, law, plant, sig, row, n_slot, h, tab, ks, ys, us, ths, g, sg,
-             zoh):
-    """One explicit RK step from ``y`` (``ks[0]`` holds ``k1``) into ``y_next``; ``sig`` is
-    the run's signal table (row ``i·n_slot + q``: grid sample ``i`` for ``q = 0``, its
-    interior stage node ``q - 1`` otherwise); with ``zoh`` the law is not evaluated at the
-    stages (``us`` is the held input)."""
+def _rk_step(y, y_next, mem, law, plant, sv, n_slot, h, tab, ks, ys, us, ths, g, sg, wk,
+             one, zoh, part, total):
+    """One explicit RK step of every lane from ``y`` (``ks[0]`` holds ``k1``) into
+    ``y_next``; ``sv`` holds the step's signal rows (:func:`_gather`); with ``zoh`` the law
+    is not evaluated at the stages (``us`` is the held input)."""
     adaptive, G, Kall, sigma, hold, layer = law
     F0, fd_idx, fd_val, C1, p, n, m, l = plant
     tab_a, tab_c, stage_mid, runs, denom = tab
+    x1, p1, t1, u1, g1, sg1 = one
     nbar = y.shape[0]
     for j in range(1, tab_c.shape[0]):
         for c in range(nbar):
-            acc = y[c]
+            for q in range(_LANES):
+                ys[c, q] = y[c, q]
             for i in range(j):
                 if tab_a[j, i] != 0.0:
-                    acc += (tab_a[j, i] * h) * ks[i, c]
-            ys[c] = acc
+                    ah = tab_a[j, i] * h
+                    for q in range(_LANES):
+                        ys[c, q] += ah * ks[i, c, q]
         if not zoh:
-            _law(ys, mem, adaptive, G, Kall, sigma, hold, layer, ths, us, g, sg)
+            _law_lanes(ys, mem, adaptive, G, Kall, sigma, hold, layer, ths, us, g, sg, wk,
+                       x1, p1, t1, u1, g1, sg1)
         cj = tab_c[j]
-        if cj == 0.0:
-            at = row * n_slot
-        elif cj == 1.0:
-            at = (row + 1) * n_slot
-        else:
-            at = row * n_slot + 1 + stage_mid[j]
-        _derivative(ys, us, sig, at, F0, fd_idx, fd_val, C1, p, n, m, l, ks, j)
+        slot = 0 if cj == 0.0 else (n_slot if cj == 1.0 else 1 + stage_mid[j])
+        _derivative(ys, us, sv, slot, F0, fd_idx, fd_val, C1, p, n, m, l, ks, j)
+    hd = h / denom
     for c in range(nbar):
-        total = 0.0
         for r in range(runs.shape[0]):
-            part = ks[int(runs[r, 1]), c]
-            for i in range(int(runs[r, 1]) + 1, int(runs[r, 2])):
-                part += ks[i, c]
-            total = part * runs[r, 0] if r == 0 else total + part * runs[r, 0]
-        y_next[c] = y[c] + (h / denom) * total
+            first, stop, w = int(runs[r, 1]), int(runs[r, 2]), runs[r, 0]
+            for q in range(_LANES):
+                part[q] = ks[first, c, q]
+            for i in range(first + 1, stop):
+                for q in range(_LANES):
+                    part[q] += ks[i, c, q]
+            if r == 0:
+                for q in range(_LANES):
+                    total[q] = part[q] * w
+            else:
+                for q in range(_LANES):
+                    total[q] = total[q] + part[q] * w
+        for q in range(_LANES):
+            y_next[c, q] = y[c, q] + hd * total[q]
 
 
-def _metrics(b, k, n_steps, h, y, u, sig, at, W, C1, p, n, m, l, band, final_start, r_final,
-             y_start, sums, over, lastout, esum):
-    """Add grid sample ``k`` to the running metric sums of run ``b`` (trapezoid)."""
+def _metrics(k, n_steps, h, y, u, sv, W, C1, p, n, m, l, band, final_start, rf, size,
+             live, sm, ov, lo, es, ei, yi, acc):
+    """Add grid sample ``k`` to the running metric sums of the live lanes (trapezoid);
+    ``rf``, ``size``: ``r(t_final)`` and ``r(t_final) - y(0)`` per output and lane;
+    ``ei``, ``yi`` and ``acc`` (3, _LANES) are work arrays."""
     wk = 0.5 * h if (k == 0 or k == n_steps) else h
-    e2 = 0.0
-    e1 = 0.0
     final = k >= final_start
+    e2, e1, zz = acc[0], acc[1], acc[2]
+    for q in range(_LANES):
+        e2[q] = 0.0
+        e1[q] = 0.0
+        zz[q] = 0.0
     for i in range(p):
-        yi = 0.0
+        for q in range(_LANES):
+            yi[q] = 0.0
         for j in range(n):
-            yi += C1[i, j] * y[p + j]
-        ei = sig[at, i] - yi
-        e2 += ei * ei
-        e1 += abs(ei)
-        size = r_final[b, i] - y_start[b, i]
-        sgn = 1.0 if size > 0 else (-1.0 if size < 0 else 0.0)
-        exc = (yi - r_final[b, i]) * sgn
-        if exc > over[b, i]:
-            over[b, i] = exc
-        if abs(yi - r_final[b, i]) > band * abs(size):
-            lastout[b, i] = k
-        if final:
-            esum[b, i] += ei
-    if final:
-        sums[b, 6] += 1.0
-    sums[b, 0] += wk * e2
-    sums[b, 1] += wk * e1
-    u2 = 0.0
-    for j in range(m):
-        if abs(u[j]) > sums[b, 2]:
-            sums[b, 2] = abs(u[j])
-        u2 += u[j] * u[j]
-    sums[b, 3] += wk * u2
+            c_ij = C1[i, j]
+            for q in range(_LANES):
+                yi[q] += c_ij * y[p + j, q]
+        for q in range(_LANES):
+            ei[q] = sv[0, i, q] - yi[q]
+            e2[q] += ei[q] * ei[q]
+            e1[q] += abs(ei[q])
+        for q in range(_LANES):
+            if live[q]:
+                sz = size[i, q]
+                sgn = 1.0 if sz > 0 else (-1.0 if sz < 0 else 0.0)
+                exc = (yi[q] - rf[i, q]) * sgn
+                if exc > ov[i, q]:
+                    ov[i, q] = exc
+                if abs(yi[q] - rf[i, q]) > band * abs(sz):
+                    lo[i, q] = k
+                if final:
+                    es[i, q] += ei[q]
     nbar = y.shape[0]
-    zz = 0.0
     for i in range(W.shape[0]):
-        acc = 0.0
+        for q in range(_LANES):
+            yi[q] = 0.0
         for j in range(nbar):
-            acc += W[i, j] * y[j]
+            w_ij = W[i, j]
+            for q in range(_LANES):
+                yi[q] += w_ij * y[j, q]
         for j in range(m):
-            acc += W[i, nbar + j] * u[j]
+            w_ij = W[i, nbar + j]
+            for q in range(_LANES):
+                yi[q] += w_ij * u[j, q]
         for j in range(p + l):
-            acc += W[i, nbar + m + j] * sig[at, j]
-        zz += acc * acc
-    sums[b, 4] += wk * zz
-    ww = 0.0
-    for j in range(p + l):
-        ww += sig[at, j] * sig[at, j]
-    sums[b, 5] += wk * ww
+            w_ij = W[i, nbar + m + j]
+            for q in range(_LANES):
+                yi[q] += w_ij * sv[0, j, q]
+        for q in range(_LANES):
+            zz[q] += yi[q] * yi[q]
+    for q in range(_LANES):
+        if live[q]:
+            if final:
+                sm[6, q] += 1.0
+            sm[0, q] += wk * e2[q]
+            sm[1, q] += wk * e1[q]
+            u2 = 0.0
+            for j in range(m):
+                if abs(u[j, q]) > sm[2, q]:
+                    sm[2, q] = abs(u[j, q])
+                u2 += u[j, q] * u[j, q]
+            sm[3, q] += wk * u2
+            sm[4, q] += wk * zz[q]
+            ww = 0.0
+            for j in range(p + l):
+                ww += sv[0, j, q] * sv[0, j, q]
+            sm[5, q] += wk * ww
 
 
-def _advance_run(b, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band, final_start,
-                 r_final, y_start, bound, record_every, y_all, mem_all, diverged_at, sums, over,
-                 lastout, esum, rec, sampling, held):
-    """Advance run ``b`` over the grid samples ``k0 <= k < k1`` (records, metrics);
-    ``sig``, ``bound`` and ``held`` are the run's own rows.
+def _sample(y, u, sv, C1, p, n, m, live, held, ei):
+    """At a controller sample: ``held = [u; r_k - C1 x_k]`` of the live lanes."""
+    for i in range(p):
+        _error_lanes(y, sv, 0, C1, p, n, i, ei)
+        for q in range(_LANES):
+            if live[q]:
+                held[m + i, q] = ei[q]
+    for j in range(m):
+        for q in range(_LANES):
+            if live[q]:
+                held[j, q] = u[j, q]
+
+
+def _discrete_integral(y, y_next, sv, n_slot, C1, p, n, m, held, ts, between, trapezoid,
+                       ei):
+    """The discrete integral of the sampled mode in ``y_next[:p]``: held between samples,
+    ``ξ + T e_k`` (forward Euler) or ``ξ + T/2 (e_k + e_{k+1})`` (trapezoid) at a sample
+    (``sv[n_slot]`` is ``t_{k+1}``'s row)."""
+    for i in range(p):
+        if between:
+            for q in range(_LANES):
+                y_next[i, q] = y[i, q]
+        elif trapezoid:
+            _error_lanes(y_next, sv, n_slot, C1, p, n, i, ei)
+            for q in range(_LANES):
+                y_next[i, q] = y[i, q] + (0.5 * ts) * (held[m + i, q] + ei[q])
+        else:
+            for q in range(_LANES):
+                y_next[i, q] = y[i, q] + ts * held[m + i, q]
+
+
+def _advance_lanes(b0, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band,
+                   final_start, r_final, y_start, bound_grid, record_every, y_all, mem_all,
+                   diverged_at, sums, over, lastout, esum, rec, sampling, held_all):
+    """Advance runs ``b0 .. b0 + _LANES - 1`` (those that exist and are live) over the grid
+    samples ``k0 <= k < k1`` (records, metrics), one run per lane.
 
     ``sampling = (sub, trapezoid)``: ``sub = 0`` evaluates the law at every stage
     (``"continuous"``); ``sub >= 1`` at the grid samples ``k % sub == 0`` only, its ``u`` and
     ``θ̂`` held through the stages and steps until the next sample, the integral row frozen
     between samples and updated by the discrete rule at ``(k + 1) % sub == 0``, as
-    ``simulate(..., controller_update="sampled")`` does. ``held = [u; e_k]`` carries the
-    held input and the sampled error from one block to the next (unused when ``sub = 0``).
+    ``simulate(..., controller_update="sampled")`` does. ``held_all[b] = [u; e_k]`` carries
+    the held input and the sampled error from one block to the next (unused when
+    ``sub = 0``). A lane without a live run computes a copy of the last run and stores
+    nothing.
     """
     adaptive, G, Kall, sigma, hold, layer = law
     F0, fd_idx, fd_val, C1, p, n, m, l = plant
     tab_c = tab[1]
     nbar = p + n
     big_n = mem_all.shape[1]
-    y = y_all[b].copy()
-    y_next = np.empty(nbar)
-    mem = mem_all[b].copy()
-    th = np.empty(big_n)
-    u = np.empty(m)
-    ks = np.empty((tab_c.shape[0], nbar))
-    ys = np.empty(nbar)
-    us = np.empty(m)
-    ths = np.empty(big_n)
-    g = np.empty(big_n)
-    sg = np.empty(big_n)
+    n_b = y_all.shape[0]
+    lane_run = np.empty(_LANES, dtype=np.int64)
+    live = np.zeros(_LANES, dtype=np.bool_)
+    any_live = False
+    for q in range(_LANES):
+        b = min(b0 + q, n_b - 1)
+        lane_run[q] = b
+        live[q] = b0 + q < n_b and diverged_at[b] < 0
+        any_live = any_live or live[q]
+    if not any_live:
+        return
+    owned = live.copy()  # the lanes whose run this call advances and stores
+    y = np.empty((nbar, _LANES))
+    y_next = np.empty((nbar, _LANES))
+    mem = np.empty((big_n, _LANES))
+    th = np.empty((big_n, _LANES))
+    u = np.empty((m, _LANES))
+    held = np.empty((m + p, _LANES))
+    sm = np.empty((7, _LANES))
+    ov = np.empty((p, _LANES))
+    lo = np.empty((p, _LANES), dtype=np.int64)
+    es = np.empty((p, _LANES))
+    rf = np.empty((p, _LANES))
+    size = np.empty((p, _LANES))
+    for q in range(_LANES):
+        b = lane_run[q]
+        for j in range(nbar):
+            y[j, q] = y_all[b, j]
+        for i in range(big_n):
+            mem[i, q] = mem_all[b, i]
+        for i in range(m + p):
+            held[i, q] = held_all[b, i]
+        for i in range(7):
+            sm[i, q] = sums[b, i]
+        for i in range(p):
+            ov[i, q] = over[b, i]
+            lo[i, q] = lastout[b, i]
+            es[i, q] = esum[b, i]
+            rf[i, q] = r_final[b, i]
+            size[i, q] = r_final[b, i] - y_start[b, i]
+    ks = np.empty((tab_c.shape[0], nbar, _LANES))
+    ys = np.empty((nbar, _LANES))
+    us = np.empty((m, _LANES))
+    ths = np.empty((big_n, _LANES))
+    g = np.empty((big_n, _LANES))
+    sg = np.empty((big_n, _LANES))
+    wk = np.empty((6, _LANES))
+    sv = np.empty((n_slot + 1, sig.shape[2], _LANES))
+    ei = np.empty(_LANES)
+    yi = np.empty(_LANES)
+    acc = np.empty((3, _LANES))
+    part = np.empty(_LANES)
+    total = np.empty(_LANES)
+    one = (np.empty(nbar), np.empty(big_n), np.empty(big_n), np.empty(m), np.empty(big_n),
+           np.empty(big_n))
+    x1, p1, t1, u1, g1, sg1 = one
     sub = sampling[0]
     if sub > 0:
-        for i in range(m):
-            u[i] = held[i]
-        for i in range(big_n):
-            th[i] = mem[i]
+        for q in range(_LANES):
+            for i in range(m):
+                u[i, q] = held[i, q]
+            for i in range(big_n):
+                th[i, q] = mem[i, q]
     for k in range(k0, k1):
         row = k - k0
-        at = row * n_slot
+        _gather(sig, lane_run, row, n_slot, n_slot + 1 if k < n_steps else 1, sv)
         if sub == 0 or k % sub == 0:
-            _law(y, mem, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg)
+            _law_lanes(y, mem, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg, wk, x1,
+                       p1, t1, u1, g1, sg1)
             for i in range(big_n):
-                mem[i] = th[i]
+                for q in range(_LANES):
+                    if live[q]:
+                        mem[i, q] = th[i, q]
             if sub > 0:
-                _sample(y, u, sig, at, C1, p, n, m, held)
-        _metrics(b, k, n_steps, h, y, u, sig, at, W, C1, p, n, m, l, band, final_start, r_final,
-                 y_start, sums, over, lastout, esum)
+                _sample(y, u, sv, C1, p, n, m, live, held, ei)
+        _metrics(k, n_steps, h, y, u, sv, W, C1, p, n, m, l, band, final_start, rf, size,
+                 live, sm, ov, lo, es, ei, yi, acc)
         if record_every > 0 and k % record_every == 0:
             idx = k // record_every
-            for j in range(nbar):
-                rec[b, idx, j] = y[j]
-            for j in range(m):
-                rec[b, idx, nbar + j] = u[j]
-            for j in range(big_n):
-                rec[b, idx, nbar + m + j] = th[j]
+            for q in range(_LANES):
+                if live[q]:
+                    b = lane_run[q]
+                    for j in range(nbar):
+                        rec[b, idx, j] = y[j, q]
+                    for j in range(m):
+                        rec[b, idx, nbar + j] = u[j, q]
+                    for j in range(big_n):
+                        rec[b, idx, nbar + m + j] = th[j, q]
         if k == n_steps:
             break
-        _derivative(y, u, sig, at, F0, fd_idx, fd_val, C1, p, n, m, l, ks, 0)
-        _rk_step(y, y_next, mem, law, plant, sig, row, n_slot, h, tab, ks, ys,
-                 u if sub > 0 else us, ths, g, sg, sub > 0)
+        _derivative(y, u, sv, 0, F0, fd_idx, fd_val, C1, p, n, m, l, ks, 0)
+        _rk_step(y, y_next, mem, law, plant, sv, n_slot, h, tab, ks, ys,
+                 u if sub > 0 else us, ths, g, sg, wk, one, sub > 0, part, total)
         if sub > 0:
-            _discrete_integral(y, y_next, sig, at + n_slot, C1, p, n, m, held, sub * h,
-                               (k + 1) % sub != 0, sampling[1])
-        big = 0.0
-        for j in range(nbar):
-            a = abs(y_next[j])
-            if not a <= big:  # also catches NaN
-                big = a
-        if not big <= bound[row + 1]:
-            diverged_at[b] = k + 1
+            _discrete_integral(y, y_next, sv, n_slot, C1, p, n, m, held, sub * h,
+                               (k + 1) % sub != 0, sampling[1], ei)
+        any_live = False
+        for q in range(_LANES):
+            if live[q]:
+                big = 0.0
+                for j in range(nbar):
+                    a = abs(y_next[j, q])
+                    if not a <= big:  # also catches NaN
+                        big = a
+                if not big <= bound_grid[lane_run[q], row + 1]:
+                    diverged_at[lane_run[q]] = k + 1
+                    live[q] = False
+                else:
+                    for j in range(nbar):
+                        y[j, q] = y_next[j, q]
+                    any_live = True
+        if not any_live:
             break
-        for j in range(nbar):
-            y[j] = y_next[j]
-    for j in range(nbar):
-        y_all[b, j] = y[j]
-    for i in range(big_n):
-        mem_all[b, i] = mem[i]
+    for q in range(_LANES):
+        if owned[q]:
+            b = lane_run[q]
+            for j in range(nbar):
+                y_all[b, j] = y[j, q]
+            for i in range(big_n):
+                mem_all[b, i] = mem[i, q]
+            for i in range(m + p):
+                held_all[b, i] = held[i, q]
+            for i in range(7):
+                sums[b, i] = sm[i, q]
+            for i in range(p):
+                over[b, i] = ov[i, q]
+                lastout[b, i] = lo[i, q]
+                esum[b, i] = es[i, q]
 
 
 def _advance(k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band, final_start, r_final,
              y_start, bound_grid, record_every, y_all, mem_all, diverged_at, sums, over,
              lastout, esum, rec, sampling, held):
-    """Advance every live run over the grid samples ``k0 <= k < k1``: :func:`_advance_run`
-    for each run, in parallel over runs (a run's result does not depend on the others)."""
-    for b in _prange(y_all.shape[0]):
-        if diverged_at[b] < 0:
-            _advance_run(b, k0, k1, n_steps, h, law, plant, tab, sig[b], n_slot, W, band,
-                         final_start, r_final, y_start, bound_grid[b], record_every, y_all,
-                         mem_all, diverged_at, sums, over, lastout, esum, rec, sampling,
-                         held[b])
+    """Advance every live run over the grid samples ``k0 <= k < k1``: :func:`_advance_lanes`
+    for each group of ``_LANES`` consecutive runs (a run's result does not depend on the
+    others, so a caller may pass slices of the runs, each on its own thread)."""
+    for gi in range((y_all.shape[0] + _LANES - 1) // _LANES):
+        _advance_lanes(gi * _LANES, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band,
+                       final_start, r_final, y_start, bound_grid, record_every, y_all,
+                       mem_all, diverged_at, sums, over, lastout, esum, rec, sampling, held)
 
 
-def _sample(y, u, sig, at, C1, p, n, m, held):
-    """At a controller sample: ``held = [u; r_k - C1 x_k]`` (``sig[at]`` is ``t_k``'s row)."""
-    for i in range(m):
-        held[i] = u[i]
-    for i in range(p):
-        held[m + i] = _error(y, sig, at, C1, p, n, i)
-
-
-def _discrete_integral(y, y_next, sig, at, C1, p, n, m, held, ts, between, trapezoid):
-    """The discrete integral of the sampled mode in ``y_next[:p]``: held between samples,
-    ``ξ + T e_k`` (forward Euler) or ``ξ + T/2 (e_k + e_{k+1})`` (trapezoid) at a sample
-    (``sig[at]`` is ``t_{k+1}``'s row)."""
-    for i in range(p):
-        if between:
-            y_next[i] = y[i]
-        elif trapezoid:
-            y_next[i] = y[i] + (0.5 * ts) * (held[m + i] + _error(y_next, sig, at, C1, p, n, i))
-        else:
-            y_next[i] = y[i] + ts * held[m + i]
-
-
-_prange: Callable[..., Any] = range
-# The helpers, compiled and inlined into the parallel loop over runs (numba IR): no call
-# with a dozen array arguments and reference counts per stage, about 3.5x the throughput.
-# The run loop is inlined too: compiled on its own and called once per run and block it ran
-# at half the speed unless it was compiled with the parallel pipeline as well, which took
-# longer to compile.
+# The helpers, compiled and inlined into the loop over lane groups (numba IR): no call with
+# a dozen array arguments and reference counts per stage (for the one-run loop that was
+# about 3.5x the throughput). The loop is compiled without numba's parallel pipeline
+# (prange): that pipeline's passes over the inlined body are most of the compile (the lanes:
+# 47 s of CPU without it, measured on the loaded machine, against 127-135 s with it; the
+# one-run loop before them: 51 s with it); threads are the caller's (:func:`kernel_threads`).
+# (The one-run loop ran 1.7x slower without that pipeline; the lanes without it run 1.5x
+# faster than the one-run loop with it, measured side by side on one thread.)
 _PYTHON: dict[str, Callable[..., Any]] = {
-    "_error": _error, "_derivative": _derivative, "_rk_step": _rk_step, "_metrics": _metrics,
-    "_sample": _sample, "_discrete_integral": _discrete_integral, "_advance_run": _advance_run}
+    "_law_lanes": _law_lanes, "_gather": _gather, "_error_lanes": _error_lanes,
+    "_derivative": _derivative, "_rk_step": _rk_step, "_metrics": _metrics,
+    "_sample": _sample, "_discrete_integral": _discrete_integral,
+    "_advance_lanes": _advance_lanes}
 
 
 def _compile(cache: bool) -> Callable[..., Any]:
     """Compile the kernels (``cache``: with numba's on-disk cache; raises RuntimeError when
     numba finds no writable cache location)."""
-    import numba
-
-    global _law, _prange
+    global _law
     # IEEE arithmetic, no fast-math (JIT_OPTIONS, the options of every compiled function).
     compiled = {name: njit(fn, cache=cache, inline="always") for name, fn in _PYTHON.items()}
-    law = njit(evaluate_variable_gain_law, cache=cache, inline="always")
+    # The one-lane law is the rare path of _law_lanes (a lane off its common path): a call,
+    # not inlined, which keeps the kernel's compile shorter.
+    law = njit(evaluate_variable_gain_law, cache=cache)
     globals().update(compiled)
     _law = law
-    # Parallel over runs on numba's own "workqueue" threads unless the user chose a layer:
-    # the PyPI wheels bring GNU OpenMP as the default pool, after which a fork() of the
-    # process aborts it ("fork() called from a process already using GNU OpenMP"), e.g. a
-    # multiprocessing pool started after an in-process Monte Carlo. Campaign workers run it
-    # on one thread (NUMBA_NUM_THREADS=1): their parallelism is the worker processes.
-    config: Any = numba.config
-    if "NUMBA_THREADING_LAYER" not in os.environ and config.THREADING_LAYER == "default":
-        config.THREADING_LAYER = "workqueue"
-    _prange = numba.prange
-    return njit(_advance, cache=cache, parallel=True)
+    # nogil: the caller's threads run slices of the runs at once (no OpenMP or TBB pool in
+    # the process, so a later fork() is safe).
+    return njit(_advance, cache=cache, nogil=True)
+
+
+def kernel_threads() -> int:
+    """Threads the compiled back-end runs the kernel on: numba's configured thread count,
+    ``NUMBA_NUM_THREADS`` (default: the number of CPUs; campaign workers set 1, their
+    parallelism is the worker processes)."""
+    import numba
+
+    return max(1, int(numba.config.NUMBA_NUM_THREADS))
 
 
 def compiled_kernel() -> Callable[..., Any] | None:

@@ -12,6 +12,9 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
 from typing import Any
 
 import numpy as np
@@ -41,7 +44,8 @@ GROUP = 256
 
 
 class NumbaBackend:
-    """The compiled kernel, parallel over runs (numba)."""
+    """The compiled kernel (numba), eight runs per call of its lane loop, slices of the
+    runs on threads."""
 
     name = "numba"
 
@@ -146,6 +150,37 @@ def _grid_magnitude(parts: tuple[FloatArray | None, ...], n_slot: int, out: Floa
                 np.maximum(out, np.abs(values[::n_slot, c]), out=out)
 
 
+def _slices(n_b: int, threads: int) -> list[slice]:
+    """Consecutive slices of ``n_b`` runs, one per thread, each a whole number of the
+    kernel's lane groups (so a run keeps its lane whatever the thread count)."""
+    lanes = _kernels._LANES
+    groups = -(-n_b // lanes)
+    per = -(-groups // max(1, min(threads, groups)))
+    return [slice(g * lanes, min(n_b, (g + per) * lanes)) for g in range(0, groups, per)]
+
+
+#: The kernel's arguments indexed by run (axis 0): the table, r_final, y_start, the bound,
+#: and the state arrays (y, memory, divergence step, sums, overshoot, last time out of the
+#: band, error sum, records, held input).
+_PER_RUN_ARGS = frozenset({7, 12, 13, 14, 16, 17, 18, 19, 20, 21, 22, 23, 25})
+
+
+def _on_threads(kernel: Callable[..., None], args: tuple[Any, ...], n_b: int,
+                pool: tuple[ThreadPoolExecutor, int] | None) -> None:
+    """``kernel(*args)`` for all ``n_b`` runs: at once without a pool, else one call per
+    slice of the runs (:func:`_slices`, views of the per-run arguments) on the threads of
+    ``pool = (executor, threads)``; the kernel releases the GIL, and runs are independent."""
+    if pool is None:
+        kernel(*args)
+        return
+    executor, threads = pool
+    futures = [executor.submit(kernel, *[a[s] if i in _PER_RUN_ARGS else a
+                                         for i, a in enumerate(args)])
+               for s in _slices(n_b, threads)]
+    for future in futures:
+        future.result()
+
+
 def _compiled_batch(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
                     scenarios: list[Scenario], grid: TimeGrid, opts: SimulationOptions,
                     rec: int, unstable: list[bool], sampling: tuple[int, bool],
@@ -153,9 +188,12 @@ def _compiled_batch(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
     """The ``"numba"`` back-end: the kernel over groups of runs and blocks of steps, every
     law of ``laws`` on the same signal tables (one output per law); ``sampling`` is the
     kernel's ``(sub, trapezoid)`` (``sub = 0``: continuous)."""
-    groups = [_compiled_group(plant, laws, scenarios[i:i + GROUP], grid, opts, rec,
-                              unstable, sampling, progress)
-              for i in range(0, len(scenarios), GROUP)]
+    threads = min(_kernels.kernel_threads(), -(-min(len(scenarios), GROUP) // _kernels._LANES))
+    with ThreadPoolExecutor(threads) if threads > 1 else nullcontext() as executor:
+        pool = None if executor is None else (executor, threads)
+        groups = [_compiled_group(plant, laws, scenarios[i:i + GROUP], grid, opts, rec,
+                                  unstable, sampling, progress, pool)
+                  for i in range(0, len(scenarios), GROUP)]
     return [_concatenate([g[j] for g in groups]) for j in range(len(laws))]
 
 
@@ -191,7 +229,8 @@ def _law_state(law: StateFeedbackLaw, y0: FloatArray, n_rec: int, p: int, m: int
 def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
                     scenarios: list[Scenario], grid: TimeGrid, opts: SimulationOptions,
                     rec: int, unstable: list[bool], sampling: tuple[int, bool],
-                    progress: Progress) -> list[dict[str, Any]]:
+                    progress: Progress, pool: tuple[ThreadPoolExecutor, int] | None
+                    ) -> list[dict[str, Any]]:
     kernel = _kernels.compiled_kernel()
     if kernel is None:  # pragma: no cover - resolve_backend checked
         raise ParameterError("the compiled kernel is not available")
@@ -262,9 +301,10 @@ def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
         scale = run_scale[:, -1]
         bound = np.ascontiguousarray(DIVERGENCE_FACTOR * run_scale)
         for law_t, (y_all, mem, div, sums, over, lastout, esum, recs, held) in per_law:
-            kernel(k0, k1, grid.n_steps, grid.h, law_t, plant_t, tab_t, table, n_slot,
-                   wmat, _BAND, final_start, r_final, y_start, bound, rec, y_all, mem, div,
-                   sums, over, lastout, esum, recs, sampling, held)
+            _on_threads(kernel, (k0, k1, grid.n_steps, grid.h, law_t, plant_t, tab_t, table,
+                                 n_slot, wmat, _BAND, final_start, r_final, y_start, bound,
+                                 rec, y_all, mem, div, sums, over, lastout, esum, recs,
+                                 sampling, held), n_b, pool)
             progress.advance(n_b * n_int)
     if first_call:
         logger.info("first call of the simulation kernel in this process (numba's compile "
