@@ -263,7 +263,7 @@ def open_executor(*, scheduler: str | None = None, n_workers: int | None = None
     _quiet_dask_loggers()
     workers = n_workers or os.cpu_count() or 1
     # one thread per worker process: the workers already fill the cores, so neither BLAS
-    # nor the compiled kernel's parallel loop over runs may start more threads
+    # nor the compiled back-end (threads over slices of the runs) may start more threads
     single = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
               "NUMBA_NUM_THREADS": "1"}
     import dask

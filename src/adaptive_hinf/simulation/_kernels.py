@@ -559,7 +559,8 @@ def kernel_threads() -> int:
     parallelism is the worker processes)."""
     import numba
 
-    return max(1, int(numba.config.NUMBA_NUM_THREADS))
+    config: Any = numba.config
+    return max(1, int(config.NUMBA_NUM_THREADS))
 
 
 def compiled_kernel() -> Callable[..., Any] | None:
