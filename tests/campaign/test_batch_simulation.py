@@ -151,3 +151,26 @@ def test_several_laws_equal_each_law_alone(design, runs, backend) -> None:
             np.testing.assert_array_equal(getattr(got.metrics, key),
                                           getattr(alone.metrics, key))
         assert list(got.status) == list(alone.status)
+
+
+@pytest.mark.skipif(not have_numba(), reason="numba is not installed")
+@pytest.mark.parametrize("kind", ["nominal", "adaptive"])
+def test_a_run_does_not_depend_on_the_thread_count(design, runs, kind: str,
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    """Bit for bit: 19 runs (three lane groups, the last one short) on one thread, and
+    in slices on two and three threads (the compiled back-end's threads over the runs)."""
+    from adaptive_hinf.simulation import _kernels
+
+    law = build_law(design, ControllerSpec(kind, kind))  # type: ignore[arg-type]
+    batch = [r.replace(t_final=0.5) for r in runs] * 6 + [runs[1].replace(t_final=0.5)]
+    out = {}
+    for threads in (1, 2, 3):
+        monkeypatch.setattr(_kernels, "kernel_threads", lambda threads=threads: threads)
+        out[threads] = simulate_batch(design.system, law, batch, dt=DT, record_every=1,
+                                      backend="numba")
+    for threads in (2, 3):
+        for key in ("xbar", "u", "theta_hat", "last"):
+            np.testing.assert_array_equal(getattr(out[threads], key), getattr(out[1], key))
+        for key in vars(out[1].metrics):
+            np.testing.assert_array_equal(getattr(out[threads].metrics, key),
+                                          getattr(out[1].metrics, key))
