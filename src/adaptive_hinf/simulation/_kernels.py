@@ -522,7 +522,7 @@ def _advance(k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band, final_st
                        mem_all, diverged_at, sums, over, lastout, esum, rec, sampling, held)
 
 
-# The helpers, compiled and inlined into the loop over lane groups (numba IR): no call with
+# The helpers, compiled and inlined into the lane loop (numba IR): no call with
 # a dozen array arguments and reference counts per stage (for the one-run loop that was
 # about 3.5x the throughput). The loop is compiled without numba's parallel pipeline
 # (prange): that pipeline's passes over the inlined body are most of the compile (the lanes:
@@ -542,7 +542,12 @@ def _compile(cache: bool) -> Callable[..., Any]:
     numba finds no writable cache location)."""
     global _law
     # IEEE arithmetic, no fast-math (JIT_OPTIONS, the options of every compiled function).
-    compiled = {name: njit(fn, cache=cache, inline="always") for name, fn in _PYTHON.items()}
+    compiled = {name: njit(fn, cache=cache, inline="always") for name, fn in _PYTHON.items()
+                if name != "_advance_lanes"}
+    # The lane loop itself is a call (once per lane group and block, nothing to save by
+    # inlining it): 25 % less compile than inlined into _advance, at the same speed
+    # (32.5 against 43.1 CPU-s, measured side by side on the loaded machine).
+    compiled["_advance_lanes"] = njit(_advance_lanes, cache=cache, nogil=True)
     # The one-lane law is the rare path of _law_lanes (a lane off its common path): a call,
     # not inlined, which keeps the kernel's compile shorter.
     law = njit(evaluate_variable_gain_law, cache=cache)
