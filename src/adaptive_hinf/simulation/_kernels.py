@@ -35,9 +35,9 @@ __all__ = ["BREAK_EVEN_STEPS", "COMPILE_SECONDS", "LOAD_BREAK_EVEN_STEPS", "auto
            "compiled_kernel", "have_numba", "kernel_cached", "kernel_threads"]
 
 _KEY = "simulation kernel"
-#: CPU seconds numba takes to compile the kernel on an empty cache (2-core machine; 47 s
-#: measured on the loaded machine against 51 s for the one-run loop compiled with numba's
-#: parallel pipeline before it; docs/performance.md, "Cold start"), for the compile notice.
+#: CPU seconds numba takes to compile the kernel on an empty cache (2-core machine; 34-36 s
+#: measured on the loaded machine, as much as the one-run loop compiled with numba's parallel
+#: pipeline before it; docs/performance.md, "Cold start" and "Issue 20"), for the notice.
 COMPILE_SECONDS = 55.0
 #: Run-steps (runs x time steps) the NumPy back-end does in about the time of that compile
 #: (about 52 µs of CPU per RK4 step of the paper's loop with the adaptive law): the
@@ -526,8 +526,9 @@ def _advance(k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band, final_st
 # a dozen array arguments and reference counts per stage (for the one-run loop that was
 # about 3.5x the throughput). The loop is compiled without numba's parallel pipeline
 # (prange): that pipeline's passes over the inlined body are most of the compile (the lanes:
-# 47 s of CPU without it, measured on the loaded machine, against 127-135 s with it; the
-# one-run loop before them: 51 s with it); threads are the caller's (:func:`kernel_threads`).
+# 34-36 s of CPU without it, measured on the loaded machine, against 127-135 s with it, and
+# 36-37 s for the one-run loop before them with it); threads are the caller's
+# (:func:`kernel_threads`).
 # (The one-run loop ran 1.7x slower without that pipeline; the lanes without it run 1.5x
 # faster than the one-run loop with it, measured side by side on one thread.)
 _PYTHON: dict[str, Callable[..., Any]] = {
