@@ -35,9 +35,10 @@ __all__ = ["BREAK_EVEN_STEPS", "COMPILE_SECONDS", "LOAD_BREAK_EVEN_STEPS", "auto
            "compiled_kernel", "have_numba", "kernel_cached", "kernel_threads"]
 
 _KEY = "simulation kernel"
-#: CPU seconds numba takes to compile the kernel on an empty cache (2-core machine; 34-36 s
-#: measured on the loaded machine, as much as the one-run loop compiled with numba's parallel
-#: pipeline before it; docs/performance.md, "Cold start" and "Issue 20"), for the notice.
+#: CPU seconds numba takes to compile the kernel on an empty cache, for the compile notice:
+#: the figure of docs/performance.md, "Cold start" (measured for the one-run loop with numba's
+#: parallel pipeline before the lanes; the lanes measured 34-36 s against that loop's 36-37 s
+#: side by side on the loaded machine, "Issue 20").
 COMPILE_SECONDS = 55.0
 #: Run-steps (runs x time steps) the NumPy back-end does in about the time of that compile
 #: (about 52 µs of CPU per RK4 step of the paper's loop with the adaptive law): the
