@@ -195,11 +195,11 @@ class SampledDataOptions:
         back and checked in the user's coordinates (:func:`check_sampled_variables`);
         ``info["scaling_T"]``, ``info["time_scale"]`` and ``info["retry"]`` say which
         solve it came from. ``"none"``: one solve, in the user's coordinates.
-        ``"balance"``: the balanced coordinates only; ``"lyapunov"``: the law's P
-        coordinates only (the bisection of :func:`certify_max_sample_time` uses the one
-        that certified its shortest interval). When the direct form fails (not proved
-        infeasible) in every coordinates tried, the cvxpy form is tried last (``"auto"``
-        and ``"balance"``), as Theorem 1 falls back to it.
+        ``"balance"``: one solve, in the balanced coordinates; ``"lyapunov"``: one, in
+        the law's P coordinates (the bisection of :func:`certify_max_sample_time` uses
+        the one that certified its shortest interval). With ``"auto"``, when the direct
+        form fails (not proved infeasible) in every coordinates tried, the cvxpy form is
+        tried last, as Theorem 1 falls back to it.
     diagnose : bool
         When the certificate fails, run law (17) in the loop on frozen plants
         (:func:`law_frozen_check`) to say whether the deployed controller is unstable
@@ -758,10 +758,7 @@ def certify_sampled(
     if opts.scaling == "none":
         first = user
     elif opts.scaling == "balance":
-        # the bisection of certify_max_sample_time: balanced, then the cvxpy form
         first = balanced
-        if opts.backend == "clarabel":
-            retries.append(as_cvxpy)
     elif opts.scaling == "lyapunov":
         first = lyapunov
     elif opts.backend == "clarabel" and balanced.t is not None:
@@ -1538,9 +1535,12 @@ def certify_max_sample_time(
         prog.advance(1)
         if not best.success:
             return best
-        # Inside the bracket: no diagnosis of failures, and the solver retries only if the
+        # Inside the bracket: no diagnosis of failures, and one solve per midpoint, in the
+        # coordinates that certified h_min; the retries and the cvxpy fallback only if the
         # certificate at h_min needed one (near h₁ the SDP is at the edge of feasibility
-        # and fails often; retrying there would triple the cost for nothing).
+        # and fails often; on the paper's gains the cvxpy form rescued none of the three
+        # failed midpoints and took half of the bisection's time). A midpoint only needs
+        # "certified or not": whatever is returned passed the NumPy check.
         base = options or SampledDataOptions()
         inner: Literal["auto", "balance", "lyapunov", "none"] = (
             "lyapunov" if best.info.get("retry") == _LYAPUNOV_RETRY
