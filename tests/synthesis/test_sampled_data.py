@@ -245,6 +245,32 @@ def test_max_sample_interval_is_certified_and_below_h2(published):
     assert c.sample_time >= 5e-3
 
 
+@pytest.mark.slow  # one sampled-data SDP at 64 pairs (and, on the old code, the cvxpy form)
+def test_balanced_scaling_is_one_solve_with_no_fallback(published, monkeypatch):
+    """``scaling="balance"`` (the bisection's midpoints) solves once, in the balanced
+    coordinates, and calls a failure not certified: at 16.04 ms (a midpoint of the default
+    bisection, between h₁ = 15.69 ms and h₂ = 17.07 ms of docs/results.md) Clarabel stops
+    (InsufficientProgress, not a proof of infeasibility, measured), and the cvxpy form,
+    which certified none of the bisection's failed midpoints, is not tried (it was before
+    issue 20: two solves)."""
+    import adaptive_hinf.synthesis.sampled_data as sd
+
+    calls = []
+    real = sd._sampled_sdp
+
+    def counted(user, h, opts, coords):
+        calls.append((opts.backend, coords.t is not None))
+        return real(user, h, opts, coords)
+
+    monkeypatch.setattr(sd, "_sampled_sdp", counted)
+    c = certify_sampled(published, 0.0160355,
+                        options=SampledDataOptions(scaling="balance", diagnose=False))
+    assert not c.success  # a solver failure: what a fallback would have retried
+    assert c.status not in (DesignStatus.OPTIMAL, DesignStatus.INFEASIBLE)
+    assert calls == [("clarabel", True)]
+    assert "retry" not in c.info and "the retries" not in c.message
+
+
 # ---------------------------------------------------------------- the law's inequality
 @pytest.mark.parametrize("beta", [0.0, 0.05, 0.3])
 def test_law_inequality_behind_the_switching_cost(published, beta, rng):
