@@ -157,8 +157,34 @@ def pytest_configure_node(node) -> None:
     node.workerinput["adaptive_hinf_loadgroup"] = node.config.option.dist == "loadgroup"
 
 
+#: Costly fixtures (seconds to tens of seconds of SDPs each) whose users are spread over
+#: modules or workers: each user joins the fixture's group, so it is computed on one worker
+#: only. (Kernel users stay in the kernel's group: a test has one group.)
+FIXTURE_GROUPS = {
+    "published_bisection": "published-bisection",  # tests/conftest.py: two sampled SDPs
+    "margins_three_ways": "margins",  # tests/margins/test_margins.py: the margins' bisections
+}
+#: Modules whose module-scoped fixtures are costly: their tests stay on one worker.
+MODULE_GROUPS = frozenset({
+    "tests/airframes/test_airframes.py",  # the airframes' Steps 1 and 2
+    "tests/docs/test_api_reference.py",  # the API reference's inventory
+    "tests/hostile/test_hinf_norm.py",  # H∞ norms over grids
+})
+
+
+def _group(item: pytest.Item) -> str | None:
+    names = set(getattr(item, "fixturenames", ()))
+    if item.get_closest_marker("kernel") is not None or KERNEL_FIXTURES & names:
+        return KERNEL_GROUP
+    for fixture, group in FIXTURE_GROUPS.items():
+        if fixture in names:
+            return group
+    module = item.nodeid.split("::", 1)[0]
+    return module if module in MODULE_GROUPS else None
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:
-        if (item.get_closest_marker("kernel") is not None
-                or KERNEL_FIXTURES.intersection(getattr(item, "fixturenames", ()))):
-            item.add_marker(pytest.mark.xdist_group(KERNEL_GROUP))
+        group = _group(item)
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))

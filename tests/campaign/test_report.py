@@ -76,6 +76,7 @@ def test_every_quantity_column_has_a_unit(small_local_results) -> None:
     assert "Units: y is the unit of the tracked output" in text
 
 
+@pytest.mark.slow  # a headless browser (the escaped text is checked in the fast tier)
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (CI installs "
                                              "Debian's chromium package)")
 def test_report_renders_in_headless_chromium(small_local_results, tmp_path: Path) -> None:
@@ -114,6 +115,7 @@ def test_hostile_names_are_escaped_in_the_text(small_local_results) -> None:
         assert name in html.unescape(text)  # shown, as text
 
 
+@pytest.mark.slow  # a headless browser (the escaped text is checked in the fast tier)
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (CI installs "
                                              "Debian's chromium package)")
 def test_hostile_names_do_not_run_in_headless_chromium(small_local_results,

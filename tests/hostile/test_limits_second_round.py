@@ -58,7 +58,8 @@ def test_a_hostile_design_file_is_one_line(design_json, tmp_path, case):
         pass
 
 
-@pytest.mark.parametrize("kind", ["fifo", "/dev/zero"])
+# /dev/zero in the slow tier: every subcommand again in a fresh interpreter (the FIFO stays)
+@pytest.mark.parametrize("kind", ["fifo", pytest.param("/dev/zero", marks=pytest.mark.slow)])
 def test_a_special_file_is_refused_without_hanging(tmp_path, kind):
     if kind == "fifo":
         path = tmp_path / "pipe"

@@ -68,6 +68,7 @@ def _campaign(tmp_path: Path, address: str):
                    "--scheduler", address, timeout=60)
 
 
+@pytest.mark.slow  # waits out the connection deadline (16 s of wall, idle CPU)
 def test_a_listener_that_never_answers(tmp_path, silent_port):
     one_line_error(_campaign(tmp_path, f"tcp://127.0.0.1:{silent_port}"), 69,
                    "no Dask scheduler answered within 10 s")
