@@ -479,11 +479,16 @@ def _dataflash_complete(p: Path, raw: bytes) -> None:
                                      f"{raw[pos + 4]}, less than its 3-byte header")
             defined[raw[pos + 3]] = raw[pos + 4]
         pos += size
+    _check_frames_end(p, "DataFlash log", pos, end)
+
+
+def _check_frames_end(p: Path, what: str, pos: int, end: int) -> None:
+    """The end of a framing walk: the last message ends exactly at the end of the file."""
     if pos > end:
-        raise ParameterError(f"{p}: the DataFlash log is truncated: its last message ends "
+        raise ParameterError(f"{p}: the {what} is truncated: its last message ends "
                              f"{pos - end} byte(s) past the end of the file")
     if pos < end:
-        raise ParameterError(f"{p}: the DataFlash log is truncated: {end - pos} byte(s) at "
+        raise ParameterError(f"{p}: the {what} is truncated: {end - pos} byte(s) at "
                              "the end form no message")
 
 
@@ -574,12 +579,7 @@ def _tlog_frames_complete(p: Path, raw: bytes) -> None:
             raise ParameterError(f"{p}: not a MAVLink telemetry log: no MAVLink frame at "
                                  f"byte {pos + 8} (0x{magic:02x})")
         pos += size
-    if pos > end:
-        raise ParameterError(f"{p}: the telemetry log is truncated: its last message ends "
-                             f"{pos - end} byte(s) past the end of the file")
-    if pos < end:
-        raise ParameterError(f"{p}: the telemetry log is truncated: {end - pos} byte(s) at "
-                             "the end form no message")
+    _check_frames_end(p, "telemetry log", pos, end)
 
 
 def read_tlog(path: str | Path, fields: Mapping[str, str], *, system: int = 1,
