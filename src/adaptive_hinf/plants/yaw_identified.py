@@ -158,7 +158,7 @@ class IdentifiedYawModel(RelativeUncertainty):
         """
         xv, uu, ww = self._check(x, u, w)
         s = self._scales(theta)
-        phi, r = xv
+        phi, r = xv.tolist()  # Python floats: the same IEEE arithmetic, less overhead
         g = (s["k2"] * self.k2 * uu + s["k3"] * self.k3 * uu**2
              + (s["k4"] * self._k4_omega) * uu)
         rdot = s["k1"] * self.k1 * r + s["gain"] * g + s["k5"] * self.k5 * phi + self.bias + ww

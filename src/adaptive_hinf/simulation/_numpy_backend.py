@@ -335,7 +335,7 @@ def _integrate(plant: PlantModel, law: StateFeedbackLaw, setup: Setup, grid: Run
         if sampled:
             _integral_update(y, y_next, loop, prot, c1, grid.reference[k + 1], ts,
                              (k + 1) % sub != 0, opts.integral_rule == "trapezoid")
-        if not float(np.max(np.abs(y_next))) <= bound[k + 1]:  # also catches NaN
+        if not float(np.abs(y_next).max()) <= bound[k + 1]:  # also catches NaN
             status = (SimulationStatus.NUMERICALLY_UNSTABLE if unstable
                       else SimulationStatus.DIVERGED)
             message = diverged_message(status, float(t[k + 1]), float(t[k]))

@@ -112,9 +112,17 @@ class FixedStepIntegrator:
     tableau: ClassVar[ButcherTableau]
     nodes: ClassVar[tuple[float, ...]]
 
+    #: Per stage, its non-zero ``(i, a_ji)`` in order; and the weight runs (from the tableau).
+    _stage_terms: ClassVar[tuple[tuple[tuple[int, float], ...], ...]]
+    _runs: ClassVar[tuple[tuple[float, int, int], ...]]
+
     def __init_subclass__(cls, **kwargs: object) -> None:
         super().__init_subclass__(**kwargs)
-        cls.nodes = cls.tableau.c
+        tab = cls.tableau
+        cls.nodes = tab.c
+        cls._stage_terms = tuple(tuple((i, a) for i, a in enumerate(row) if a != 0.0)
+                                 for row in tab.a)
+        cls._runs = tab.weight_runs()
 
     def step(self, f: StageFunction, y: FloatArray, dt: float, k1: FloatArray) -> FloatArray:
         """Advance ``y`` by one step of size ``dt`` (the order of operations of the tableau).
@@ -134,22 +142,21 @@ class FixedStepIntegrator:
         ndarray
             State at the end of the step.
         """
-        tab = self.tableau
+        # the tableau's order of operations, its structure read once per class
         ks = [k1]
-        for j in range(1, tab.stages):
+        for j, terms in enumerate(self._stage_terms[1:], start=1):
             yj = y
-            for i, a in enumerate(tab.a[j]):
-                if a != 0.0:
-                    yj = yj + (a * dt) * ks[i]
+            for i, a in terms:
+                yj = yj + (a * dt) * ks[i]
             ks.append(f(j, yj))
         total = None
-        for w, first, stop in tab.weight_runs():
+        for w, first, stop in self._runs:
             part = ks[first]
             for i in range(first + 1, stop):
                 part = part + ks[i]
             term = part if w == 1.0 else w * part
             total = term if total is None else total + term
-        return y + (dt / tab.denominator) * total  # type: ignore[operator]
+        return y + (dt / self.tableau.denominator) * total  # type: ignore[operator]
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
