@@ -95,7 +95,7 @@ class FixedGainLaw(StateFeedbackLaw):
     def _evaluate(self, xbar: FloatArray, memory: FloatArray) -> tuple[FloatArray, FloatArray]:
         # The variable-gain law with adaptive=False: u = K0 x̄, the memory unchanged.
         a, big_n = self._arrays, self._n_params
-        u = np.empty(self.n_inputs)
+        u = np.empty(self._K0.shape[0])
         compiled_variable_gain_law()(
             xbar, memory, False, a.G, a.Kall, a.sigma, 0.0, 0.0, np.empty(big_n), u,
             np.empty(big_n), np.empty(big_n))

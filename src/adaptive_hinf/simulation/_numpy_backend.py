@@ -246,6 +246,13 @@ def _derivative_function(
     return general
 
 
+def _trim_shift(setup: Setup) -> FloatArray | None:
+    """``[0; x_trim]``, subtracted from ``y = [ξ; x]`` to give the law's ``x̄``; ``None``
+    when it is +0 throughout (linear plants), where ``y - 0`` would give ``y``'s bits."""
+    shift = np.concatenate([np.zeros(setup.p), setup.x_trim])
+    return None if not np.any(shift) and not np.any(np.signbit(shift)) else shift
+
+
 @dataclass
 class _Loop:
     """The moving parts of the NumPy time loop at grid sample ``k``.
@@ -272,13 +279,13 @@ def _stage_function(law: StateFeedbackLaw, setup: Setup, derivative: Any, loop: 
     """``stage(j, y)``: the law (every stage unless sampled), the actuator, the plant and the
     anti-windup correction, in this order."""
     p = setup.p
-    shift = np.concatenate([np.zeros(p), setup.x_trim])
+    shift = _trim_shift(setup)
     law_eval = law._evaluate
 
     def stage(j: int, ys: FloatArray) -> FloatArray:
         if sampled:
             return derivative(j, ys, loop.a)
-        cmd = law_eval(ys - shift, loop.memory)[0]
+        cmd = law_eval(ys if shift is None else ys - shift, loop.memory)[0]
         if act is None:
             return derivative(j, ys, cmd)
         target = act.saturate(cmd)
@@ -298,7 +305,7 @@ def _integrate(plant: PlantModel, law: StateFeedbackLaw, setup: Setup, grid: Run
     p, m, nbar, c1 = setup.p, setup.m, setup.nbar, setup.c1
     t, h = grid.t, grid.h
     n_steps = t.shape[0] - 1
-    shift = np.concatenate([np.zeros(p), setup.x_trim])
+    shift = _trim_shift(setup)
     sampled = opts.controller_update == "sampled"
     sub = max(1, opts.sample_steps)  # the law every sub-th step (1: continuous)
     ts = sub * h  # controller period
@@ -325,8 +332,10 @@ def _integrate(plant: PlantModel, law: StateFeedbackLaw, setup: Setup, grid: Run
     for k in range(n_steps + 1):
         step[0] = k
         if not sampled or k % sub == 0:
-            _update_law(law, loop, y - shift, y, grid.reference[k], c1, act, k, ts, sampled)
-        xs[k], us[k], ths[k] = y - shift, loop.u, law.theta_hat(loop.memory)
+            _update_law(law, loop, y if shift is None else y - shift, y, grid.reference[k],
+                        c1, act, k, ts, sampled)
+        xs[k], us[k], ths[k] = y if shift is None else y - shift, loop.u, \
+            law.theta_hat(loop.memory)
         if uas is not None:
             uas[k] = loop.a
         if k == n_steps:
