@@ -87,6 +87,7 @@ from .._progress import NullProgress, Progress
 from .._validation import FloatArray, as_positive_scalar
 from ..control.adaptive_law import AdaptiveLaw, evaluate_variable_gain_law
 from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights, VertexSet
+from ._blas_threads import single_blas_thread
 from ._cvxpy_backend import solve_problem, value_of
 from .certificate import corner_pairs, vertex_pairs
 from .result import DesignStatus
@@ -625,6 +626,7 @@ def check_sampled_variables(
     return gcert, gchk, lmax, msgs[:5]
 
 
+@single_blas_thread
 def certify_sampled(
     design: Any, sample_time: float, *, options: SampledDataOptions | None = None,
 ) -> SampledCertificate:
@@ -1067,6 +1069,7 @@ def _margin_resolved_unequilibrated(loop: SampledLoopData, h: float, values: dic
     return True
 
 
+@single_blas_thread
 def continuous_limit_gamma(design: Any, *, options: SampledDataOptions | None = None
                            ) -> float:
     r"""The ``h → 0`` limit of :func:`certify_sampled`: the same LMI family in continuous time.
@@ -1235,6 +1238,7 @@ def frozen_pairs(ell: Ellipsoid, pairs: FrozenPairs, vertices: VertexSet = "box"
     return np.repeat(th, thh.shape[0], axis=0), np.tile(thh, (th.shape[0], 1))
 
 
+@single_blas_thread
 def frozen_sampled_check(design: Any, sample_time: float, *, pairs: FrozenPairs = "box",
                          vertices: VertexSet = "box") -> FrozenSampledCheck:
     """Spectral radii of the exactly discretised frozen loops at a set of pairs.
@@ -1364,6 +1368,7 @@ def _law_run() -> Callable[..., float]:
     return built if built is not None else _law_run_py
 
 
+@single_blas_thread
 def law_frozen_check(design: Any, sample_time: float, *, n_steps: int = 2000,
                      horizon: float | None = None, max_steps: int = 2_000_000,
                      n_random: int = 2, seed: int = 0,
@@ -1441,6 +1446,7 @@ def law_frozen_check(design: Any, sample_time: float, *, n_steps: int = 2000,
     return LawFrozenCheck(sample_time=h, theta=thetas, growth=growth, n_steps=steps)
 
 
+@single_blas_thread
 def min_unstable_sample_time(
     design: Any, *, h_min: float = 1e-4, h_max: float = 0.1, n_grid: int = 200,
     rtol: float = 1e-4, pairs: FrozenPairs | Literal["law"] = "box",
@@ -1485,6 +1491,7 @@ def min_unstable_sample_time(
     return float("inf")
 
 
+@single_blas_thread
 def certify_max_sample_time(
     design: Any, *, options: SampledDataOptions | None = None, h_min: float | None = None,
     h_max: float | None = None, rtol: float = 0.02, progress: Progress | None = None,
@@ -1580,6 +1587,7 @@ def _bisection_steps(lo: float, hi: float, rtol: float) -> int:
     return steps
 
 
+@single_blas_thread
 def certified_gamma_curve(
     design: Any, sample_times: Sequence[float], *, options: SampledDataOptions | None = None,
 ) -> list[SampledCertificate]:

@@ -28,6 +28,7 @@ from .._deprecation import deprecated_alias
 from .._exceptions import DimensionError, ParameterError
 from .._validation import FloatArray, as_positive_scalar
 from ..models import AugmentedSystem, Ellipsoid, PerformanceWeights
+from ._blas_threads import single_blas_thread
 from ._cvxpy_backend import solve_problem, value_of
 from .certificate import certify_variable_gains, corner_pairs
 from .result import DesignStatus, VariableGainDesign
@@ -334,6 +335,7 @@ def _attempt(aug: AugmentedSystem, ell: Ellipsoid, w: PerformanceWeights, h: flo
     return None, notes
 
 
+@single_blas_thread
 def design_for_sample_time(
     aug: AugmentedSystem,
     ellipsoid: Ellipsoid,
