@@ -2,12 +2,18 @@
 
     python -m benchmarks.sampled            # prints the section (about 10 min, loaded machine)
     python -m benchmarks.sampled --quick    # certify_sampled only
+    python -m benchmarks.sampled --blas-ab  # direct form only: one BLAS thread or not (2 min)
 
 Times, on the paper's published gains, :func:`certify_sampled` at 100 Hz, the bisection
 :func:`certify_max_sample_time` and :func:`design_for_sample_time` at 5 ms, each with
 ``backend="clarabel"`` (the default) and ``backend="cvxpy"`` (the formulation of earlier
 versions: cvxpy expressions, plain coordinates first) one after the other in one process,
 and reports the ratios and the certified figures of both (each checked in NumPy).
+
+``--blas-ab`` times the same three calls (direct form only) with and without the one-BLAS-
+thread wrapper of the entry points (``synthesis/_blas_threads.py``; "without" replaces its
+limiter by a no-op, so the BLAS libraries keep their threads), interleaved in one process,
+and checks that both give the same figures to the last bit.
 """
 
 from __future__ import annotations
@@ -15,7 +21,8 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from typing import Any
 
 from benchmarks.run import fmt, table
@@ -74,6 +81,87 @@ def bench_sampled(*, quick: bool = False, repeat: int = 1) -> dict[str, Any]:
     return rows
 
 
+@contextmanager
+def _blas_wrapper_off() -> Iterator[None]:
+    """The entry points' BLAS limiter replaced by a no-op (the code before issue 20's
+    change): the libraries keep their thread counts."""
+    from adaptive_hinf.synthesis import _blas_threads
+
+    class _NoLimit:
+        def limit(self, **_: Any) -> AbstractContextManager[None]:
+            return nullcontext()
+
+    real = _blas_threads._controller
+    _blas_threads._controller = lambda: _NoLimit()  # type: ignore[assignment]
+    try:
+        yield
+    finally:
+        _blas_threads._controller = real
+
+
+def bench_blas_threads(*, repeat: int = 2) -> dict[str, dict[str, Any]]:
+    """The direct form's three calls with the BLAS libraries' own threads ("before") and
+    with one thread ("after"), interleaved; the figures must agree exactly."""
+    from adaptive_hinf.models import augment_with_integrator
+    from adaptive_hinf.plants import (
+        paper_gains,
+        paper_yaw_ellipsoid,
+        paper_yaw_system,
+        paper_yaw_weights,
+    )
+    from adaptive_hinf.synthesis import (
+        certify_max_sample_time,
+        certify_sampled,
+        design_for_sample_time,
+        evaluate_variable_gains,
+    )
+
+    aug = augment_with_integrator(paper_yaw_system())
+    ell, w = paper_yaw_ellipsoid(), paper_yaw_weights()
+    pub = evaluate_variable_gains(aug, ell, w, *paper_gains())
+    certify_sampled(pub, 0.01)  # warm-up (imports, numba)
+    jobs: dict[str, tuple[Callable[[], Any], int]] = {
+        "certify_sampled (100 Hz)": (lambda: certify_sampled(pub, 0.01), repeat + 1),
+        "certify_max_sample_time": (lambda: certify_max_sample_time(pub), 1),
+        "design_for_sample_time (5 ms)": (
+            lambda: design_for_sample_time(aug, ell, w, 0.005), repeat),
+    }
+    rows: dict[str, dict[str, Any]] = {}
+    for name, (job, n) in jobs.items():
+        res: dict[str, Any] = {}
+        for _ in range(n):
+            for tag in ("before", "after"):
+                ctx = _blas_wrapper_off() if tag == "before" else nullcontext()
+                with ctx:
+                    wall, cpu, out = _timed(job)
+                print(f"  {name} [{tag}]: {wall:.2f} s wall, {cpu:.2f} s CPU, {_figure(out)}",
+                      file=sys.stderr, flush=True)
+                best = res.get(tag)
+                if best is None or wall < best[0]:
+                    res[tag] = (wall, cpu, out)
+        rows[name] = res
+    return rows
+
+
+def blas_section(rows: dict[str, dict[str, Any]]) -> str:
+    body = []
+    for name, res in rows.items():
+        (wb, cb, ob), (wa, ca, oa) = res["before"], res["after"]
+        cb_, ca_ = (getattr(o, "certificate", o) for o in (ob, oa))
+        same = (cb_.sample_time == ca_.sample_time
+                and cb_.gamma_certified == ca_.gamma_certified)
+        body.append([name, fmt(wb), fmt(wa), f"**{wb / wa:.2f}**", fmt(cb), fmt(ca),
+                     _figure(oa), "yes" if same else f"NO: before {_figure(ob)}"])
+    return "\n".join([
+        "### Sampled-data calls: BLAS libraries' own threads against one thread",
+        "",
+        table(["call (paper's published gains)", "before s", "after s", "speed-up (wall)",
+               "before CPU s", "after CPU s", "result", "same bit for bit"], body),
+        "",
+        "Best of the interleaved runs; before = the entry points' BLAS limiter off.",
+    ])
+
+
 def _figure(out: Any) -> str:
     cert = getattr(out, "certificate", out)
     if cert is None or not getattr(out, "success", False):
@@ -102,8 +190,13 @@ def sampled_section(rows: dict[str, dict[str, Any]]) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="certify_sampled only")
+    ap.add_argument("--blas-ab", action="store_true",
+                    help="direct form only: BLAS threads as they are against one thread")
     ap.add_argument("--repeat", type=int, default=1)
     args = ap.parse_args(argv)
+    if args.blas_ab:
+        print(blas_section(bench_blas_threads(repeat=max(args.repeat, 2))))
+        return 0
     print(sampled_section(bench_sampled(quick=args.quick, repeat=args.repeat)))
     return 0
 
