@@ -2,11 +2,12 @@
 
 Their linear algebra is on small matrices (the ZOH ``expm`` of stacks of 5 × 5 blocks, the
 LMIs of sizes 3 to 17, Clarabel's per-cone LAPACK calls), where a second OpenBLAS thread has
-nothing to share. Measured on the 2-core machine, loaded by another job: once Clarabel has
-solved an SDP in the process, each :func:`~adaptive_hinf.synthesis.sampled_data.
-frozen_sampled_check` (scipy's batched ``expm``, scipy's OpenBLAS) took 0.06-0.4 s with its
-two threads against 4-7 ms with one, and the published gains' ``certify_max_sample_time``
-34.0 s against 19.4 s, the same answers bit for bit (docs/performance.md, "Sampled data").
+nothing to share, and with the other core busy each call that wakes it waits for it to be
+scheduled. Measured on the 2-core machine loaded by another job: one
+:func:`~adaptive_hinf.synthesis.sampled_data.frozen_sampled_check` (scipy's batched ``expm``,
+scipy's OpenBLAS) took 0.03-0.7 s with two threads against 4-7 ms with one, and the published
+gains' ``certify_max_sample_time`` 34.0 s against 19.4 s, the same answers bit for bit
+(docs/performance.md, "Sampled data").
 
 :func:`single_blas_thread` sets every loaded BLAS library to one thread for the call it
 wraps (``threadpoolctl``) and restores the previous counts on return; nested calls are
