@@ -694,11 +694,18 @@ def bench_obe(ns: list[int], n_samples: int) -> list[dict[str, Any]]:
             return FogelHuangIdentifier(np.zeros(P0.shape[0]), P0, options=OBEOptions(
                 keep_history=False)).fit(Phi, y, 0.1)
 
+        def recursion_only(P0: np.ndarray = P0, Phi: np.ndarray = Phi,
+                           y: np.ndarray = y) -> Any:
+            # the loop's work: no history, no data-consistency LP at the result
+            return FogelHuangIdentifier(np.zeros(P0.shape[0]), P0, options=OBEOptions(
+                keep_history=False, check_consistency=False)).fit(Phi, y, 0.1)
+
         default()  # compile / load
         res = interleaved({
             "loop": lambda P0=P0, Phi=Phi, y=y: fogel_huang_loop(np.zeros(P0.shape[0]), P0,
                                                                  Phi, y, 0.1),
-            "numpy": numpy_backend, "default": default, "no_history": no_history}, 5)
+            "numpy": numpy_backend, "default": default, "no_history": no_history,
+            "recursion": recursion_only}, 5)
         c_loop = res["loop"][1][0]
         c_np = np.asarray(res["numpy"][1].center)
         s_np = np.asarray(res["numpy"][1].shape)
@@ -707,6 +714,7 @@ def bench_obe(ns: list[int], n_samples: int) -> list[dict[str, Any]]:
                      "sps_numpy": n_samples / res["numpy"][0],
                      "sps_default": n_samples / res["default"][0],
                      "sps_no_history": n_samples / res["no_history"][0],
+                     "sps_recursion": n_samples / res["recursion"][0],
                      "backend": FogelHuangIdentifier(np.zeros(N), P0).backend,
                      "center_diff": float(np.max(np.abs(c_loop - c_np))),
                      "default_diff": float(max(np.max(np.abs(d.center - c_np)),
@@ -718,10 +726,12 @@ def bench_obe(ns: list[int], n_samples: int) -> list[dict[str, Any]]:
 def obe_section(rows: list[dict[str, Any]]) -> str:
     out = [[r["N"], fmt(r["sps_loop"]), fmt(r["sps_numpy"]),
             fmt(r["sps_numpy"] / r["sps_loop"]), f"{fmt(r['sps_default'])} ({r['backend']})",
-            f"**{r['sps_default'] / r['sps_loop']:.0f}**", fmt(r["sps_no_history"]),
-            f"{r['sps_no_history'] / r['sps_loop']:.0f}",
+            f"**{fmt(r['sps_default'] / r['sps_loop'], 2)}**", fmt(r["sps_no_history"]),
+            fmt(r["sps_no_history"] / r["sps_loop"], 2), fmt(r["sps_recursion"]),
+            f"**{fmt(r['sps_recursion'] / r['sps_loop'], 2)}**",
             f"{r['center_diff']:.1e}", f"{r['default_diff']:.1e}"] for r in rows]
     worst = min(r["sps_default"] / r["sps_loop"] for r in rows)
+    worst_rec = min(r["sps_recursion"] / r["sps_loop"] for r in rows)
     return "\n".join([
         "### Identification throughput",
         "",
@@ -733,13 +743,20 @@ def obe_section(rows: list[dict[str, Any]]) -> str:
         table(["N", "plain NumPy loop samples/s", "`backend=\"numpy\"` samples/s",
                "numpy / loop", "**default call** samples/s (backend)", "default / loop",
                "default, `keep_history=False` samples/s", "no history / loop",
-               "loop vs numpy: max |Δ centre|",
+               "`keep_history=False, check_consistency=False` samples/s",
+               "recursion only / loop", "loop vs numpy: max |Δ centre|",
                "default vs numpy: max |Δ| (centre, rel. shape)"], out),
         "",
-        f"- Goal ≥ 20× over the plain loop: smallest ratio **{worst:.0f}×** — "
-        f"{'met' if worst >= 20 else 'NOT met'}. Both backends return the same "
-        "`SetMembershipResult` (history, volumes, running intervals, statuses); the "
-        "compiled one runs the recursion and its bookkeeping in one numba loop.",
+        f"- Goal ≥ 20× over the plain loop: smallest ratio of the default call "
+        f"**{fmt(worst, 2)}×** — {'met' if worst >= 20 else 'NOT met'}; of the recursion "
+        f"alone (the loop's work) **{fmt(worst_rec, 2)}×** — "
+        f"{'met' if worst_rec >= 20 else 'NOT met'}. The default call also keeps the "
+        "per-sample history and, at `result()`, checks that the data admit a parameter at "
+        "the given bound (`check_consistency`: the centre as a witness, else the linear "
+        "program of `smallest_noise_bound` over all samples), which the plain loop does "
+        "not do. Both backends return the same `SetMembershipResult` (history, volumes, "
+        "running intervals, statuses); the compiled one runs the recursion and its "
+        "bookkeeping in one numba loop.",
     ])
 
 
