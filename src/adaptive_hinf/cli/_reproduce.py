@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from typing import Any
@@ -60,7 +61,8 @@ def run(args: argparse.Namespace) -> int:
     settings = ReproductionSettings(step1=NominalHinfOptions(suboptimality=args.suboptimality),
                                     dt=args.dt, saturation=args.saturation,
                                     sampled=args.sampled, robustness=args.robustness,
-                                    study=args.study)
+                                    study=args.study,
+                                    second_process=(os.cpu_count() or 1) >= 2)
     rep = reproduce_paper(settings, progress=progress_for(args, unit="stage"))
     say(f"writing outputs to {args.out}")
     paths = write_reproduction(rep, args.out, plots=not args.no_plots)

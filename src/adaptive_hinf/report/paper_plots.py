@@ -129,6 +129,14 @@ def plot_reproduction(rep: PaperReproduction, out_dir: Path) -> dict[str, list[P
     import matplotlib
 
     matplotlib.use("Agg", force=False)
+    # Titles at the top of their axes, where matplotlib's automatic placement puts them on
+    # these figures (no top ticks; every PNG is byte for byte the same) without its
+    # search, which lays out each y axis once more per drawing (about 10 % of the time).
+    with matplotlib.rc_context({"axes.titley": 1.0}):
+        return _plot_reproduction(rep, out_dir)
+
+
+def _plot_reproduction(rep: PaperReproduction, out_dir: Path) -> dict[str, list[Path]]:
     import matplotlib.pyplot as plt
 
     written: dict[str, list[Path]] = {}

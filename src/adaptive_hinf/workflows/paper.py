@@ -6,6 +6,8 @@ returns data; :mod:`adaptive_hinf.report.paper_report` turns it into files.
 
 from __future__ import annotations
 
+import logging
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -51,6 +53,8 @@ from .saturation_study import SaturationStudy, paper_saturation_study
 
 __all__ = ["PaperReproduction", "ReproductionSettings", "ScenarioRun", "reproduce_paper"]
 
+logger = logging.getLogger(__name__)
+
 @dataclass(frozen=True)
 class ReproductionSettings:
     """Settings of :func:`reproduce_paper` (defaults: the paper's Section IV).
@@ -90,6 +94,13 @@ class ReproductionSettings:
     study : bool
         Also run the adaptive-versus-fixed study over the Σ scale
         (:func:`~adaptive_hinf.workflows.adaptive_study`). Off by default: several minutes.
+    second_process : bool
+        Run the nonlinear runs in a second process (``multiprocessing``'s ``spawn``) while
+        this one runs the linear runs, the plant chain and the identification: the same
+        runs, bit for bit, in about 5 s less on two cores. Off by default, because a
+        spawned process imports the caller's main module again: a script that calls
+        :func:`reproduce_paper` must then do so under ``if __name__ == "__main__":``.
+        ``adaptive-hinf reproduce`` sets it on a machine with two cores or more.
     """
 
     step1: NominalHinfOptions = field(default_factory=lambda: NominalHinfOptions(
@@ -104,6 +115,7 @@ class ReproductionSettings:
     sampled: bool = False
     robustness: bool = False
     study: bool = False
+    second_process: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -235,94 +247,180 @@ def reproduce_paper(
                  step1.K if step1.success else k0_pub)
     ours_pub = timed("step2_published_k0", variable_gain_synthesis, aug, ell, w, k0_pub)
 
-    corner = ell.boundary_point(s.corner_direction)
-    scenarios = [
-        ("nominal", "θ ≡ 0 (nominal plant)", paper_scenario(t_final=s.t_final)),
-        ("time_varying", f"time-varying θ(t) inside Δ (radius {s.tv_radius:g})",
-         paper_scenario(time_varying=True, radius=s.tv_radius, t_final=s.t_final)),
-        ("corner", f"constant θ = {np.round(corner, 3).tolist()} on ∂Δ",
-         paper_scenario(theta=corner, t_final=s.t_final)),
-    ]
-    runs: list[ScenarioRun] = []
-    lin = LinearUncertainPlant(plant)
-    t0 = time.perf_counter()
-    for label, design in (("published", published), ("ours", ours)):
-        if not design.success:
-            continue
-        for name, desc, sc in scenarios:
-            say(f"simulating {label} gains, {desc}")
-            nominal = simulate(lin, FixedGainLaw(design.K0, n_params=aug.n_params), sc, dt=s.dt)
-            adaptive = simulate(lin, AdaptiveLaw.from_design(design), sc, dt=s.dt)
-            runs.append(ScenarioRun(name=name, description=desc, design=label,
-                                    nominal=nominal, adaptive=adaptive))
-    timings["simulations"] = time.perf_counter() - t0
-    chain = None
-    if s.nonlinear:
-        say("plant chain: rotor physics, quadratic fits, trim, linearisation error")
-        chain = timed("plant_chain", build_plant_chain)
+    # The nonlinear runs need only the two designs: a second core computes them while this
+    # process runs the linear ones, the plant chain and the identification.
+    pair = (("published", published), ("ours", ours))
+    background = (_start_nonlinear_runs(s, ell, pair) if s.nonlinear and s.second_process
+                  else None)
+    try:
+        corner = ell.boundary_point(s.corner_direction)
+        scenarios = [
+            ("nominal", "θ ≡ 0 (nominal plant)", paper_scenario(t_final=s.t_final)),
+            ("time_varying", f"time-varying θ(t) inside Δ (radius {s.tv_radius:g})",
+             paper_scenario(time_varying=True, radius=s.tv_radius, t_final=s.t_final)),
+            ("corner", f"constant θ = {np.round(corner, 3).tolist()} on ∂Δ",
+             paper_scenario(theta=corner, t_final=s.t_final)),
+        ]
+        runs: list[ScenarioRun] = []
+        lin = LinearUncertainPlant(plant)
         t0 = time.perf_counter()
-        runs += _nonlinear_runs(s, ell, (("published", published), ("ours", ours)), say)
-        timings["nonlinear_simulations"] = time.perf_counter() - t0
-    ident, identified = None, None
-    if s.identification:
-        say("identification: PRBS experiment on eq (22), Fogel–Huang OBE, Σ, Step 2")
-        t0 = time.perf_counter()
-        ex = yaw_identification_experiment()
-        ident = identify_yaw_uncertainty(ex.data, noise_phi=ex.noise_phi, noise_r=ex.noise_r)
-        timings["identification"] = time.perf_counter() - t0
-        if ident.ellipsoid is not None:
-            k0 = step1.K if step1.success else k0_pub
-            identified = timed("step2_identified", variable_gain_synthesis, aug,
-                               ident.ellipsoid, w, k0)
-            if identified.success:
-                ell_id = ident.ellipsoid
-                for name, desc, varying in (
-                    ("nominal", "θ ≡ 0 (nominal plant)", False),
-                    ("time_varying", f"time-varying θ(t) inside the identified Δ (radius "
-                     f"{s.tv_radius:g})", True),
-                ):
-                    sc = paper_scenario(time_varying=varying, radius=s.tv_radius,
-                                        t_final=s.t_final, ellipsoid=ell_id)
-                    runs.append(ScenarioRun(
-                        name=name, description=desc, design="identified",
-                        nominal=simulate(lin, FixedGainLaw(identified.K0, n_params=3), sc,
-                                         dt=s.dt),
-                        adaptive=simulate(lin, AdaptiveLaw.from_design(identified), sc,
-                                          dt=s.dt)))
-    study = None
-    if s.saturation:
-        say("saturation study on eq (22): ±1° and ±0.5° pitch limits, anti-windup off/on")
-        study = timed("saturation_study", paper_saturation_study, (1.0, 0.5),
-                      command_off=5.0, dt=s.dt, t_final=s.t_final)
-    designs = {"published": published, "ours": ours}
-    passed = {k: d for k, d in designs.items() if d.success}
-    rates = None
-    if s.sampled and passed:
-        say("sampled data: certified h₁, frozen-unstable h₂ and γ_h over rates (SDPs)")
-        names = {"published": "published gains", "ours": "our Step 2"}
-        rates = tuple(timed("sample_rate_limits", sample_rate_limits,
-                            {names[k]: d for k, d in passed.items()}))
-    margins = None
-    if s.robustness and passed:
-        say("robustness: certified Σ scale α*, worst frozen pair, loop margins")
-        margins = timed("robustness", paper_robustness, passed)
-    study_result = None
-    if s.study:
-        say("adaptive-versus-fixed study over the Σ scale α")
-        stages.close()  # the study reports its own stages
-        study_result = timed("adaptive_study", adaptive_study, progress=prog)
-    stages.close()
-    return PaperReproduction(
-        settings=s, plant=plant, aug=aug, ellipsoid=ell, weights=w, step1_min=step1_min,
-        step1_riccati=step1_riccati, step1=step1, ours=ours, ours_on_published_k0=ours_pub,
-        published=published, runs=tuple(runs), chain=chain, identification=ident,
-        identified=identified, saturation=study, timings=timings, sample_rates=rates,
-        robustness=margins, adaptive_study=study_result)
+        for label, design in (("published", published), ("ours", ours)):
+            if not design.success:
+                continue
+            for name, desc, sc in scenarios:
+                say(f"simulating {label} gains, {desc}")
+                nominal = simulate(lin, FixedGainLaw(design.K0, n_params=aug.n_params), sc, dt=s.dt)
+                adaptive = simulate(lin, AdaptiveLaw.from_design(design), sc, dt=s.dt)
+                runs.append(ScenarioRun(name=name, description=desc, design=label,
+                                        nominal=nominal, adaptive=adaptive))
+        timings["simulations"] = time.perf_counter() - t0
+        chain = None
+        if s.nonlinear:
+            say("plant chain: rotor physics, quadratic fits, trim, linearisation error")
+            chain = timed("plant_chain", build_plant_chain)
+            t0 = time.perf_counter()
+            if background is None:
+                runs += _nonlinear_runs(s, ell, pair, say)
+                timings["nonlinear_simulations"] = time.perf_counter() - t0
+            else:
+                say("the nonlinear model (22): waiting for its runs (a second process)")
+                runs += background.result(say)
+                timings["nonlinear_simulations (second process, wait)"] = (
+                    time.perf_counter() - t0)
+        ident, identified = None, None
+        if s.identification:
+            say("identification: PRBS experiment on eq (22), Fogel–Huang OBE, Σ, Step 2")
+            t0 = time.perf_counter()
+            ex = yaw_identification_experiment()
+            ident = identify_yaw_uncertainty(ex.data, noise_phi=ex.noise_phi, noise_r=ex.noise_r)
+            timings["identification"] = time.perf_counter() - t0
+            if ident.ellipsoid is not None:
+                k0 = step1.K if step1.success else k0_pub
+                identified = timed("step2_identified", variable_gain_synthesis, aug,
+                                   ident.ellipsoid, w, k0)
+                if identified.success:
+                    ell_id = ident.ellipsoid
+                    for name, desc, varying in (
+                        ("nominal", "θ ≡ 0 (nominal plant)", False),
+                        ("time_varying", f"time-varying θ(t) inside the identified Δ (radius "
+                         f"{s.tv_radius:g})", True),
+                    ):
+                        sc = paper_scenario(time_varying=varying, radius=s.tv_radius,
+                                            t_final=s.t_final, ellipsoid=ell_id)
+                        runs.append(ScenarioRun(
+                            name=name, description=desc, design="identified",
+                            nominal=simulate(lin, FixedGainLaw(identified.K0, n_params=3), sc,
+                                             dt=s.dt),
+                            adaptive=simulate(lin, AdaptiveLaw.from_design(identified), sc,
+                                              dt=s.dt)))
+        study = None
+        if s.saturation:
+            say("saturation study on eq (22): ±1° and ±0.5° pitch limits, anti-windup off/on")
+            study = timed("saturation_study", paper_saturation_study, (1.0, 0.5),
+                          command_off=5.0, dt=s.dt, t_final=s.t_final)
+        designs = {"published": published, "ours": ours}
+        passed = {k: d for k, d in designs.items() if d.success}
+        rates = None
+        if s.sampled and passed:
+            say("sampled data: certified h₁, frozen-unstable h₂ and γ_h over rates (SDPs)")
+            names = {"published": "published gains", "ours": "our Step 2"}
+            rates = tuple(timed("sample_rate_limits", sample_rate_limits,
+                                {names[k]: d for k, d in passed.items()}))
+        margins = None
+        if s.robustness and passed:
+            say("robustness: certified Σ scale α*, worst frozen pair, loop margins")
+            margins = timed("robustness", paper_robustness, passed)
+        study_result = None
+        if s.study:
+            say("adaptive-versus-fixed study over the Σ scale α")
+            stages.close()  # the study reports its own stages
+            study_result = timed("adaptive_study", adaptive_study, progress=prog)
+        stages.close()
+        return PaperReproduction(
+            settings=s, plant=plant, aug=aug, ellipsoid=ell, weights=w, step1_min=step1_min,
+            step1_riccati=step1_riccati, step1=step1, ours=ours, ours_on_published_k0=ours_pub,
+            published=published, runs=tuple(runs), chain=chain, identification=ident,
+            identified=identified, saturation=study, timings=timings, sample_rates=rates,
+            robustness=margins, adaptive_study=study_result)
+    finally:
+        if background is not None:
+            background.close()
+
+
+class _SecondProcess:
+    """:func:`_nonlinear_runs` in a spawned worker process, its result sent back through a
+    pipe. :meth:`result` waits for it (or, if the process ended without one, runs them in
+    this process); :meth:`close` ends the process whatever happened. The same code on the
+    same inputs: the same runs, bit for bit."""
+
+    def __init__(self, s: ReproductionSettings, ell: Ellipsoid,
+                 designs: tuple[tuple[str, VariableGainDesign], ...]) -> None:
+        import multiprocessing
+
+        ctx = multiprocessing.get_context("spawn")
+        self._args = (s, ell, designs)
+        self._recv, send = ctx.Pipe(duplex=False)
+        self._proc = ctx.Process(target=_nonlinear_child, args=(send, *self._args),
+                                 name="adaptive-hinf nonlinear runs", daemon=True)
+        try:
+            self._proc.start()
+        finally:
+            send.close()
+
+    def result(self, say: Callable[[str], None]) -> list[ScenarioRun]:
+        try:
+            kind, value = self._recv.recv()
+        except (EOFError, OSError):
+            self._proc.join()
+            logger.warning("the worker process of the nonlinear runs ended without a result "
+                           "(exit code %s): running them in this process", self._proc.exitcode)
+            return _nonlinear_runs(*self._args, say)
+        self._proc.join()
+        if kind == "error":
+            raise value
+        runs: list[ScenarioRun] = value
+        return runs
+
+    def close(self) -> None:
+        if self._proc.is_alive():
+            self._proc.terminate()
+        self._proc.join()
+        self._recv.close()
+
+
+def _nonlinear_child(conn: Any, s: ReproductionSettings, ell: Ellipsoid,
+                     designs: tuple[tuple[str, VariableGainDesign], ...]) -> None:
+    """The worker process of :class:`_SecondProcess`: the runs, or the exception raised."""
+    try:
+        runs = _nonlinear_runs(s, ell, designs, None)
+    except BaseException as exc:  # every failure (an interrupt too) goes to the parent
+        conn.send(("error", exc))
+    else:
+        conn.send(("ok", runs))
+    finally:
+        conn.close()
+
+
+def _start_nonlinear_runs(
+    s: ReproductionSettings, ell: Ellipsoid,
+    designs: tuple[tuple[str, VariableGainDesign], ...],
+) -> _SecondProcess | None:
+    """The nonlinear runs started in a second process; ``None`` (the caller runs them
+    itself) on a one-core machine, without a successful design, or where no process can
+    be started."""
+    if (os.cpu_count() or 1) < 2 or not any(d.success for _, d in designs):
+        return None
+    try:
+        return _SecondProcess(s, ell, designs)
+    except (OSError, RuntimeError, ImportError) as exc:  # no second process here
+        logger.info("nonlinear runs in this process (no worker process: %s)", exc)
+        return None
 
 
 def _nonlinear_runs(
     s: ReproductionSettings, ell: Ellipsoid,
-    designs: tuple[tuple[str, VariableGainDesign], ...], say: Callable[[str], None],
+    designs: tuple[tuple[str, VariableGainDesign], ...],
+    say: Callable[[str], None] | None,
 ) -> list[ScenarioRun]:
     """The Section IV scenario on eq (22) about its trim (absolute coordinates, degrees).
 
@@ -343,7 +441,8 @@ def _nonlinear_runs(
         if not design.success:
             continue
         for name, desc, varying in cases:
-            say(f"simulating {label} gains on the nonlinear model, {desc}")
+            if say is not None:
+                say(f"simulating {label} gains on the nonlinear model, {desc}")
             sc = paper_scenario(time_varying=varying, radius=s.tv_radius, t_final=s.t_final,
                                 ellipsoid=ell, x0=trim.x, reference_offset=phi0)
             nominal = simulate(nl, FixedGainLaw(design.K0, n_params=ell.dim), sc, dt=s.dt)
