@@ -23,6 +23,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, contextmanager, nullcontext
+from functools import partial
 from typing import Any
 
 from benchmarks.run import fmt, table
@@ -35,7 +36,9 @@ def _timed(fn: Callable[[], Any]) -> tuple[float, float, Any]:
     return time.perf_counter() - w0, time.process_time() - c0, out
 
 
-def bench_sampled(*, quick: bool = False, repeat: int = 1) -> dict[str, Any]:
+def _published_problem() -> tuple[Any, Any, Any, Any]:
+    """``(aug, ell, w, design)`` of the paper's published gains, one certificate run first
+    (imports, numba) so that no timed call pays for them."""
     from adaptive_hinf.models import augment_with_integrator
     from adaptive_hinf.plants import (
         paper_gains,
@@ -43,20 +46,41 @@ def bench_sampled(*, quick: bool = False, repeat: int = 1) -> dict[str, Any]:
         paper_yaw_system,
         paper_yaw_weights,
     )
+    from adaptive_hinf.synthesis import certify_sampled, evaluate_variable_gains
+
+    aug = augment_with_integrator(paper_yaw_system())
+    ell, w = paper_yaw_ellipsoid(), paper_yaw_weights()
+    pub = evaluate_variable_gains(aug, ell, w, *paper_gains())
+    certify_sampled(pub, 0.01)  # warm-up
+    return aug, ell, w, pub
+
+
+def _best_of(name: str, rounds: int, variants: dict[str, Callable[[], Any]]
+             ) -> dict[str, tuple[float, float, Any]]:
+    """Each variant run in turn ``rounds`` times (the load hits all alike): the fastest
+    run of each as ``(wall, cpu, value)``; every run printed."""
+    res: dict[str, tuple[float, float, Any]] = {}
+    for _ in range(rounds):
+        for tag, fn in variants.items():
+            wall, cpu, out = _timed(fn)
+            print(f"  {name} [{tag}]: {wall:.2f} s wall, {cpu:.2f} s CPU, {_figure(out)}",
+                  file=sys.stderr, flush=True)
+            if tag not in res or wall < res[tag][0]:
+                res[tag] = (wall, cpu, out)
+    return res
+
+
+def bench_sampled(*, quick: bool = False, repeat: int = 1) -> dict[str, Any]:
     from adaptive_hinf.synthesis import (
         SampledDataOptions,
         SampledDesignOptions,
         certify_max_sample_time,
         certify_sampled,
         design_for_sample_time,
-        evaluate_variable_gains,
     )
 
-    aug = augment_with_integrator(paper_yaw_system())
-    ell, w = paper_yaw_ellipsoid(), paper_yaw_weights()
-    pub = evaluate_variable_gains(aug, ell, w, *paper_gains())
+    aug, ell, w, pub = _published_problem()
     opts = {b: SampledDataOptions(backend=b) for b in ("clarabel", "cvxpy")}
-    certify_sampled(pub, 0.01)  # warm-up (imports, numba)
     jobs: dict[str, Callable[[str], Any]] = {
         "certify_sampled (100 Hz)": lambda b: certify_sampled(pub, 0.01, options=opts[b]),
     }
@@ -66,19 +90,8 @@ def bench_sampled(*, quick: bool = False, repeat: int = 1) -> dict[str, Any]:
         jobs["design_for_sample_time (5 ms)"] = lambda b: design_for_sample_time(
             aug, ell, w, 0.005, options=SampledDesignOptions(backend=b,
                                                              certificate=opts[b]))
-    rows: dict[str, dict[str, Any]] = {}
-    for name, job in jobs.items():
-        res: dict[str, Any] = {}
-        for _ in range(repeat):
-            for b in ("clarabel", "cvxpy"):  # interleaved: the load hits both alike
-                wall, cpu, out = _timed(lambda b=b, job=job: job(b))
-                print(f"  {name} [{b}]: {wall:.1f} s wall, {cpu:.1f} s CPU, {_figure(out)}",
-                      file=sys.stderr, flush=True)
-                best = res.get(b)
-                if best is None or wall < best[0]:
-                    res[b] = (wall, cpu, out)
-        rows[name] = res
-    return rows
+    return {name: _best_of(name, repeat, {b: partial(job, b) for b in ("clarabel", "cvxpy")})
+            for name, job in jobs.items()}
 
 
 @contextmanager
@@ -102,45 +115,27 @@ def _blas_wrapper_off() -> Iterator[None]:
 def bench_blas_threads(*, repeat: int = 2) -> dict[str, dict[str, Any]]:
     """The direct form's three calls with the BLAS libraries' own threads ("before") and
     with one thread ("after"), interleaved; the figures must agree exactly."""
-    from adaptive_hinf.models import augment_with_integrator
-    from adaptive_hinf.plants import (
-        paper_gains,
-        paper_yaw_ellipsoid,
-        paper_yaw_system,
-        paper_yaw_weights,
-    )
     from adaptive_hinf.synthesis import (
         certify_max_sample_time,
         certify_sampled,
         design_for_sample_time,
-        evaluate_variable_gains,
     )
 
-    aug = augment_with_integrator(paper_yaw_system())
-    ell, w = paper_yaw_ellipsoid(), paper_yaw_weights()
-    pub = evaluate_variable_gains(aug, ell, w, *paper_gains())
-    certify_sampled(pub, 0.01)  # warm-up (imports, numba)
+    aug, ell, w, pub = _published_problem()
     jobs: dict[str, tuple[Callable[[], Any], int]] = {
         "certify_sampled (100 Hz)": (lambda: certify_sampled(pub, 0.01), repeat + 1),
         "certify_max_sample_time": (lambda: certify_max_sample_time(pub), 1),
         "design_for_sample_time (5 ms)": (
             lambda: design_for_sample_time(aug, ell, w, 0.005), repeat),
     }
-    rows: dict[str, dict[str, Any]] = {}
-    for name, (job, n) in jobs.items():
-        res: dict[str, Any] = {}
-        for _ in range(n):
-            for tag in ("before", "after"):
-                ctx = _blas_wrapper_off() if tag == "before" else nullcontext()
-                with ctx:
-                    wall, cpu, out = _timed(job)
-                print(f"  {name} [{tag}]: {wall:.2f} s wall, {cpu:.2f} s CPU, {_figure(out)}",
-                      file=sys.stderr, flush=True)
-                best = res.get(tag)
-                if best is None or wall < best[0]:
-                    res[tag] = (wall, cpu, out)
-        rows[name] = res
-    return rows
+    return {name: _best_of(name, n, {"before": partial(_without_limit, job), "after": job})
+            for name, (job, n) in jobs.items()}
+
+
+def _without_limit(job: Callable[[], Any]) -> Any:
+    """``job()`` with the BLAS limiter off (:func:`_blas_wrapper_off`)."""
+    with _blas_wrapper_off():
+        return job()
 
 
 def blas_section(rows: dict[str, dict[str, Any]]) -> str:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from typing import Any
@@ -62,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
                                     dt=args.dt, saturation=args.saturation,
                                     sampled=args.sampled, robustness=args.robustness,
                                     study=args.study,
-                                    second_process=(os.cpu_count() or 1) >= 2)
+                                    second_process=True)
     rep = reproduce_paper(settings, progress=progress_for(args, unit="stage"))
     say(f"writing outputs to {args.out}")
     paths = write_reproduction(rep, args.out, plots=not args.no_plots)

@@ -55,6 +55,7 @@ __all__ = ["PaperReproduction", "ReproductionSettings", "ScenarioRun", "reproduc
 
 logger = logging.getLogger(__name__)
 
+
 @dataclass(frozen=True)
 class ReproductionSettings:
     """Settings of :func:`reproduce_paper` (defaults: the paper's Section IV).
@@ -100,7 +101,8 @@ class ReproductionSettings:
         runs, bit for bit, in about 5 s less on two cores. Off by default, because a
         spawned process imports the caller's main module again: a script that calls
         :func:`reproduce_paper` must then do so under ``if __name__ == "__main__":``.
-        ``adaptive-hinf reproduce`` sets it on a machine with two cores or more.
+        ``adaptive-hinf reproduce`` sets it. On a one-core machine the runs stay in this
+        process.
     """
 
     step1: NominalHinfOptions = field(default_factory=lambda: NominalHinfOptions(
@@ -264,7 +266,7 @@ def reproduce_paper(
         runs: list[ScenarioRun] = []
         lin = LinearUncertainPlant(plant)
         t0 = time.perf_counter()
-        for label, design in (("published", published), ("ours", ours)):
+        for label, design in pair:
             if not design.success:
                 continue
             for name, desc, sc in scenarios:
