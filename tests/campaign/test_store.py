@@ -60,3 +60,38 @@ def test_only_verified_chunks_count(tmp_path: Path) -> None:
         assert not any(p.exists() for p in chunk_paths(tmp_path, c))
     m = read_metrics(tmp_path, check.done)
     np.testing.assert_array_equal(m["run_index"], np.arange(4))
+
+
+def test_metrics_round_trip_is_exact_and_needs_no_pandas(tmp_path: Path) -> None:
+    """Oracle: pyarrow's own ``pa.table``/``to_numpy`` path (what the store used before it
+    built the arrays from their buffers): the same Parquet bytes and the same columns back;
+    and the writing and reading process never imports pandas (about 1 s of CPU)."""
+    import subprocess
+    import sys
+
+    script = f"""
+import io, sys
+import numpy as np
+import pyarrow as pa, pyarrow.parquet as pq
+from pathlib import Path
+from adaptive_hinf.campaign.store import write_chunk, read_metrics, chunk_paths
+cols = {{"run_index": np.array([3, 1, 2], dtype=np.int64),
+        "chunk": np.array([0, 0, 7], dtype=np.int32),
+        "controller": np.array(["nominal", "ädaptive ✓ <b>&", ""], dtype=object),
+        "l2_gain": np.array([1.5, np.nan, np.inf])}}
+out = Path({str(tmp_path)!r})
+write_chunk(out, 0, cols, {{"t": np.zeros(2)}}, identity={{"fingerprint": "f"}})
+back = read_metrics(out, [0])
+print("pandas" in sys.modules)
+for k, v in cols.items():
+    assert back[k].dtype == v.dtype, k
+    assert list(back[k]) == list(v) if v.dtype == object else back[k].tobytes() == v.tobytes(), k
+ref = pa.table({{k: pa.array([str(x) for x in v], type=pa.string()) if v.dtype == object
+               else pa.array(v) for k, v in cols.items()}})
+buf = io.BytesIO()
+pq.write_table(ref, buf)
+print(chunk_paths(out, 0)[1].read_bytes() == buf.getvalue())
+"""
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          check=True)
+    assert done.stdout.split() == ["False", "True"]

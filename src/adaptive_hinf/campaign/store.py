@@ -321,16 +321,48 @@ def chunk_paths(out_dir: Path, chunk: int) -> tuple[Path, Path, Path]:
             d / f"chunk-{chunk:06d}.json")
 
 
+#: The Arrow types of the metrics columns and their NumPy dtypes (both ways, exactly).
+_NUMERIC = {"int64": np.int64, "int32": np.int32, "double": np.float64}
+
+
 def _columns_to_table(columns: dict[str, np.ndarray]) -> Any:
+    """The metrics columns as an Arrow table, built from their buffers.
+
+    ``pa.array`` and ``Array.to_numpy`` import pandas when it is installed (about 1 s of
+    CPU in the process that writes the chunks while the workers compute); building the
+    arrays from their buffers gives the same table without it."""
     import pyarrow as pa
 
-    arrays = {}
+    arrays = []
     for name, values in columns.items():
         if values.dtype == object:
-            arrays[name] = pa.array([str(v) for v in values], type=pa.string())
+            encoded = [str(v).encode("utf-8") for v in values]
+            offsets = np.zeros(len(encoded) + 1, dtype=np.int64)
+            np.cumsum([len(e) for e in encoded], out=offsets[1:])
+            if offsets[-1] > np.iinfo(np.int32).max:
+                raise ParameterError(f"metrics column {name!r} holds over 2 GiB of text")
+            arrays.append(pa.Array.from_buffers(
+                pa.string(), len(encoded),
+                [None, pa.py_buffer(offsets.astype(np.int32)), pa.py_buffer(b"".join(encoded))]))
         else:
-            arrays[name] = pa.array(values)
-    return pa.table(arrays)
+            data = np.ascontiguousarray(values)
+            arrays.append(pa.Array.from_buffers(pa.from_numpy_dtype(data.dtype), len(data),
+                                                [None, pa.py_buffer(data)]))
+    return pa.Table.from_arrays(arrays, names=list(columns))
+
+
+def _column_to_numpy(table: Any, name: str) -> np.ndarray:
+    """One column of a metrics table (no nulls: :func:`write_chunk` writes none) as NumPy,
+    through Python values (``to_numpy`` would import pandas), exact for these types."""
+    col = table.column(name)
+    if col.null_count:
+        raise ParameterError(f"metrics column {name!r} has missing values")
+    kind = str(col.type)
+    if kind == "string":
+        return np.asarray(col.to_pylist(), dtype=object)
+    if kind not in _NUMERIC:
+        raise ParameterError(f"metrics column {name!r} has the unexpected type {kind}")
+    return np.asarray(col.to_pylist(), dtype=_NUMERIC[kind])
 
 
 def write_chunk(out_dir: Path, chunk: int, columns: dict[str, np.ndarray],
@@ -451,15 +483,9 @@ def read_metrics(out_dir: Path, chunks: Iterable[int]) -> dict[str, np.ndarray]:
     paths = [chunk_paths(Path(out_dir), c)[1] for c in sorted(chunks)]
     if not paths:
         raise ParameterError(f"{out_dir}: no finished chunk of this campaign")
-    table = pa.concat_tables([pq.read_table(p) for p in paths])
-    out: dict[str, np.ndarray] = {}
-    for name in table.column_names:
-        col = table.column(name)
-        if pa.types.is_string(col.type):
-            out[name] = np.asarray(col.to_pylist(), dtype=object)
-        else:
-            out[name] = col.to_numpy()
-    return out
+    # ParquetFile.read, not pq.read_table: the latter imports pandas (for its metadata)
+    table = pa.concat_tables([pq.ParquetFile(p).read() for p in paths])
+    return {name: _column_to_numpy(table, name) for name in table.column_names}
 
 
 def read_trajectories(out_dir: Path, chunks: Iterable[int]) -> dict[str, np.ndarray]:
