@@ -3,13 +3,16 @@
     python -m benchmarks.lane_vectorization
 
 The kernel (``simulation/_kernels.py``) writes every scalar operation of a run as a loop
-over ``_LANES = 8`` runs, hoping for SIMD across runs. This compiles two forms of one of
+over the runs of a lane group, for SIMD across runs. This compiles three forms of one of
 its patterns (``out[i, q] += f * y[j, q]``, the plant's ``F0 x``) in child processes, with
 numba's SLP vectoriser off (its default, ``NUMBA_SLP_VECTORIZE=0``) and on, and counts the
 packed (``vmulpd``) and scalar (``vmulsd``) multiplies in the machine code:
 
-- ``memory``: the accumulator is the output array itself, as in the kernel;
-- ``registers``: eight local scalars accumulate, stored once at the end.
+- ``memory``: the accumulator is the output array itself, over a constant 8 lanes (the
+  kernel before issue 20's run-time lane count);
+- ``registers``: eight local scalars accumulate, stored once at the end;
+- ``runtime``: the ``memory`` form over ``y.shape[1]`` lanes, a run-time count (the kernel
+  today, 64 lanes): LLVM's loop vectoriser, not SLP, packs it.
 
 Printed, not written into the docs: docs/performance.md quotes the figures by hand.
 """
@@ -47,18 +50,28 @@ def registers(y, out, F0, n):
         out[i, 0] = a0; out[i, 1] = a1; out[i, 2] = a2; out[i, 3] = a3
         out[i, 4] = a4; out[i, 5] = a5; out[i, 6] = a6; out[i, 7] = a7
 
+@njit
+def runtime(y, out, F0, n):
+    for i in range(n):
+        for q in range(y.shape[1]):
+            out[i, q] = 0.0
+        for j in range(n):
+            f = F0[i, j]
+            for q in range(y.shape[1]):
+                out[i, q] += f * y[j, q]
+
 rng = np.random.default_rng(0)
 y, F0 = rng.random((3, 8)), rng.random((3, 3))
 res = {}
 outs = []
-for fn in (memory, registers):
+for fn in (memory, registers, runtime):
     out = np.zeros((3, 8))
     fn(y, out, F0, 3)
     outs.append(out)
     asm = fn.inspect_asm(fn.signatures[0])
     res[fn.__name__] = {"packed": len(re.findall(r"vmulpd", asm)),
                         "scalar": len(re.findall(r"vmulsd", asm))}
-res["same_bits"] = outs[0].tobytes() == outs[1].tobytes()
+res["same_bits"] = outs[0].tobytes() == outs[1].tobytes() == outs[2].tobytes()
 print(json.dumps(res))
 '''
 
@@ -71,11 +84,11 @@ def main() -> int:
         proc = subprocess.run([sys.executable, "-c", CHILD], env=env, capture_output=True,
                               text=True, check=True)
         res = json.loads(proc.stdout.strip().splitlines()[-1])
-        for form in ("memory", "registers"):
+        for form in ("memory", "registers", "runtime"):
             print(f"| {'on' if slp == '1' else 'off (default)'} | {form} | "
                   f"{res[form]['packed']} | {res[form]['scalar']} |")
         if not res["same_bits"]:
-            print("the two forms gave different bits", file=sys.stderr)
+            print("the forms gave different bits", file=sys.stderr)
             return 1
     return 0
 

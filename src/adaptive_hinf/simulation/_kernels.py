@@ -1,6 +1,6 @@
 r"""The compiled back-end: the closed loop "linear plant (7) + law (17)" for many runs.
 
-One fused loop per group of eight runs (one per SIMD lane, :data:`_LANES`) and block of
+One fused loop per group of up to 64 runs (one per lane, :data:`_LANES`) and block of
 time steps, the groups one after the other (the caller runs slices of the runs on threads,
 :func:`kernel_threads`; the kernel releases the GIL): the law
 (:func:`~adaptive_hinf.control.evaluate_variable_gain_law`: its common path for all lanes
@@ -53,12 +53,19 @@ _NUMPY_STEPS = [0]  # run-steps "auto" sent to NumPy in this process, kernel not
 _law: Callable[..., Any] = evaluate_variable_gain_law
 
 
-#: Runs advanced together, one per lane: every array of the loop is ``(..., _LANES)``, the
-#: lane index innermost, so each scalar operation of a run is one of eight independent
-#: operations (SIMD across runs, and no chain of dependent additions per core). A lane
-#: computes exactly what the same run would compute alone, in the same order: its result
-#: does not depend on its lane or on the other runs of the batch.
-_LANES = 8
+#: Runs advanced together (at most), one per lane: every array of the loop is
+#: ``(..., lanes)``, the lane index innermost, so each scalar operation of a run is one of
+#: ``lanes`` independent operations. The lane count is a run-time value (the arrays'
+#: last axis, :func:`~._numba_backend.lane_count`), not a constant: with a constant 8, LLVM
+#: unrolled every lane loop into scalar code (numba's SLP vectoriser is off by default);
+#: with a run-time count its loop vectoriser turns each lane loop into packed arithmetic.
+#: Measured side by side on one thread on the loaded machine (docs/performance.md,
+#: "Issue 20"): the kernel's CPU for 3 chunks of the paper campaign 3.3-4.1 s with 8
+#: constant lanes, 1.4-2.0 s with 64, 1.2-1.7 s with 128 (64 kept: less waste in the last
+#: group of a chunk). Elementwise across lanes, no reassociation within one: a lane computes
+#: exactly what the same run would compute alone, in the same order, so its result does not
+#: depend on its lane, the lane count or the other runs of the batch.
+_LANES = 64
 
 
 def _law_lanes(x, prev, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg, wk, x1, p1,
@@ -68,43 +75,43 @@ def _law_lanes(x, prev, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg, wk,
     ``x̄`` with ``1e-100 < ‖x̄‖² < 1e100`` and a finite ``‖Σg‖²``), operation for operation
     in its order, for all lanes at once; a lane off that path (``x̄ = 0``, a huge or tiny
     or non-finite state) is then evaluated by that function itself on the lane's own
-    numbers, so every lane gets its bits. ``wk`` is a ``(6, _LANES)`` work array; ``x1``
+    numbers, so every lane gets its bits. ``wk`` is a ``(6, lanes)`` work array; ``x1``
     .. ``sg1`` are one lane's arrays for the call."""
-    nbar, big_n, m = x.shape[0], prev.shape[0], u.shape[0]
+    nbar, big_n, m, lanes = x.shape[0], prev.shape[0], u.shape[0], x.shape[1]
     for i in range(big_n):
-        for q in range(_LANES):
+        for q in range(lanes):
             th[i, q] = prev[i, q]
     off_path = False
     if adaptive:
-        for q in range(_LANES):
+        for q in range(lanes):
             wk[0, q] = 0.0
         for j in range(nbar):
-            for q in range(_LANES):
+            for q in range(lanes):
                 wk[0, q] += x[j, q] * x[j, q]
         for i in range(big_n):  # g_i = Σ_j (G x̄)_{i n̄ + j} x̄_j
-            for q in range(_LANES):
+            for q in range(lanes):
                 g[i, q] = 0.0
             for j in range(nbar):
-                for q in range(_LANES):
+                for q in range(lanes):
                     wk[1, q] = 0.0
                 for c in range(nbar):
                     gc = G[i * nbar + j, c]
-                    for q in range(_LANES):
+                    for q in range(lanes):
                         wk[1, q] += gc * x[c, q]
-                for q in range(_LANES):
+                for q in range(lanes):
                     g[i, q] += wk[1, q] * x[j, q]
-        for q in range(_LANES):
+        for q in range(lanes):
             wk[2, q] = 0.0
         for i in range(big_n):
-            for q in range(_LANES):
+            for q in range(lanes):
                 sg[i, q] = 0.0
             for c in range(big_n):
                 s_ic = sigma[i, c]
-                for q in range(_LANES):
+                for q in range(lanes):
                     sg[i, q] += s_ic * g[c, q]
-            for q in range(_LANES):
+            for q in range(lanes):
                 wk[2, q] += sg[i, q] * sg[i, q]
-        for q in range(_LANES):  # wk[3]: the divisor; wk[4] = 1 keeps prev; wk[5] = 1 off path
+        for q in range(lanes):  # wk[3]: the divisor; wk[4] = 1 keeps prev; wk[5] = 1 off path
             xx, ss = wk[0, q], wk[2, q]
             off = not (_SAFE_LOW < xx < _SAFE_HIGH and ss < math.inf)
             threshold = hold * xx
@@ -114,34 +121,34 @@ def _law_lanes(x, prev, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg, wk,
             wk[5, q] = 1.0 if off else 0.0
             off_path = off_path or off
         for i in range(big_n):  # θ̂ = Σ (Σg) / denom
-            for q in range(_LANES):
+            for q in range(lanes):
                 wk[0, q] = 0.0
             for c in range(big_n):
                 s_ic = sigma[i, c]
-                for q in range(_LANES):
+                for q in range(lanes):
                     wk[0, q] += s_ic * sg[c, q]
-            for q in range(_LANES):
+            for q in range(lanes):
                 v = wk[0, q] / wk[3, q]
                 th[i, q] = prev[i, q] if wk[4, q] != 0.0 else v
     for r in range(m):  # u = K0 x̄ + Σ θ̂_i K_i x̄
-        for q in range(_LANES):
+        for q in range(lanes):
             u[r, q] = 0.0
         for c in range(nbar):
             k_rc = Kall[r, c]
-            for q in range(_LANES):
+            for q in range(lanes):
                 u[r, q] += k_rc * x[c, q]
         if adaptive:
             for i in range(big_n):
-                for q in range(_LANES):
+                for q in range(lanes):
                     wk[1, q] = 0.0
                 for c in range(nbar):
                     k_rc = Kall[m + i * m + r, c]
-                    for q in range(_LANES):
+                    for q in range(lanes):
                         wk[1, q] += k_rc * x[c, q]
-                for q in range(_LANES):
+                for q in range(lanes):
                     u[r, q] += th[i, q] * wk[1, q]
     if off_path:
-        for q in range(_LANES):
+        for q in range(lanes):
             if wk[5, q] != 0.0:
                 for j in range(nbar):
                     x1[j] = x[j, q]
@@ -158,20 +165,22 @@ def _gather(sig, lane_run, row, n_slot, count, sv):
     """``sv[s, :, q]`` = the signal row ``row·n_slot + s`` of lane ``q``'s run for
     ``s < count`` (``s = 0``: grid sample ``row``; ``1 .. n_slot - 1``: its interior stage
     nodes; ``n_slot``: grid sample ``row + 1``)."""
+    lanes = lane_run.shape[0]
     for s in range(count):
         at = row * n_slot + s
         for i in range(sig.shape[2]):
-            for q in range(_LANES):
+            for q in range(lanes):
                 sv[s, i, q] = sig[lane_run[q], at, i]
 
 
 def _error_lanes(y, sv, slot, C1, p, n, i, out):
     """``out[q] = r_i - (C1 x)_i`` for every lane (``sv[slot]`` holds ``[r; ω; θ]``)."""
-    for q in range(_LANES):
+    lanes = out.shape[0]
+    for q in range(lanes):
         out[q] = sv[slot, i, q]
     for j in range(n):
         c_ij = C1[i, j]
-        for q in range(_LANES):
+        for q in range(lanes):
             out[q] -= c_ij * y[p + j, q]
 
 
@@ -179,39 +188,40 @@ def _derivative(y, u, sv, slot, F0, fd_idx, fd_val, C1, p, n, m, l, out, jo):
     """``out[jo] = [r - C1 x; (F0 + Σ θ_k F_k) [x; u; ω]]`` for every lane, with
     ``sv[slot] = [r; ω; θ]``; the directions ``F_k`` as their non-zero entries
     ``(k, i, j) -> fd_val``."""
+    lanes = y.shape[1]
     for i in range(p):
-        for q in range(_LANES):
+        for q in range(lanes):
             out[jo, i, q] = sv[slot, i, q]
         for j in range(n):
             c_ij = C1[i, j]
-            for q in range(_LANES):
+            for q in range(lanes):
                 out[jo, i, q] -= c_ij * y[p + j, q]
     for i in range(n):
-        for q in range(_LANES):
+        for q in range(lanes):
             out[jo, p + i, q] = 0.0
         for j in range(n):
             f = F0[i, j]
-            for q in range(_LANES):
+            for q in range(lanes):
                 out[jo, p + i, q] += f * y[p + j, q]
         for j in range(m):
             f = F0[i, n + j]
-            for q in range(_LANES):
+            for q in range(lanes):
                 out[jo, p + i, q] += f * u[j, q]
         for j in range(l):
             f = F0[i, n + m + j]
-            for q in range(_LANES):
+            for q in range(lanes):
                 out[jo, p + i, q] += f * sv[slot, p + j, q]
     for e in range(fd_val.shape[0]):
         k, i, j = fd_idx[e, 0], fd_idx[e, 1], fd_idx[e, 2]
         fv = fd_val[e]
         if j < n:
-            for q in range(_LANES):
+            for q in range(lanes):
                 out[jo, p + i, q] += (sv[slot, p + l + k, q] * fv) * y[p + j, q]
         elif j < n + m:
-            for q in range(_LANES):
+            for q in range(lanes):
                 out[jo, p + i, q] += (sv[slot, p + l + k, q] * fv) * u[j - n, q]
         else:
-            for q in range(_LANES):
+            for q in range(lanes):
                 out[jo, p + i, q] += (sv[slot, p + l + k, q] * fv) * sv[slot, p + j - n - m, q]
 
 
@@ -224,15 +234,15 @@ def _rk_step(y, y_next, mem, law, plant, sv, n_slot, h, tab, ks, ys, us, ths, g,
     F0, fd_idx, fd_val, C1, p, n, m, l = plant
     tab_a, tab_c, stage_mid, runs, denom = tab
     x1, p1, t1, u1, g1, sg1 = one
-    nbar = y.shape[0]
+    nbar, lanes = y.shape
     for j in range(1, tab_c.shape[0]):
         for c in range(nbar):
-            for q in range(_LANES):
+            for q in range(lanes):
                 ys[c, q] = y[c, q]
             for i in range(j):
                 if tab_a[j, i] != 0.0:
                     ah = tab_a[j, i] * h
-                    for q in range(_LANES):
+                    for q in range(lanes):
                         ys[c, q] += ah * ks[i, c, q]
         if not zoh:
             _law_lanes(ys, mem, adaptive, G, Kall, sigma, hold, layer, ths, us, g, sg, wk,
@@ -244,18 +254,18 @@ def _rk_step(y, y_next, mem, law, plant, sv, n_slot, h, tab, ks, ys, us, ths, g,
     for c in range(nbar):
         for r in range(runs.shape[0]):
             first, stop, w = int(runs[r, 1]), int(runs[r, 2]), runs[r, 0]
-            for q in range(_LANES):
+            for q in range(lanes):
                 part[q] = ks[first, c, q]
             for i in range(first + 1, stop):
-                for q in range(_LANES):
+                for q in range(lanes):
                     part[q] += ks[i, c, q]
             if r == 0:
-                for q in range(_LANES):
+                for q in range(lanes):
                     total[q] = part[q] * w
             else:
-                for q in range(_LANES):
+                for q in range(lanes):
                     total[q] = total[q] + part[q] * w
-        for q in range(_LANES):
+        for q in range(lanes):
             y_next[c, q] = y[c, q] + hd * total[q]
 
 
@@ -263,26 +273,27 @@ def _metrics(k, n_steps, h, y, u, sv, W, C1, p, n, m, l, band, final_start, rf, 
              live, sm, ov, lo, es, ei, yi, acc):
     """Add grid sample ``k`` to the running metric sums of the live lanes (trapezoid);
     ``rf``, ``size``: ``r(t_final)`` and ``r(t_final) - y(0)`` per output and lane;
-    ``ei``, ``yi`` and ``acc`` (3, _LANES) are work arrays."""
+    ``ei``, ``yi`` and ``acc`` (3, lanes) are work arrays."""
+    lanes = y.shape[1]
     wk = 0.5 * h if (k == 0 or k == n_steps) else h
     final = k >= final_start
     e2, e1, zz = acc[0], acc[1], acc[2]
-    for q in range(_LANES):
+    for q in range(lanes):
         e2[q] = 0.0
         e1[q] = 0.0
         zz[q] = 0.0
     for i in range(p):
-        for q in range(_LANES):
+        for q in range(lanes):
             yi[q] = 0.0
         for j in range(n):
             c_ij = C1[i, j]
-            for q in range(_LANES):
+            for q in range(lanes):
                 yi[q] += c_ij * y[p + j, q]
-        for q in range(_LANES):
+        for q in range(lanes):
             ei[q] = sv[0, i, q] - yi[q]
             e2[q] += ei[q] * ei[q]
             e1[q] += abs(ei[q])
-        for q in range(_LANES):
+        for q in range(lanes):
             if live[q]:
                 sz = size[i, q]
                 sgn = 1.0 if sz > 0 else (-1.0 if sz < 0 else 0.0)
@@ -295,23 +306,23 @@ def _metrics(k, n_steps, h, y, u, sv, W, C1, p, n, m, l, band, final_start, rf, 
                     es[i, q] += ei[q]
     nbar = y.shape[0]
     for i in range(W.shape[0]):
-        for q in range(_LANES):
+        for q in range(lanes):
             yi[q] = 0.0
         for j in range(nbar):
             w_ij = W[i, j]
-            for q in range(_LANES):
+            for q in range(lanes):
                 yi[q] += w_ij * y[j, q]
         for j in range(m):
             w_ij = W[i, nbar + j]
-            for q in range(_LANES):
+            for q in range(lanes):
                 yi[q] += w_ij * u[j, q]
         for j in range(p + l):
             w_ij = W[i, nbar + m + j]
-            for q in range(_LANES):
+            for q in range(lanes):
                 yi[q] += w_ij * sv[0, j, q]
-        for q in range(_LANES):
+        for q in range(lanes):
             zz[q] += yi[q] * yi[q]
-    for q in range(_LANES):
+    for q in range(lanes):
         if live[q]:
             if final:
                 sm[6, q] += 1.0
@@ -332,13 +343,14 @@ def _metrics(k, n_steps, h, y, u, sv, W, C1, p, n, m, l, band, final_start, rf, 
 
 def _sample(y, u, sv, C1, p, n, m, live, held, ei):
     """At a controller sample: ``held = [u; r_k - C1 x_k]`` of the live lanes."""
+    lanes = y.shape[1]
     for i in range(p):
         _error_lanes(y, sv, 0, C1, p, n, i, ei)
-        for q in range(_LANES):
+        for q in range(lanes):
             if live[q]:
                 held[m + i, q] = ei[q]
     for j in range(m):
-        for q in range(_LANES):
+        for q in range(lanes):
             if live[q]:
                 held[j, q] = u[j, q]
 
@@ -348,23 +360,24 @@ def _discrete_integral(y, y_next, sv, n_slot, C1, p, n, m, held, ts, between, tr
     """The discrete integral of the sampled mode in ``y_next[:p]``: held between samples,
     ``ξ + T e_k`` (forward Euler) or ``ξ + T/2 (e_k + e_{k+1})`` (trapezoid) at a sample
     (``sv[n_slot]`` is ``t_{k+1}``'s row)."""
+    lanes = y.shape[1]
     for i in range(p):
         if between:
-            for q in range(_LANES):
+            for q in range(lanes):
                 y_next[i, q] = y[i, q]
         elif trapezoid:
             _error_lanes(y_next, sv, n_slot, C1, p, n, i, ei)
-            for q in range(_LANES):
+            for q in range(lanes):
                 y_next[i, q] = y[i, q] + (0.5 * ts) * (held[m + i, q] + ei[q])
         else:
-            for q in range(_LANES):
+            for q in range(lanes):
                 y_next[i, q] = y[i, q] + ts * held[m + i, q]
 
 
 def _advance_lanes(b0, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band,
                    final_start, r_final, y_start, bound_grid, record_every, y_all, mem_all,
-                   diverged_at, sums, over, lastout, esum, rec, sampling, held_all):
-    """Advance runs ``b0 .. b0 + _LANES - 1`` (those that exist and are live) over the grid
+                   diverged_at, sums, over, lastout, esum, rec, sampling, held_all, lanes):
+    """Advance runs ``b0 .. b0 + lanes - 1`` (those that exist and are live) over the grid
     samples ``k0 <= k < k1`` (records, metrics), one run per lane.
 
     ``sampling = (sub, trapezoid)``: ``sub = 0`` evaluates the law at every stage
@@ -382,10 +395,10 @@ def _advance_lanes(b0, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band
     nbar = p + n
     big_n = mem_all.shape[1]
     n_b = y_all.shape[0]
-    lane_run = np.empty(_LANES, dtype=np.int64)
-    live = np.zeros(_LANES, dtype=np.bool_)
+    lane_run = np.empty(lanes, dtype=np.int64)
+    live = np.zeros(lanes, dtype=np.bool_)
     any_live = False
-    for q in range(_LANES):
+    for q in range(lanes):
         b = min(b0 + q, n_b - 1)
         lane_run[q] = b
         live[q] = b0 + q < n_b and diverged_at[b] < 0
@@ -393,19 +406,19 @@ def _advance_lanes(b0, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band
     if not any_live:
         return
     owned = live.copy()  # the lanes whose run this call advances and stores
-    y = np.empty((nbar, _LANES))
-    y_next = np.empty((nbar, _LANES))
-    mem = np.empty((big_n, _LANES))
-    th = np.empty((big_n, _LANES))
-    u = np.empty((m, _LANES))
-    held = np.empty((m + p, _LANES))
-    sm = np.empty((7, _LANES))
-    ov = np.empty((p, _LANES))
-    lo = np.empty((p, _LANES), dtype=np.int64)
-    es = np.empty((p, _LANES))
-    rf = np.empty((p, _LANES))
-    size = np.empty((p, _LANES))
-    for q in range(_LANES):
+    y = np.empty((nbar, lanes))
+    y_next = np.empty((nbar, lanes))
+    mem = np.empty((big_n, lanes))
+    th = np.empty((big_n, lanes))
+    u = np.empty((m, lanes))
+    held = np.empty((m + p, lanes))
+    sm = np.empty((7, lanes))
+    ov = np.empty((p, lanes))
+    lo = np.empty((p, lanes), dtype=np.int64)
+    es = np.empty((p, lanes))
+    rf = np.empty((p, lanes))
+    size = np.empty((p, lanes))
+    for q in range(lanes):
         b = lane_run[q]
         for j in range(nbar):
             y[j, q] = y_all[b, j]
@@ -421,25 +434,25 @@ def _advance_lanes(b0, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band
             es[i, q] = esum[b, i]
             rf[i, q] = r_final[b, i]
             size[i, q] = r_final[b, i] - y_start[b, i]
-    ks = np.empty((tab_c.shape[0], nbar, _LANES))
-    ys = np.empty((nbar, _LANES))
-    us = np.empty((m, _LANES))
-    ths = np.empty((big_n, _LANES))
-    g = np.empty((big_n, _LANES))
-    sg = np.empty((big_n, _LANES))
-    wk = np.empty((6, _LANES))
-    sv = np.empty((n_slot + 1, sig.shape[2], _LANES))
-    ei = np.empty(_LANES)
-    yi = np.empty(_LANES)
-    acc = np.empty((3, _LANES))
-    part = np.empty(_LANES)
-    total = np.empty(_LANES)
+    ks = np.empty((tab_c.shape[0], nbar, lanes))
+    ys = np.empty((nbar, lanes))
+    us = np.empty((m, lanes))
+    ths = np.empty((big_n, lanes))
+    g = np.empty((big_n, lanes))
+    sg = np.empty((big_n, lanes))
+    wk = np.empty((6, lanes))
+    sv = np.empty((n_slot + 1, sig.shape[2], lanes))
+    ei = np.empty(lanes)
+    yi = np.empty(lanes)
+    acc = np.empty((3, lanes))
+    part = np.empty(lanes)
+    total = np.empty(lanes)
     one = (np.empty(nbar), np.empty(big_n), np.empty(big_n), np.empty(m), np.empty(big_n),
            np.empty(big_n))
     x1, p1, t1, u1, g1, sg1 = one
     sub = sampling[0]
     if sub > 0:
-        for q in range(_LANES):
+        for q in range(lanes):
             for i in range(m):
                 u[i, q] = held[i, q]
             for i in range(big_n):
@@ -451,7 +464,7 @@ def _advance_lanes(b0, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band
             _law_lanes(y, mem, adaptive, G, Kall, sigma, hold, layer, th, u, g, sg, wk, x1,
                        p1, t1, u1, g1, sg1)
             for i in range(big_n):
-                for q in range(_LANES):
+                for q in range(lanes):
                     if live[q]:
                         mem[i, q] = th[i, q]
             if sub > 0:
@@ -460,7 +473,7 @@ def _advance_lanes(b0, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band
                  live, sm, ov, lo, es, ei, yi, acc)
         if record_every > 0 and k % record_every == 0:
             idx = k // record_every
-            for q in range(_LANES):
+            for q in range(lanes):
                 if live[q]:
                     b = lane_run[q]
                     for j in range(nbar):
@@ -478,7 +491,7 @@ def _advance_lanes(b0, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band
             _discrete_integral(y, y_next, sv, n_slot, C1, p, n, m, held, sub * h,
                                (k + 1) % sub != 0, sampling[1], ei)
         any_live = False
-        for q in range(_LANES):
+        for q in range(lanes):
             if live[q]:
                 big = 0.0
                 for j in range(nbar):
@@ -494,7 +507,7 @@ def _advance_lanes(b0, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band
                     any_live = True
         if not any_live:
             break
-    for q in range(_LANES):
+    for q in range(lanes):
         if owned[q]:
             b = lane_run[q]
             for j in range(nbar):
@@ -513,14 +526,15 @@ def _advance_lanes(b0, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band
 
 def _advance(k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band, final_start, r_final,
              y_start, bound_grid, record_every, y_all, mem_all, diverged_at, sums, over,
-             lastout, esum, rec, sampling, held):
+             lastout, esum, rec, sampling, held, lanes):
     """Advance every live run over the grid samples ``k0 <= k < k1``: :func:`_advance_lanes`
-    for each group of ``_LANES`` consecutive runs (a run's result does not depend on the
+    for each group of ``lanes`` consecutive runs (a run's result does not depend on the
     others, so a caller may pass slices of the runs, each on its own thread)."""
-    for gi in range((y_all.shape[0] + _LANES - 1) // _LANES):
-        _advance_lanes(gi * _LANES, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band,
+    for gi in range((y_all.shape[0] + lanes - 1) // lanes):
+        _advance_lanes(gi * lanes, k0, k1, n_steps, h, law, plant, tab, sig, n_slot, W, band,
                        final_start, r_final, y_start, bound_grid, record_every, y_all,
-                       mem_all, diverged_at, sums, over, lastout, esum, rec, sampling, held)
+                       mem_all, diverged_at, sums, over, lastout, esum, rec, sampling, held,
+                       lanes)
 
 
 # The helpers, compiled and inlined into the lane loop (numba IR): no call with

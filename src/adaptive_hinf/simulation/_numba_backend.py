@@ -44,7 +44,7 @@ GROUP = 256
 
 
 class NumbaBackend:
-    """The compiled kernel (numba), eight runs per call of its lane loop, slices of the
+    """The compiled kernel (numba), up to 64 runs per call of its lane loop, slices of the
     runs on threads."""
 
     name = "numba"
@@ -150,10 +150,17 @@ def _grid_magnitude(parts: tuple[FloatArray | None, ...], n_slot: int, out: Floa
                 np.maximum(out, np.abs(values[::n_slot, c]), out=out)
 
 
-def _slices(n_b: int, threads: int) -> list[slice]:
+def lane_count(n_b: int) -> int:
+    """Runs per lane group for a call of ``n_b`` runs: :data:`~._kernels._LANES`, or
+    ``n_b`` when fewer (no lane computes a copy of another run for nothing). A run's result
+    does not depend on it."""
+    return max(1, min(_kernels._LANES, n_b))
+
+
+def _slices(n_b: int, threads: int, lanes: int) -> list[slice]:
     """Consecutive slices of ``n_b`` runs, one per thread, each a whole number of the
-    kernel's lane groups (so a run keeps its lane whatever the thread count)."""
-    lanes = _kernels._LANES
+    kernel's lane groups of ``lanes`` runs (so a run keeps its lane whatever the thread
+    count)."""
     groups = -(-n_b // lanes)
     per = -(-groups // max(1, min(threads, groups)))
     return [slice(g * lanes, min(n_b, (g + per) * lanes)) for g in range(0, groups, per)]
@@ -166,7 +173,7 @@ _PER_RUN_ARGS = frozenset({7, 12, 13, 14, 16, 17, 18, 19, 20, 21, 22, 23, 25})
 
 
 def _on_threads(kernel: Callable[..., None], args: tuple[Any, ...], n_b: int,
-                pool: tuple[ThreadPoolExecutor, int] | None) -> None:
+                pool: tuple[ThreadPoolExecutor, int] | None, lanes: int) -> None:
     """``kernel(*args)`` for all ``n_b`` runs: at once without a pool, else one call per
     slice of the runs (:func:`_slices`, views of the per-run arguments) on the threads of
     ``pool = (executor, threads)``; the kernel releases the GIL, and runs are independent."""
@@ -176,7 +183,7 @@ def _on_threads(kernel: Callable[..., None], args: tuple[Any, ...], n_b: int,
     executor, threads = pool
     futures = [executor.submit(kernel, *[a[s] if i in _PER_RUN_ARGS else a
                                          for i, a in enumerate(args)])
-               for s in _slices(n_b, threads)]
+               for s in _slices(n_b, threads, lanes)]
     for future in futures:
         future.result()
 
@@ -188,7 +195,8 @@ def _compiled_batch(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
     """The ``"numba"`` back-end: the kernel over groups of runs and blocks of steps, every
     law of ``laws`` on the same signal tables (one output per law); ``sampling`` is the
     kernel's ``(sub, trapezoid)`` (``sub = 0``: continuous)."""
-    threads = min(_kernels.kernel_threads(), -(-min(len(scenarios), GROUP) // _kernels._LANES))
+    lanes = lane_count(min(len(scenarios), GROUP))
+    threads = min(_kernels.kernel_threads(), -(-min(len(scenarios), GROUP) // lanes))
     with ThreadPoolExecutor(threads) if threads > 1 else nullcontext() as executor:
         pool = None if executor is None else (executor, threads)
         groups = [_compiled_group(plant, laws, scenarios[i:i + GROUP], grid, opts, rec,
@@ -304,7 +312,8 @@ def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
             _on_threads(kernel, (k0, k1, grid.n_steps, grid.h, law_t, plant_t, tab_t, table,
                                  n_slot, wmat, _BAND, final_start, r_final, y_start, bound,
                                  rec, y_all, mem, div, sums, over, lastout, esum, recs,
-                                 sampling, held), n_b, pool)
+                                 sampling, held, lane_count(n_b)), n_b, pool,
+                        lane_count(n_b))
             progress.advance(n_b * n_int)
     if first_call:
         logger.info("first call of the simulation kernel in this process (numba's compile "

@@ -2,7 +2,7 @@ r"""Many closed-loop runs at once, each with its own ``θ(t)``, reference and di
 
 :func:`simulate_batch` is the batch face of the one simulation core (:mod:`._core`) whose
 batch of one is :func:`~adaptive_hinf.simulation.simulate`: the same grid, stages, law and
-divergence rule. The ``"numba"`` back-end runs the compiled kernel (eight runs per SIMD
+divergence rule. The ``"numba"`` back-end runs the compiled kernel (up to 64 runs per
 lane group, slices of the runs on ``NUMBA_NUM_THREADS`` threads); the
 ``"numpy"`` back-end runs the NumPy stepping core run by run. Either way a run is computed
 by the same code whatever the other runs of the batch, so its result is bit for bit
