@@ -107,6 +107,17 @@ class DaskExecutor:
     def __init__(self, client: Any, *, max_in_flight: int | None = None) -> None:
         self.client = client
         self.max_in_flight = max_in_flight
+        self._warming: list[Any] = []
+
+    def warm_up(self) -> None:
+        """Queue one :func:`_warm_worker` task on each worker (not waited for): the worker
+        imports the package and loads the compiled kernel while the caller prepares the
+        campaign; its first chunk then starts at once. The futures are kept until the
+        executor is dropped (a released future's task is cancelled)."""
+        with contextlib.suppress(Exception):  # a warm-up is an optimisation only
+            for addr in self.client.scheduler_info()["workers"]:
+                self._warming.append(self.client.submit(
+                    _warm_worker, workers=[addr], allow_other_workers=False, pure=False))
 
     def _in_flight(self) -> int:
         if self.max_in_flight is not None:
@@ -357,24 +368,77 @@ class LazyExecutor:
     """An :func:`open_executor` that starts only when the first task arrives.
 
     A resumed campaign with nothing left to compute then starts no cluster. Use it as a
-    context manager; it closes the executor (if started) on exit.
+    context manager; it closes the executor (if started) on exit. Two calls overlap the
+    cluster's own time with the caller's work: :meth:`start_in_background` (the workers
+    start while the caller builds the design) and :meth:`close_in_background` (they stop
+    while the caller writes the report); the first task, and the context's exit, wait for
+    them.
     """
 
     def __init__(self, *, scheduler: str | None = None, n_workers: int | None = None) -> None:
         self._kwargs: dict[str, Any] = {"scheduler": scheduler, "n_workers": n_workers}
         self._stack = contextlib.ExitStack()
         self._executor: ChunkExecutor | None = None
+        self._starting: threading.Thread | None = None
+        self._start_error: BaseException | None = None
+        self._closing: threading.Thread | None = None
 
     @property
     def started(self) -> bool:
         """Whether the underlying executor was started."""
-        return self._executor is not None
+        return self._executor is not None or self._starting is not None
 
     def start(self) -> ChunkExecutor:
         """Start the executor now (e.g. to fail fast on an unreachable scheduler)."""
+        if self._closing is not None:
+            raise RuntimeError("the executor was closed; no more tasks can run on it")
+        if self._starting is not None:
+            self._starting.join()
+            self._starting = None
+            if self._start_error is not None:
+                err, self._start_error = self._start_error, None
+                raise err
         if self._executor is None:
             self._executor = self._stack.enter_context(open_executor(**self._kwargs))
         return self._executor
+
+    def start_in_background(self) -> None:
+        """Start the executor in a thread (a local cluster's workers import the package and
+        load the compiled kernel meanwhile); :meth:`start` waits for it and raises what it
+        raised. A no-op once started."""
+        if self.started or self._closing is not None:
+            return
+
+        def run() -> None:
+            try:
+                self._executor = self._stack.enter_context(open_executor(**self._kwargs))
+                warm = getattr(self._executor, "warm_up", None)
+                if warm is not None:
+                    warm()
+            except BaseException as err:  # re-raised by start(), in the caller's thread
+                self._start_error = err
+
+        self._starting = threading.Thread(target=run, name="start executor", daemon=True)
+        self._starting.start()
+
+    def close_in_background(self) -> None:
+        """Close the executor in a thread: no task may follow (:meth:`start` then raises);
+        the context's exit waits for the close."""
+        if self._closing is not None:
+            return
+        if self._starting is not None:
+            self._starting.join()
+            self._starting = None
+        self._executor = None
+        self._closing = threading.Thread(target=self._close_quietly, name="close executor",
+                                         daemon=True)
+        self._closing.start()
+
+    def _close_quietly(self) -> None:
+        try:
+            self._stack.close()
+        except Exception:  # the work is done and written; a teardown error is not the user's
+            logger.debug("closing the executor failed", exc_info=True)
 
     def map_unordered(self, fn: Callable[..., Any], arg_lists: Sequence[tuple[Any, ...]],
                       *, shared: tuple[Any, ...] = ()) -> Iterator[Any]:
@@ -386,7 +450,13 @@ class LazyExecutor:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self._stack.close()
+        if self._starting is not None:
+            self._starting.join()
+            self._starting = None
+        if self._closing is not None:
+            self._closing.join()
+        else:
+            self._stack.close()
 
 
 @dataclass(frozen=True)
@@ -562,6 +632,14 @@ def prepare_output(spec: CampaignSpec, out_dir: str | Path) -> PreparedOutput:
                     "design_sha256": manifest["files"]["design.json"]}
     return PreparedOutput(design=design, certificates=certs, identity=identity,
                           notes=tuple(notes))
+
+
+def _warm_worker() -> None:
+    """What a worker's first chunk would do before computing: load (or compile) the
+    simulation kernel; importing this module imported the package."""
+    from ..simulation._kernels import compiled_kernel
+
+    compiled_kernel()
 
 
 def _chunk_task(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> Any:

@@ -27,7 +27,7 @@ import threading
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ._main import (
     EXIT_FINDING,
@@ -39,6 +39,9 @@ from ._main import (
     run_guarded,
 )
 from ._progress import progress_for
+
+if TYPE_CHECKING:
+    from ..campaign.spec import CampaignSpec
 
 __all__ = ["add_parser", "main", "run"]
 
@@ -161,6 +164,15 @@ def _clean_temporaries_at_exit(out: Path) -> Iterator[None]:
             clean_temporaries(d, root=out)
 
 
+def _chunks_to_compute(spec: CampaignSpec, out: Path) -> bool:
+    """Whether ``out`` lacks a record for some chunk of ``spec`` (then the campaign will
+    need its workers; a record's validity is checked later, with the design)."""
+    chunks = out / "chunks"
+    if not chunks.is_dir():
+        return True
+    return sum(1 for _ in chunks.glob("chunk-*.json")) < spec.n_chunks
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the ``campaign`` subcommand; returns the exit status.
 
@@ -188,6 +200,9 @@ def run(args: argparse.Namespace) -> int:
                 finally:
                     for w in caught:
                         print(f"warning: {w.message}", file=sys.stderr)
+        elif args.workers != 0 and _chunks_to_compute(spec, args.out):
+            # the local workers start (and load the kernel) while the design is built
+            ex.start_in_background()
         outcome = run_campaign(spec, args.out, executor=ex, progress=progress,
                                max_chunks=args.max_chunks, allow_large=args.allow_large)
         for note in outcome.notes:
@@ -213,6 +228,7 @@ def run(args: argparse.Namespace) -> int:
             run_worst_cases(spec, args.out, executor=ex,
                             progress=progress_for(args, unit="search"))
             results = load_results(args.out)
+        ex.close_in_background()  # no task follows: the workers stop while the report is written
         print(f"campaign {spec.name!r}: {spec.runs} runs × {len(spec.controllers)} "
               f"controllers in {args.out} ({len(outcome.computed)} chunks computed now, "
               f"{outcome.resumed} resumed"
