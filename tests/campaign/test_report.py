@@ -115,6 +115,24 @@ def test_hostile_names_are_escaped_in_the_text(small_local_results) -> None:
         assert name in html.unescape(text)  # shown, as text
 
 
+def test_names_are_plain_text_in_the_figures(small_local_results) -> None:
+    """A name is drawn as written: "$$" used to fail the whole report (matplotlib's mathtext
+    parse error), "$\\alpha$" would have shown α, a control character had no glyph (a
+    warning per figure). Oracle: the report is written with no warning, and the label
+    helper's text for each name (the figure code draws it unparsed)."""
+    import warnings
+
+    from adaptive_hinf.report.campaign_html import _label
+
+    names = ("$$", "a\x01 $\\alpha$ 50%")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        text = campaign_report_html(renamed_results(small_local_results, names))
+    assert "<svg" in text
+    assert _label(names[0]) == r"\$\$"
+    assert _label(names[1]) == r"a\x01 \$\alpha\$ 50%"
+
+
 @pytest.mark.slow  # a headless browser (the escaped text is checked in the fast tier)
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (CI installs "
                                              "Debian's chromium package)")

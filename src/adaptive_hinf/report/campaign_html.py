@@ -74,6 +74,14 @@ class _Block:
     row_classes: list[str] = field(default_factory=list)
 
 
+def _label(text: str) -> str:
+    """A user's name (a controller's, a state's) as plain figure text: matplotlib reads
+    ``$...$`` as mathtext (a lone ``$$`` fails the whole figure, ``$\\alpha$`` would show
+    α) and has no glyph for a control character (shown as its escape, ``\\x01``)."""
+    shown = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+    return shown.replace("$", r"\$")
+
+
 def _figure(fig: Figure, caption: str) -> _Block:
     # matplotlib's SVG escapes its own text; it is the only markup inserted as is
     return _Block("figure", text=caption, svg=Markup(_svg(fig)))
@@ -187,14 +195,15 @@ def _gain_histogram(results: CampaignResults) -> _Block:
     for i, name in enumerate(results.controllers):
         g = _finite(results.controller_metrics(name)["l2_gain"])
         color = _COLORS[i % len(_COLORS)]
-        ax.hist(g, bins=bins, alpha=0.5, color=color, label=f"{name} runs",
+        ax.hist(g, bins=bins, alpha=0.5, color=color, label=f"{_label(name)} runs",
                 histtype="stepfilled")  # one patch, not one per bar
         gamma = results.certificates[name].gamma
         if np.isfinite(gamma):
-            ax.axvline(gamma, color=color, ls="--", lw=1.5, label=f"{name} certified γ")
+            ax.axvline(gamma, color=color, ls="--", lw=1.5, label=f"{_label(name)} certified γ")
         wc = results.worst_cases.get(name)
         if wc is not None:
-            ax.axvline(wc.gain, color=color, ls=":", lw=2, label=f"{name} worst-case search")
+            ax.axvline(wc.gain, color=color, ls=":", lw=2,
+                       label=f"{_label(name)} worst-case search")
     ax.set_xlabel("empirical L2 gain ‖z‖₂ / ‖ω_a‖₂")
     ax.set_ylabel("runs")
     ax.legend(fontsize=7, ncols=2)
@@ -230,7 +239,7 @@ def _metric_section(results: CampaignResults) -> list[_Block]:
         for i, name in enumerate(results.controllers):
             v = _finite(results.controller_metrics(name)[key])
             if v.size:
-                ax.hist(v, bins=40, alpha=0.5, color=_COLORS[i % len(_COLORS)], label=name,
+                ax.hist(v, bins=40, alpha=0.5, color=_COLORS[i % len(_COLORS)], label=_label(name),
                         histtype="stepfilled")
         ax.set_title(key, fontsize=9)
         ax.tick_params(labelsize=7)
@@ -288,8 +297,8 @@ def _paired(results: CampaignResults) -> list[_Block]:
         if ok.any():
             lo, hi = float(min(a[ok].min(), b[ok].min())), float(max(a[ok].max(), b[ok].max()))
             ax.plot([lo, hi], [lo, hi], "k--", lw=0.8)
-        ax.set_xlabel(f"L2 gain, {names[0]}", fontsize=8)
-        ax.set_ylabel(f"L2 gain, {other}", fontsize=8)
+        ax.set_xlabel(f"L2 gain, {_label(names[0])}", fontsize=8)
+        ax.set_ylabel(f"L2 gain, {_label(other)}", fontsize=8)
         ax.tick_params(labelsize=7)
     fig.tight_layout()
     return [_h3("Run by run (the same scenarios)"), table,
@@ -318,7 +327,7 @@ def _envelopes(results: CampaignResults, traj: dict[str, np.ndarray]) -> _Block:
                 ax.fill_between(t, lo, hi, color=color, alpha=0.15, lw=0, label="min–max")
                 ax.fill_between(t, q05, q95, color=color, alpha=0.35, lw=0, label="5–95 %")
                 ax.plot(t, med, color=color, lw=1.2, label="median")
-            ax.set_title(f"{labels[j]} — {name}", fontsize=9)
+            ax.set_title(f"{_label(labels[j])} — {_label(name)}", fontsize=9)
             ax.set_xlabel("t [s]", fontsize=8)
             ax.tick_params(labelsize=7)
             if j == 0 and c == 0 and v.shape[0]:
@@ -374,10 +383,11 @@ def _worst_runs(results: CampaignResults, traj: dict[str, np.ndarray], count: in
                 if pos is not None:
                     ax.plot(traj["t"], traj["x"][ci, pos, :, 0], lw=1,
                             label=f"run {int(m['run_index'][k])}")
-        ax.set_title(f"worst runs — {name}", fontsize=9)
+        ax.set_title(f"worst runs — {_label(name)}", fontsize=9)
         ax.set_xlabel("t [s]", fontsize=8)
         ax.tick_params(labelsize=7)
-        ax.legend(fontsize=6)
+        if ax.get_legend_handles_labels()[0]:  # none without a stored trajectory
+            ax.legend(fontsize=6)
     fig.tight_layout()
     parts.append(_figure(fig, "First state (φ) of the five runs of largest gain per "
                               "controller."))
@@ -415,7 +425,7 @@ def _worst_case_section(results: CampaignResults) -> list[_Block]:
                     else color)
             if j == 2:
                 ax.plot(wc.t, wc.reference, "k--", lw=0.8)
-            ax.set_title(f"{title} — {name} (gain {wc.gain:.4g})", fontsize=8)
+            ax.set_title(f"{title} — {_label(name)} (gain {wc.gain:.4g})", fontsize=8)
             ax.tick_params(labelsize=7)
     fig.tight_layout()
     parts.append(_figure(fig, "The worst case found for each controller."))
@@ -423,7 +433,8 @@ def _worst_case_section(results: CampaignResults) -> list[_Block]:
     ax = fig2.add_subplot(1, 1, 1)
     for c, (name, wc) in enumerate(results.worst_cases.items()):
         color = _COLORS[c % len(_COLORS)]
-        ax.plot(np.arange(1, wc.history.size + 1), wc.history, "o-", color=color, label=name)
+        ax.plot(np.arange(1, wc.history.size + 1), wc.history, "o-", color=color,
+                label=_label(name))
         if np.isfinite(wc.gamma):
             ax.axhline(wc.gamma, color=color, ls="--", lw=1)
     ax.set_xlabel("generation")
