@@ -125,6 +125,17 @@ SAMPLED_SOLVER_DEFAULTS: dict[str, Any] = {
 #: answer is checked in NumPy anyway.
 DIRECT_SOLVER_DEFAULTS: dict[str, Any] = {"iterative_refinement_enable": False,
                                           "max_threads": 1}
+#: Clarabel tolerances of the midpoints of :func:`certify_max_sample_time`'s bisection (and of
+#: its top) when the caller left ``solver_options`` at :data:`SAMPLED_SOLVER_DEFAULTS` with
+#: ``backend="clarabel"``: a midpoint only needs "certified or not", and whatever it returns
+#: passed the same NumPy check. Measured on the paper's published gains (issue 20): 310
+#: Clarabel iterations instead of 505 over the default bisection, the same midpoints and
+#: verdicts (h₁ = 15.6906 ms), γ_h within 1e-4 relative of the 1e-8 solve away from the
+#: edge of feasibility (2.5437 at 11.55 ms), 42.61 against 36.98 at h₁ itself, where the
+#: minimum γ is ill-conditioned (docs/performance.md, "Sampled data").
+BISECTION_SOLVER_DEFAULTS: dict[str, Any] = {
+    **SAMPLED_SOLVER_DEFAULTS, "tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas": 1e-6,
+}
 
 #: The SDP back-ends of the sampled-data certificate (:class:`SampledDataOptions`).
 SampledBackend = Literal["clarabel", "cvxpy"]
@@ -1502,8 +1513,12 @@ def certify_max_sample_time(
     The bracket is ``[h_min, h_max]``; ``h_max`` defaults to the frozen instability
     sample time h₂ (:func:`min_unstable_sample_time`), beyond which no sound certificate
     can pass, and ``h_min`` to ``h_max / 8``. Bisection (geometric while the bracket is
-    wider than a factor 4) assumes the certified set is an interval ``(0, h₁]``; whatever
-    it returns was certified at its ``sample_time``.
+    wider than a factor 4) assumes the certified set is an interval ``(0, h₁]``: ``h_max``
+    is solved only when every midpoint was certified. Whatever it returns was certified at
+    its ``sample_time``. With the direct form and the default ``solver_options``, the
+    midpoints are solved to Clarabel tolerances 1e-6 (:data:`BISECTION_SOLVER_DEFAULTS`;
+    1e-8 for ``h_min``): the verdicts, hence h₁, are those of the 1e-8 solves on the
+    paper's problem, and γ_h moves by about 1e-4 relative but at the edge of feasibility.
 
     Parameters
     ----------
@@ -1553,11 +1568,12 @@ def certify_max_sample_time(
             "lyapunov" if best.info.get("retry") == _LYAPUNOV_RETRY
             else base.scaling if "retry" in best.info
             else "balance" if "scaling_T" in best.info else "none")
-        quiet = replace(base, diagnose=False, scaling=inner)
-        top = certify_sampled(design, h_hi, options=quiet)
-        prog.advance(1)
-        if top.success:
-            return top
+        quiet = replace(base, diagnose=False, scaling=inner,
+                        solver_options=_bisection_solver_options(base))
+        # The top h_max is solved last, and only if every midpoint was certified: when the
+        # certified set is an interval (the assumption of the bisection) that is the same
+        # answer as solving it first, and it saves its SDP whenever a midpoint fails (h_max
+        # defaults to h₂, where no sound certificate passes).
         lo, hi = h_lo, h_hi
         while hi - lo > rtol * hi:
             mid = _bisection_point(lo, hi)
@@ -1567,9 +1583,22 @@ def certify_max_sample_time(
                 lo, best = mid, cert
             else:
                 hi = mid
+        if hi == h_hi:
+            top = certify_sampled(design, h_hi, options=quiet)
+            prog.advance(1)
+            if top.success:
+                return top
         return best
     finally:
         prog.finish()
+
+
+def _bisection_solver_options(opts: SampledDataOptions) -> dict[str, Any]:
+    """The solver options of the bisection's midpoints: :data:`BISECTION_SOLVER_DEFAULTS`
+    when ``opts`` has the direct form and the default ``solver_options``, else its own."""
+    if opts.backend == "clarabel" and opts.solver_options == SAMPLED_SOLVER_DEFAULTS:
+        return dict(BISECTION_SOLVER_DEFAULTS)
+    return opts.solver_options
 
 
 def _bisection_point(lo: float, hi: float) -> float:
