@@ -183,6 +183,12 @@ class SampledDataOptions:
         equilibration (it sits on the boundary of the LMIs), γ is raised by this relative
         amount and the LMI margin maximised instead, and that answer is kept unless it
         fails where the minimum-γ one passed (default 1e-3; 0 disables).
+    recenter_passed : bool
+        Recenter also an answer that passes the check only thanks to the equilibration
+        (default True: the certificates keep the figures of the check before it
+        equilibrated). False: recenter only an answer that fails the check, which never
+        changes a verdict (a passing answer is kept either way); the midpoints of
+        :func:`certify_max_sample_time` use it, as they need only "certified or not".
     solver_options : dict
         Clarabel settings (default :data:`SAMPLED_SOLVER_DEFAULTS`), passed to
         ``cvxpy.Problem.solve`` with ``backend="cvxpy"``.
@@ -227,6 +233,7 @@ class SampledDataOptions:
     certificate_rtol: float = 1e-6
     eig_margin: float = 1e-13
     recenter: float = 1e-3
+    recenter_passed: bool = True
     solver_options: dict[str, Any] = field(default_factory=lambda: dict(SAMPLED_SOLVER_DEFAULTS))
     vertices: VertexSet | None = None
     scaling: Literal["auto", "balance", "lyapunov", "none"] = "auto"
@@ -1041,8 +1048,9 @@ def _sampled_sdp(user: SampledLoopData, h: float, opts: SampledDataOptions,
     checked = check_sampled_variables(user, h, values, rtol=opts.certificate_rtol,
                                       eig_margin=opts.eig_margin)
     info["gamma_solver"] = math.sqrt(max(float(raw["delta"]), 0.0))
-    if opts.recenter > 0 and (checked[3] or not _margin_resolved_unequilibrated(
-            user, h, values, checked[1], opts.eig_margin)):
+    if opts.recenter > 0 and (checked[3] or (
+            opts.recenter_passed and not _margin_resolved_unequilibrated(
+                user, h, values, checked[1], opts.eig_margin))):
         # The minimum-γ point sits on the boundary of the LMIs: back γ off by a relative
         # ``recenter`` and maximise the margin t (F ≼ -tI) instead. Tried whenever the
         # margin is not resolved without the check's equilibration (the criterion of the
@@ -1513,9 +1521,9 @@ def certify_max_sample_time(
     The bracket is ``[h_min, h_max]``; ``h_max`` defaults to the frozen instability
     sample time h₂ (:func:`min_unstable_sample_time`), beyond which no sound certificate
     can pass, and ``h_min`` to ``h_max / 8``. Bisection (geometric while the bracket is
-    wider than a factor 4) assumes the certified set is an interval ``(0, h₁]``: ``h_max``
-    is solved only when every midpoint was certified. Whatever it returns was certified at
-    its ``sample_time``. With the direct form and the default ``solver_options``, the
+    wider than a factor 4) assumes the certified set is an interval ``(0, h₁]``: the
+    default ``h_max`` (h₂) is solved only when every midpoint was certified, a given one
+    first. Whatever it returns was certified at its ``sample_time``. With the direct form and the default ``solver_options``, the
     midpoints are solved to Clarabel tolerances 1e-6 (:data:`BISECTION_SOLVER_DEFAULTS`;
     1e-8 for ``h_min``): the verdicts, hence h₁, are those of the 1e-8 solves on the
     paper's problem, and γ_h moves by about 1e-4 relative but at the edge of feasibility.
@@ -1540,6 +1548,8 @@ def certify_max_sample_time(
         This function was called ``max_sample_interval`` before issue 16 (the old name
         warns and is removed in 0.3).
     """
+    # h₂ as the top: solved last (below), as it is expected to fail
+    top_last = h_max is None
     if h_max is None:
         h_max = min_unstable_sample_time(design)
         if not math.isfinite(h_max):
@@ -1562,18 +1572,26 @@ def certify_max_sample_time(
         # certificate at h_min needed one (near h₁ the SDP is at the edge of feasibility
         # and fails often; on the paper's gains the cvxpy form rescued none of the three
         # failed midpoints and took half of the bisection's time). A midpoint only needs
-        # "certified or not": whatever is returned passed the NumPy check.
+        # "certified or not": whatever is returned passed the NumPy check. So the
+        # midpoints are solved to looser tolerances (_bisection_solver_options) and
+        # recentred only when the minimum-γ answer fails the check (recenter_passed).
         base = options or SampledDataOptions()
         inner: Literal["auto", "balance", "lyapunov", "none"] = (
             "lyapunov" if best.info.get("retry") == _LYAPUNOV_RETRY
             else base.scaling if "retry" in best.info
             else "balance" if "scaling_T" in best.info else "none")
-        quiet = replace(base, diagnose=False, scaling=inner,
+        quiet = replace(base, diagnose=False, scaling=inner, recenter_passed=False,
                         solver_options=_bisection_solver_options(base))
-        # The top h_max is solved last, and only if every midpoint was certified: when the
-        # certified set is an interval (the assumption of the bisection) that is the same
-        # answer as solving it first, and it saves its SDP whenever a midpoint fails (h_max
-        # defaults to h₂, where no sound certificate passes).
+        # The default top h₂ is solved last, and only if every midpoint was certified: when
+        # the certified set is an interval (the assumption of the bisection) that is the
+        # same answer as solving it first, and it saves its SDP whenever a midpoint fails
+        # (at h₂ the box corners' frozen loops are unstable). A top the caller gave is
+        # solved first: it may be certified, which ends the search at once.
+        if not top_last:
+            top = certify_sampled(design, h_hi, options=quiet)
+            prog.advance(1)
+            if top.success:
+                return top
         lo, hi = h_lo, h_hi
         while hi - lo > rtol * hi:
             mid = _bisection_point(lo, hi)
@@ -1583,7 +1601,7 @@ def certify_max_sample_time(
                 lo, best = mid, cert
             else:
                 hi = mid
-        if hi == h_hi:
+        if top_last and hi == h_hi:
             top = certify_sampled(design, h_hi, options=quiet)
             prog.advance(1)
             if top.success:
