@@ -74,7 +74,9 @@ def test_same_answer_as_the_top_first_bisection(monkeypatch, h1, rtol, top):
     """On a certified set ``(0, h₁]`` (the bisection's assumption) the answer is the old
     order's. The default top h₂ is solved only when every midpoint passed (one SDP saved
     when one fails, never more SDPs); a given top is solved first, as before."""
-    certified = (lambda h: h <= h1)
+    def certified(h):
+        return h <= h1
+
     h_lo = 0.0021
     calls = _stub(monkeypatch, certified)
     got = certify_max_sample_time(object(), h_min=h_lo, rtol=rtol,
@@ -97,7 +99,7 @@ def test_same_answer_as_the_top_first_bisection(monkeypatch, h1, rtol, top):
 def test_midpoints_get_the_bisection_tolerances_and_verdict_only_recentring(monkeypatch):
     calls = _stub(monkeypatch, lambda h: h <= 0.01)
     certify_max_sample_time(object(), h_min=0.005, rtol=0.1)
-    (h0, first), *inner = calls
+    (_, first), *inner = calls
     assert first is None  # h_min: the caller's options, as given
     assert inner
     for _, opts in inner:

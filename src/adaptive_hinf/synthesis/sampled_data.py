@@ -1523,10 +1523,12 @@ def certify_max_sample_time(
     can pass, and ``h_min`` to ``h_max / 8``. Bisection (geometric while the bracket is
     wider than a factor 4) assumes the certified set is an interval ``(0, h₁]``: the
     default ``h_max`` (h₂) is solved only when every midpoint was certified, a given one
-    first. Whatever it returns was certified at its ``sample_time``. With the direct form and the default ``solver_options``, the
-    midpoints are solved to Clarabel tolerances 1e-6 (:data:`BISECTION_SOLVER_DEFAULTS`;
-    1e-8 for ``h_min``): the verdicts, hence h₁, are those of the 1e-8 solves on the
-    paper's problem, and γ_h moves by about 1e-4 relative but at the edge of feasibility.
+    first. Whatever it returns was certified at its ``sample_time``. With the direct form
+    and the default ``solver_options``, the midpoints are solved to Clarabel tolerances
+    1e-6 (:data:`BISECTION_SOLVER_DEFAULTS`; 1e-8 for ``h_min``) and recentred only when
+    they fail the check (``recenter_passed=False``): on the paper's problem the verdicts,
+    hence h₁, are those of the 1e-8 solves, and γ_h moves by about 1e-4 relative but at
+    the edge of feasibility (where the minimum γ is ill-conditioned).
 
     Parameters
     ----------
