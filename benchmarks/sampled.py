@@ -3,6 +3,7 @@
     python -m benchmarks.sampled            # prints the section (about 10 min, loaded machine)
     python -m benchmarks.sampled --quick    # certify_sampled only
     python -m benchmarks.sampled --blas-ab  # direct form only: one BLAS thread or not (2 min)
+    python -m benchmarks.sampled --ab-tree /tmp/before/src   # this tree against another
 
 Times, on the paper's published gains, :func:`certify_sampled` at 100 Hz, the bisection
 :func:`certify_max_sample_time` and :func:`design_for_sample_time` at 5 ms, each with
@@ -14,11 +15,20 @@ and reports the ratios and the certified figures of both (each checked in NumPy)
 thread wrapper of the entry points (``synthesis/_blas_threads.py``; "without" replaces its
 limiter by a no-op, so the BLAS libraries keep their threads), interleaved in one process,
 and checks that both give the same figures to the last bit.
+
+``--ab-tree SRC`` times the same three calls (direct form, defaults) with the package of
+another source tree (``SRC`` holds its ``adaptive_hinf``, e.g. ``git archive REV src`` unpacked)
+against this one, each run in a fresh process, the two trees alternated ``--repeat`` times
+(the host's speed drifts, so only the ratios of interleaved runs count), and prints the
+best of each with both trees' figures.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import subprocess
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -157,6 +167,72 @@ def blas_section(rows: dict[str, dict[str, Any]]) -> str:
     ])
 
 
+_AB_CALLS = ("certify_sampled (100 Hz)", "certify_max_sample_time",
+             "design_for_sample_time (5 ms)")
+
+
+def _ab_child() -> int:
+    """One process of ``--ab-tree``: the three calls once each, as JSON on stdout."""
+    from adaptive_hinf.synthesis import (
+        certify_max_sample_time,
+        certify_sampled,
+        design_for_sample_time,
+    )
+
+    aug, ell, w, pub = _published_problem()
+    calls = dict(zip(_AB_CALLS, (lambda: certify_sampled(pub, 0.01),
+                                 lambda: certify_max_sample_time(pub),
+                                 lambda: design_for_sample_time(aug, ell, w, 0.005)),
+                     strict=True))
+    out = {}
+    for name, fn in calls.items():
+        wall, cpu, res = _timed(fn)
+        cert = getattr(res, "certificate", res)
+        out[name] = [wall, cpu, _figure(res), repr(cert.sample_time),
+                     repr(cert.gamma_certified)]
+    print(json.dumps(out))
+    return 0
+
+
+def bench_ab_tree(other_src: str, *, repeat: int = 2) -> dict[str, dict[str, Any]]:
+    """``--ab-tree``: best of ``repeat`` alternated processes per tree (module docstring)."""
+    here = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
+    root = os.path.dirname(here)
+    trees = {"before": os.path.abspath(other_src), "after": here}
+    best: dict[str, dict[str, Any]] = {name: {} for name in _AB_CALLS}
+    for _ in range(repeat):
+        for tag, src in trees.items():
+            env = {**os.environ, "PYTHONPATH": os.pathsep.join([src, root])}
+            proc = subprocess.run([sys.executable, "-m", "benchmarks.sampled", "--ab-child"],
+                                  env=env, cwd=root, capture_output=True, text=True,
+                                  check=True)
+            res = json.loads(proc.stdout.strip().splitlines()[-1])
+            for name, (wall, cpu, fig, h, g) in res.items():
+                print(f"  {name} [{tag}]: {wall:.2f} s wall, {cpu:.2f} s CPU, {fig}",
+                      file=sys.stderr, flush=True)
+                if tag not in best[name] or wall < best[name][tag][0]:
+                    best[name][tag] = (wall, cpu, fig, h, g)
+    return best
+
+
+def ab_tree_section(rows: dict[str, dict[str, Any]]) -> str:
+    body = []
+    for name, res in rows.items():
+        (wb, cb, fb, hb, gb), (wa, ca, fa, ha, ga) = res["before"], res["after"]
+        same = "yes" if (hb, gb) == (ha, ga) else "no"
+        body.append([name, fmt(wb), fmt(wa), f"**{wb / wa:.2f}**", fmt(cb), fmt(ca), fb,
+                     fa, same])
+    return "\n".join([
+        "### Sampled-data calls: another tree (before) against this one (after)",
+        "",
+        table(["call (paper's published gains)", "before s", "after s", "speed-up (wall)",
+               "before CPU s", "after CPU s", "before result", "after result",
+               "same bit for bit"], body),
+        "",
+        "Best of the alternated runs, each in a fresh process (direct form, defaults).",
+    ])
+
+
 def _figure(out: Any) -> str:
     cert = getattr(out, "certificate", out)
     if cert is None or not getattr(out, "success", False):
@@ -187,8 +263,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="certify_sampled only")
     ap.add_argument("--blas-ab", action="store_true",
                     help="direct form only: BLAS threads as they are against one thread")
+    ap.add_argument("--ab-tree", metavar="SRC",
+                    help="direct form only: the package under SRC against this tree")
+    ap.add_argument("--ab-child", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--repeat", type=int, default=1)
     args = ap.parse_args(argv)
+    if args.ab_child:
+        return _ab_child()
+    if args.ab_tree:
+        print(ab_tree_section(bench_ab_tree(args.ab_tree, repeat=max(args.repeat, 2))))
+        return 0
     if args.blas_ab:
         print(blas_section(bench_blas_threads(repeat=max(args.repeat, 2))))
         return 0
