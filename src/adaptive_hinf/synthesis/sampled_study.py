@@ -128,8 +128,9 @@ def sample_rate_limits(
     out = []
     for name, design in designs.items():
         h2 = min_unstable_sample_time(design)
-        best = certify_max_sample_time(design, options=options, rtol=rtol,
-                                   h_max=h2 if math.isfinite(h2) else None)
+        # the default top, h₂ again (the same call): solved after the midpoints, where it
+        # is expected to fail (certify_max_sample_time)
+        best = certify_max_sample_time(design, options=options, rtol=rtol)
         certs = [certify_sampled(design, 1.0 / r, options=options) for r in rates]
         out.append(SampleRateLimits(
             name=name,
