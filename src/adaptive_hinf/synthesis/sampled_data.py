@@ -129,10 +129,12 @@ DIRECT_SOLVER_DEFAULTS: dict[str, Any] = {"iterative_refinement_enable": False,
 #: its top) when the caller left ``solver_options`` at :data:`SAMPLED_SOLVER_DEFAULTS` with
 #: ``backend="clarabel"``: a midpoint only needs "certified or not", and whatever it returns
 #: passed the same NumPy check. Measured on the paper's published gains (issue 20): 310
-#: Clarabel iterations instead of 505 over the default bisection, the same midpoints and
-#: verdicts (h₁ = 15.6906 ms), γ_h within 1e-4 relative of the 1e-8 solve away from the
-#: edge of feasibility (2.5437 at 11.55 ms), 42.61 against 36.98 at h₁ itself, where the
-#: minimum γ is ill-conditioned (docs/performance.md, "Sampled data").
+#: Clarabel iterations instead of 505 over the default bisection (270 with the top solved
+#: last and the verdict-only recentring), the same midpoints and verdicts (h₁ = 15.6906
+#: ms), γ_h within 1e-4 relative of the 1e-8 solve away from the edge of feasibility
+#: (2.5437 at 11.55 ms), 42.61 against 36.98 at h₁ itself, where the minimum γ is
+#: ill-conditioned (docs/performance.md, "Sampled data"). A single solve's verdict can
+#: change (our Step 2 at 12.14 ms: rescued by its retry chain).
 BISECTION_SOLVER_DEFAULTS: dict[str, Any] = {
     **SAMPLED_SOLVER_DEFAULTS, "tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas": 1e-6,
 }
