@@ -17,7 +17,7 @@ Not run here (about a minute each on a loaded machine, see docs/airframes.md):
 ``certify_sampled(design, 0.02)`` returns ``INFEASIBLE``, the solver proving the
 sampled-data LMIs infeasible at 50 Hz for these gains, so 50 Hz is shown stable on the
 frozen plants law (17) reaches, which is necessary, not certified; the longest interval
-certified is 14.8 ms (67 Hz, ``certify_max_sample_time``), where γ_h is large (the edge
+certified is 14.6 ms (68 Hz, ``certify_max_sample_time``), where γ_h is large (the edge
 of feasibility). Gains designed for the interval do certify it:
 ``design_for_sample_time(aug, ell, w, 0.02)`` returns ``OPTIMAL`` with γ_h = 2.732 at
 50 Hz (25 s on a loaded machine; ``tests/airframes``, slow tier).
