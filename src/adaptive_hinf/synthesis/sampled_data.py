@@ -133,8 +133,10 @@ DIRECT_SOLVER_DEFAULTS: dict[str, Any] = {"iterative_refinement_enable": False,
 #: last and the verdict-only recentring), the same midpoints and verdicts (h₁ = 15.6906
 #: ms), γ_h within 1e-4 relative of the 1e-8 solve away from the edge of feasibility
 #: (2.5437 at 11.55 ms), 42.61 against 36.98 at h₁ itself, where the minimum γ is
-#: ill-conditioned (docs/performance.md, "Sampled data"). A single solve's verdict can
-#: change (our Step 2 at 12.14 ms: rescued by its retry chain).
+#: ill-conditioned (docs/performance.md, "Sampled data"). Near the edge a verdict can
+#: change either way: our Step 2 at 12.14 ms fails in the balanced coordinates (its retry
+#: certifies it), paper_design() passes at 12.34 ms where 1e-8 failed (h₁ 12.64 ms, not
+#: 11.15 ms); h₁ of the tail-servo helicopter 1.6 % lower. Each answer passed the check.
 BISECTION_SOLVER_DEFAULTS: dict[str, Any] = {
     **SAMPLED_SOLVER_DEFAULTS, "tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas": 1e-6,
 }
@@ -1528,9 +1530,10 @@ def certify_max_sample_time(
     first. Whatever it returns was certified at its ``sample_time``. With the direct form
     and the default ``solver_options``, the midpoints are solved to Clarabel tolerances
     1e-6 (:data:`BISECTION_SOLVER_DEFAULTS`; 1e-8 for ``h_min``) and recentred only when
-    they fail the check (``recenter_passed=False``): on the paper's problem the verdicts,
+    they fail the check (``recenter_passed=False``): on the published gains the verdicts,
     hence h₁, are those of the 1e-8 solves, and γ_h moves by about 1e-4 relative but at
-    the edge of feasibility (where the minimum γ is ill-conditioned).
+    the edge of feasibility (where the minimum γ is ill-conditioned); near the edge a
+    verdict can change either way (docs/performance.md, "Sampled data").
 
     Parameters
     ----------
