@@ -226,7 +226,7 @@ def test_tail_servo_at_50hz_is_infeasible_not_a_crash(heli_servo):
 
 @pytest.mark.slow  # one sampled-data SDP at 64 pairs and its recentring: 43 s loaded
 def test_tail_servo_certified_at_80hz(heli_servo):
-    """Inside the longest interval certified (h₁ = 14.8 ms from certify_max_sample_time,
+    """Inside the longest interval certified (h₁ = 14.6 ms from certify_max_sample_time,
     2 % bisection, measured): certified at 80 Hz, the NumPy check in the user's coordinates
     at all 64 box pairs (every block's λ_max < 0, equilibrated, margin 1e-13·‖DFD‖; γ
     checked at 1 + 1e-6; 7.20 measured)."""
