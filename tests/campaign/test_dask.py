@@ -70,3 +70,27 @@ def test_a_busy_port_8787_does_not_reach_the_terminal(tmp_path: Path,
         holder.close()
     assert proc.returncode == 0, proc.stderr
     assert "8787" not in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+
+
+def _trim_threshold() -> str | None:
+    import os
+
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_")
+
+
+@pytest.mark.slow  # starts a local cluster of one worker process
+def test_local_workers_keep_glibcs_trim_threshold(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Dask's nannies set MALLOC_TRIM_THRESHOLD_=65536 in their workers; the campaign's
+    local cluster does not (each freed signal table was handed back to the OS and faulted
+    in again: 5 s more system CPU on a 4,000-run campaign). Oracle: the worker's own
+    environment, and Dask's setting left as it was for other clusters."""
+    import dask
+
+    from adaptive_hinf.campaign.runner import open_executor
+
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    before = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
+    with open_executor(n_workers=1) as ex:
+        seen = ex.client.run(_trim_threshold)  # type: ignore[attr-defined]
+    assert list(seen.values()) == [None]
+    assert dask.config.get("distributed.nanny.pre-spawn-environ") == before

@@ -285,9 +285,19 @@ def open_executor(*, scheduler: str | None = None, n_workers: int | None = None
     # by the kernel) stay off the terminal unless debug logging is on: a task's failure
     # reaches this process as its exception.
     verbose = logging.getLogger().getEffectiveLevel() <= logging.DEBUG
+    # Dask's nannies set MALLOC_TRIM_THRESHOLD_=65536 in the workers (to hand freed memory
+    # back to the OS): every freed signal table and temporary above 64 KiB is then returned
+    # and faulted in again by the next one. Measured on the 2,000-run paper and sampled
+    # campaigns in one process, with and without it side by side: 0.8-1.0 s of system
+    # CPU without, 1.4-3.1 s with (docs/performance.md, "Issue 20"). A worker's memory is
+    # bounded by its chunk; glibc's own (dynamic) threshold is kept.
+    spawn_env = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ",
+                                                  {}).items()
+                 if k != "MALLOC_TRIM_THRESHOLD_"}
     cluster = None
     try:
-        with dask.config.set({"distributed.worker.profile.enabled": False}), \
+        with dask.config.set({"distributed.worker.profile.enabled": False,
+                              "distributed.nanny.pre-spawn-environ": spawn_env}), \
                 _workers_ignore_sigint():
             # No dashboard. The scheduler still serves its HTTP routes (health, metrics)
             # and, given no address, takes 8787, warning "Port 8787 is already in use"
