@@ -127,9 +127,12 @@ class _SwapMidRun:
         self.swap = swap
 
     def map_unordered(self, fn, arg_lists, *, shared=()):
-        for i, args in enumerate(arg_lists):
-            if i == 1:
-                self.swap()
+        chunks = 0
+        for args in arg_lists:  # (kind, key): certificates first, then the chunks
+            if args[0] == "chunk":
+                chunks += 1
+                if chunks == 2:
+                    self.swap()
             yield fn(*shared, *args)
 
 

@@ -84,3 +84,31 @@ def test_each_lane_is_the_scalar_law_bit_for_bit(name: str, kind: str, seed: int
                                        np.empty(big_n))
         np.testing.assert_array_equal(th[:, q], t1, err_msg=f"lane {q}, θ̂")
         np.testing.assert_array_equal(u[:, q], u1, err_msg=f"lane {q}, u")
+
+
+@pytest.mark.kernel
+@pytest.mark.skipif(not _kernels.have_numba(), reason="numba is not installed")
+def test_a_run_has_its_bits_whatever_the_lane_count() -> None:
+    """70 runs make lane groups of 64 and 6; each run alone is a group of one lane.
+    Oracle: the same run alone, bit for bit (states, θ̂, every metric)."""
+    from adaptive_hinf.simulation import Scenario, simulate_batch
+
+    ell, law = paper_yaw_ellipsoid(), LAWS["adaptive"]
+    rng = np.random.default_rng(20)
+    weights = paper_yaw_weights()
+    runs = []
+    for i in range(70):
+        v = rng.standard_normal(3)
+        theta = ell.sigma @ (v / np.linalg.norm(v) * rng.uniform(0.0, 1.0))
+        runs.append(Scenario(0.5, [20.0], disturbance=[float(rng.uniform(-5, 5))],
+                             theta=theta, x0=np.zeros(2), weights=weights,
+                             ellipsoid=ell, name=f"run {i}"))
+    kw = {"dt": 1e-3, "record_every": 10, "backend": "numba"}
+    full = simulate_batch(paper_yaw_system(), law, runs, **kw)
+    for i in (0, 63, 64, 69):
+        alone = simulate_batch(paper_yaw_system(), law, [runs[i]], **kw)
+        np.testing.assert_array_equal(alone.xbar[0], full.xbar[i])
+        np.testing.assert_array_equal(alone.theta_hat[0], full.theta_hat[i])
+        for name in ("ise", "iae", "peak_input", "l2_gain"):
+            np.testing.assert_array_equal(getattr(alone.metrics, name)[0],
+                                          getattr(full.metrics, name)[i])

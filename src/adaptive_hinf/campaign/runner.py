@@ -535,6 +535,9 @@ class PreparedOutput:
     certificates: dict[str, ControllerCertificate]
     identity: dict[str, str]
     notes: tuple[str, ...] = ()
+    #: Controllers whose certificate is still to compute (``prepare_output(certify=False)``;
+    #: :func:`_write_certificates` records them).
+    uncertified: tuple[str, ...] = ()
 
 
 #: Top-level files a campaign writes (and trusts only with the digest it recorded).
@@ -562,8 +565,13 @@ def campaign_identity(spec: CampaignSpec) -> str:
     return spec.fingerprint(exclude=_NOT_IN_RUNS)
 
 
-def prepare_output(spec: CampaignSpec, out_dir: str | Path) -> PreparedOutput:
+def prepare_output(spec: CampaignSpec, out_dir: str | Path, *,
+                   certify: bool = True) -> PreparedOutput:
     """Create or check ``out_dir``: lock, manifest, design and certificates.
+
+    ``certify=False`` leaves the certificates not yet recorded to the caller
+    (:attr:`PreparedOutput.uncertified`; :func:`run_campaign` computes them as tasks beside
+    the chunks, then :func:`_write_certificates`).
 
     On a fresh directory the manifest is written, the design is built (or loaded) from what
     the campaign file asks for and saved to ``design.json`` with its digest in the
@@ -632,16 +640,37 @@ def prepare_output(spec: CampaignSpec, out_dir: str | Path) -> PreparedOutput:
         else:
             if cert_path.exists():
                 notes.append(f"{cert_path} was not written for this design: recertified")
-            certs = {c.name: certify_controller(design, c, sample_time=spec.sample_time,
-                                                integral_rule=spec.integral_rule)
-                     for c in spec.controllers}
-            text = json.dumps({k: v.to_dict() for k, v in certs.items()}, indent=1)
-            _write_owned(out, "certificates.json", manifest,
-                         lambda path: atomic_write_text(path, text, root=out))
+            if not certify:
+                identity = {"fingerprint": fingerprint,
+                            "design_sha256": manifest["files"]["design.json"]}
+                return PreparedOutput(design=design, certificates={}, identity=identity,
+                                      notes=tuple(notes),
+                                      uncertified=tuple(c.name for c in spec.controllers))
+            certs = {c.name: _certify_task(spec, design, c.name) for c in spec.controllers}
+            _write_certificates(out, certs)
         identity = {"fingerprint": fingerprint,
                     "design_sha256": manifest["files"]["design.json"]}
     return PreparedOutput(design=design, certificates=certs, identity=identity,
                           notes=tuple(notes))
+
+
+def _write_certificates(out_dir: str | Path,
+                       certificates: dict[str, ControllerCertificate]) -> None:
+    """Record the controllers' certificates in ``out_dir`` (``certificates.json``, its digest
+    in the manifest), in the campaign's order of controllers as given."""
+    out = Path(out_dir)
+    with campaign_lock(out):
+        manifest = read_json(out / MANIFEST_NAME)
+        text = json.dumps({k: v.to_dict() for k, v in certificates.items()}, indent=1)
+        _write_owned(out, "certificates.json", manifest,
+                     lambda path: atomic_write_text(path, text, root=out))
+
+
+def _certify_task(spec: CampaignSpec, design: CampaignDesign, name: str
+                  ) -> ControllerCertificate:
+    ctrl = next(c for c in spec.controllers if c.name == name)
+    return certify_controller(design, ctrl, sample_time=spec.sample_time,
+                              integral_rule=spec.integral_rule)
 
 
 def _warm_worker() -> None:
@@ -652,9 +681,14 @@ def _warm_worker() -> None:
     compiled_kernel()
 
 
-def _chunk_task(spec: CampaignSpec, design: CampaignDesign, chunk: int) -> Any:
-    result = compute_chunk(spec, design, chunk)
-    return result.chunk, result.columns, result.trajectories
+def _campaign_task(spec: CampaignSpec, design: CampaignDesign, kind: str, key: Any
+                   ) -> tuple[str, Any, Any]:
+    """One task of :func:`run_campaign`: ``("chunk", index)`` gives the chunk's columns and
+    trajectories, ``("certify", name)`` the controller's certificate."""
+    if kind == "certify":
+        return kind, key, _certify_task(spec, design, key)
+    result = compute_chunk(spec, design, key)
+    return kind, result.chunk, (result.columns, result.trajectories)
 
 
 def run_campaign(
@@ -699,7 +733,7 @@ def run_campaign(
     estimate_campaign(spec).check(allow_large=allow_large)
     out = Path(out_dir)
     with campaign_lock(out):
-        prep = prepare_output(spec, out)
+        prep = prepare_output(spec, out, certify=False)
         n_ctrl = len(spec.controllers)
         check = verify_chunks(out, identity=prep.identity, n_chunks=spec.n_chunks,
                               expected_rows=lambda c: len(spec.chunk_runs(c)) * n_ctrl)
@@ -719,16 +753,38 @@ def run_campaign(
         runs_computed = 0
         ctx = (open_executor() if executor is None and pending
                else contextlib.nullcontext(executor))
+        certs: dict[str, ControllerCertificate] = {}
+        # The certificates (a sampled-data SDP each) are tasks too, queued first: they run
+        # beside the chunks, which do not need them, instead of before any chunk. A chunk
+        # done before the last certificate is held until certificates.json is written, so
+        # that file is there before any chunk record (partial results load), as before.
+        # Without a chunk to compute, they are computed here: no cluster for them alone.
+        tasks = ([("certify", n) for n in prep.uncertified] + [("chunk", c) for c in pending]
+                 if pending else [])
+        if not pending and prep.uncertified:
+            _write_certificates(out, {n: _certify_task(spec, prep.design, n)
+                                      for n in prep.uncertified})
+        held: list[tuple[int, Any]] = []
         with ctx as ex:
-            if pending:
+            if tasks:
                 assert ex is not None
-                for chunk, columns, traj in ex.map_unordered(
-                        _chunk_task, [(c,) for c in pending], shared=(spec, prep.design)):
-                    write_chunk(out, chunk, columns, traj, identity=prep.identity)
-                    computed.append(chunk)
-                    n = len(spec.chunk_runs(chunk))
-                    runs_computed += n
-                    prog.advance(n)
+                for kind, key, value in ex.map_unordered(_campaign_task, tasks,
+                                                         shared=(spec, prep.design)):
+                    if kind == "certify":
+                        certs[key] = value
+                    else:
+                        held.append((key, value))
+                    if len(certs) < len(prep.uncertified):
+                        continue
+                    if kind == "certify":  # the last one
+                        _write_certificates(out, {n: certs[n] for n in prep.uncertified})
+                    for chunk, (columns, traj) in held:
+                        write_chunk(out, chunk, columns, traj, identity=prep.identity)
+                        computed.append(chunk)
+                        n = len(spec.chunk_runs(chunk))
+                        runs_computed += n
+                        prog.advance(n)
+                    held.clear()
         prog.finish()
     return CampaignOutcome(out_dir=out, n_chunks=spec.n_chunks, computed=tuple(computed),
                            resumed=len(done), runs_computed=runs_computed,
