@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from adaptive_hinf import export_c
-from adaptive_hinf.codegen import UncertifiedSampleTimeWarning
+from adaptive_hinf.codegen import UncertifiedSampleTimeWarning, UnstableSampleTimeWarning
 from adaptive_hinf.control import AntiWindup, SampledController
 from adaptive_hinf.plants import ActuatorLimits
 
@@ -159,8 +159,10 @@ def test_a_claimed_sample_time_is_verified_before_it_is_written(laws, tmp_path):
     assert res.certified is None and res.certified_sample_time is None
     design = paper_design(gains="published")
     ctrl = SampledController(AdaptiveLaw.from_design(design), 0.05)
+    # 20 Hz also fails the frozen-plant check, exported because of force=True: both warn
     with pytest.warns(UnverifiedSampleTimeWarning, match="certify_sampled at h = 0.05 s "
-                                                         "does not pass"):
+                                                         "does not pass"), \
+            pytest.warns(UnstableSampleTimeWarning, match="diverges on a frozen plant"):
         res = export_c(ctrl, tmp_path / "b", design=design, certified_sample_time=0.05,
                        force=True)
     head = res.header.read_text()
