@@ -148,6 +148,11 @@ def _without_limit(job: Callable[[], Any]) -> Any:
         return job()
 
 
+def _section(heading: str, header: list[str], body: list[list[Any]], note: str) -> str:
+    """A generated section: its heading, the table, and the note under it."""
+    return "\n".join([heading, "", table(header, body), "", note])
+
+
 def blas_section(rows: dict[str, dict[str, Any]]) -> str:
     body = []
     for name, res in rows.items():
@@ -157,14 +162,11 @@ def blas_section(rows: dict[str, dict[str, Any]]) -> str:
                 and cb_.gamma_certified == ca_.gamma_certified)
         body.append([name, fmt(wb), fmt(wa), f"**{wb / wa:.2f}**", fmt(cb), fmt(ca),
                      _figure(oa), "yes" if same else f"NO: before {_figure(ob)}"])
-    return "\n".join([
+    return _section(
         "### Sampled-data calls: BLAS libraries' own threads against one thread",
-        "",
-        table(["call (paper's published gains)", "before s", "after s", "speed-up (wall)",
-               "before CPU s", "after CPU s", "result", "same bit for bit"], body),
-        "",
-        "Best of the interleaved runs; before = the entry points' BLAS limiter off.",
-    ])
+        ["call (paper's published gains)", "before s", "after s", "speed-up (wall)",
+         "before CPU s", "after CPU s", "result", "same bit for bit"], body,
+        "Best of the interleaved runs; before = the entry points' BLAS limiter off.")
 
 
 _AB_CALLS = ("certify_sampled (100 Hz)", "certify_max_sample_time",
@@ -222,15 +224,12 @@ def ab_tree_section(rows: dict[str, dict[str, Any]]) -> str:
         same = "yes" if (hb, gb) == (ha, ga) else "no"
         body.append([name, fmt(wb), fmt(wa), f"**{wb / wa:.2f}**", fmt(cb), fmt(ca), fb,
                      fa, same])
-    return "\n".join([
+    return _section(
         "### Sampled-data calls: another tree (before) against this one (after)",
-        "",
-        table(["call (paper's published gains)", "before s", "after s", "speed-up (wall)",
-               "before CPU s", "after CPU s", "before result", "after result",
-               "same bit for bit"], body),
-        "",
-        "Best of the alternated runs, each in a fresh process (direct form, defaults).",
-    ])
+        ["call (paper's published gains)", "before s", "after s", "speed-up (wall)",
+         "before CPU s", "after CPU s", "before result", "after result",
+         "same bit for bit"], body,
+        "Best of the alternated runs, each in a fresh process (direct form, defaults).")
 
 
 def _figure(out: Any) -> str:
@@ -246,16 +245,13 @@ def sampled_section(rows: dict[str, dict[str, Any]]) -> str:
         (wn, cn, on), (wo, co, oo) = res["clarabel"], res["cvxpy"]
         body.append([name, fmt(wo), fmt(wn), f"**{wo / wn:.1f}**", fmt(co), fmt(cn),
                      f"{co / cn:.1f}", _figure(oo), _figure(on)])
-    return "\n".join([
+    return _section(
         "### Sampled-data certificates: direct Clarabel form against cvxpy",
-        "",
-        table(["call (paper's published gains)", "cvxpy s", "direct s", "speed-up (wall)",
-               "cvxpy CPU s", "direct CPU s", "speed-up (CPU)", "cvxpy result",
-               "direct result"], body),
-        "",
+        ["call (paper's published gains)", "cvxpy s", "direct s", "speed-up (wall)",
+         "cvxpy CPU s", "direct CPU s", "speed-up (CPU)", "cvxpy result",
+         "direct result"], body,
         "Both back-ends pass the same NumPy check; the certified γ_h are each an exact bound "
-        "for their own solver's variables (they differ where the solvers' answers do).",
-    ])
+        "for their own solver's variables (they differ where the solvers' answers do).")
 
 
 def main(argv: list[str] | None = None) -> int:

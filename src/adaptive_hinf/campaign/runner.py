@@ -634,6 +634,8 @@ def prepare_output(spec: CampaignSpec, out_dir: str | Path, *,
             manifest.get("files", {}).pop("certificates.json", None)
         # the round trip is exact; fly the file
         design = CampaignDesign.from_design(load_design(design_path))
+        identity = {"fingerprint": fingerprint,
+                    "design_sha256": manifest["files"]["design.json"]}
         cert_path = out / "certificates.json"
         if owned_file(out, "certificates.json", manifest):
             certs = {k: ControllerCertificate(**v) for k, v in read_json(cert_path).items()}
@@ -641,15 +643,11 @@ def prepare_output(spec: CampaignSpec, out_dir: str | Path, *,
             if cert_path.exists():
                 notes.append(f"{cert_path} was not written for this design: recertified")
             if not certify:
-                identity = {"fingerprint": fingerprint,
-                            "design_sha256": manifest["files"]["design.json"]}
                 return PreparedOutput(design=design, certificates={}, identity=identity,
                                       notes=tuple(notes),
                                       uncertified=tuple(c.name for c in spec.controllers))
             certs = {c.name: _certify_task(spec, design, c.name) for c in spec.controllers}
             _write_certificates(out, certs)
-        identity = {"fingerprint": fingerprint,
-                    "design_sha256": manifest["files"]["design.json"]}
     return PreparedOutput(design=design, certificates=certs, identity=identity,
                           notes=tuple(notes))
 
@@ -668,8 +666,7 @@ def _write_certificates(out_dir: str | Path,
 
 def _certify_task(spec: CampaignSpec, design: CampaignDesign, name: str
                   ) -> ControllerCertificate:
-    ctrl = next(c for c in spec.controllers if c.name == name)
-    return certify_controller(design, ctrl, sample_time=spec.sample_time,
+    return certify_controller(design, spec.controller(name), sample_time=spec.sample_time,
                               integral_rule=spec.integral_rule)
 
 

@@ -167,10 +167,9 @@ def _clean_temporaries_at_exit(out: Path) -> Iterator[None]:
 def _chunks_to_compute(spec: CampaignSpec, out: Path) -> bool:
     """Whether ``out`` lacks a record for some chunk of ``spec`` (then the campaign will
     need its workers; a record's validity is checked later, with the design)."""
-    chunks = out / "chunks"
-    if not chunks.is_dir():
-        return True
-    return sum(1 for _ in chunks.glob("chunk-*.json")) < spec.n_chunks
+    from ..campaign.store import chunk_paths
+
+    return not all(chunk_paths(out, c)[2].is_file() for c in range(spec.n_chunks))
 
 
 def run(args: argparse.Namespace) -> int:

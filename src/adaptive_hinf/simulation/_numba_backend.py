@@ -265,6 +265,7 @@ def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
              float(tab.denominator))
     wmat = _weights_matrix(scenarios[0], nbar, m, p, l)
     n_b = len(scenarios)
+    lanes = lane_count(n_b)
     x0 = np.array([np.zeros(n) if sc.x0 is None else np.asarray(sc.x0, np.float64)
                    for sc in scenarios]).reshape(n_b, n)
     y0 = np.zeros((n_b, nbar))
@@ -312,8 +313,7 @@ def _compiled_group(plant: LinearUncertainPlant, laws: list[StateFeedbackLaw],
             _on_threads(kernel, (k0, k1, grid.n_steps, grid.h, law_t, plant_t, tab_t, table,
                                  n_slot, wmat, _BAND, final_start, r_final, y_start, bound,
                                  rec, y_all, mem, div, sums, over, lastout, esum, recs,
-                                 sampling, held, lane_count(n_b)), n_b, pool,
-                        lane_count(n_b))
+                                 sampling, held, lanes), n_b, pool, lanes)
             progress.advance(n_b * n_int)
     if first_call:
         logger.info("first call of the simulation kernel in this process (numba's compile "
